@@ -1,0 +1,128 @@
+"""Result files in and out: CSV, MATLAB .mat and JSON, always written atomically.
+
+Every writer goes through :func:`atomic_write`: the data is written to a temporary file in the target folder
+and renamed into place, so an interrupted run never leaves a half-written result.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import numpy as np
+
+from .errors import DataError
+
+__all__ = [
+    "atomic_write",
+    "write_csv",
+    "read_csv_columns",
+    "write_mat",
+    "write_json",
+]
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator:
+    """Open a temporary file beside ``path``; on success rename it to ``path``, on failure delete it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode) as fh:
+            yield fh
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_csv(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> None:
+    """Write equal-length 1-D arrays as CSV columns with a header row (full float precision)."""
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+    with atomic_write(path, "w") as fh:
+        fh.write(",".join(names) + "\n")
+        np.savetxt(fh, data, delimiter=",", fmt="%.10g")
+
+
+def read_csv_columns(path: str | os.PathLike, required: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Read a CSV with a header row and return the ``required`` columns as float arrays.
+
+    Raises :class:`DataError` naming the file, column and row for a missing file, a missing column,
+    a non-numeric cell or a NaN/inf value. Other columns are ignored.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: file not found")
+    with open(path, encoding="utf-8-sig") as fh:
+        header_line = fh.readline()
+        if not header_line.strip():
+            raise DataError(f"{path}: empty file; expected a header row with columns {', '.join(required)}")
+        header = [h.strip() for h in header_line.strip().split(",")]
+        try:
+            float(header[0])
+            raise DataError(
+                f"{path}: the first row is numeric; a header row naming the columns "
+                f"({', '.join(required)}) is required"
+            )
+        except ValueError:
+            pass
+        missing = [c for c in required if c not in header]
+        if missing:
+            raise DataError(
+                f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
+                f"the header must name {', '.join(required)}"
+            )
+        idx = [header.index(c) for c in required]
+        rows: list[list[float]] = []
+        for lineno, line in enumerate(fh, start=2):
+            if not line.strip():
+                continue
+            cells = line.rstrip("\n").split(",")
+            row = []
+            for c, j in zip(required, idx, strict=True):
+                if j >= len(cells):
+                    raise DataError(f"{path}: row {lineno} has no value in column {c}")
+                cell = cells[j].strip()
+                try:
+                    val = float(cell)
+                except ValueError:
+                    raise DataError(f"{path}: row {lineno}, column {c}: {cell!r} is not a number") from None
+                if not math.isfinite(val):
+                    raise DataError(f"{path}: row {lineno}, column {c}: value {cell} is not finite")
+                row.append(val)
+            rows.append(row)
+    if not rows:
+        raise DataError(f"{path}: no data rows after the header")
+    arr = np.array(rows, dtype=float)
+    return {c: arr[:, k] for k, c in enumerate(required)}
+
+
+def write_mat(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> None:
+    """Write signals to a MATLAB .mat file (v5), one variable per signal, as column vectors."""
+    from scipy.io import savemat
+
+    with atomic_write(path, "wb") as fh:
+        savemat(fh, {k: np.asarray(v, dtype=float).reshape(-1, 1) for k, v in columns.items()})
+
+
+def _json_default(obj):
+    if isinstance(obj, np.floating | np.integer):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def write_json(path: str | os.PathLike, data: Mapping) -> None:
+    """Write a mapping as pretty JSON (numpy scalars converted), atomically."""
+    with atomic_write(path, "w") as fh:
+        json.dump(data, fh, indent=2, default=_json_default, allow_nan=False)
+        fh.write("\n")

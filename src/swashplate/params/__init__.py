@@ -1,0 +1,189 @@
+"""Parameters: frozen, typed sections loaded from TOML and validated.
+
+``load_parameters(None)`` gives the paper's example (``paper.toml``); ``load_parameters(path)`` a user's file.
+Every problem is a one-line :class:`~swashplate.errors.ConfigError` naming the field, the value and what is
+allowed. Variants are made with :meth:`Parameters.replaced`, which validates again.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from ..errors import ConfigError
+from ._schema import build_section
+from .mechanism import (
+    BallScrewParams,
+    ControllerParams,
+    CouplingParams,
+    DoubleNutParams,
+    LoadParams,
+    LuGreParams,
+    MotorParams,
+    PiezoPreloadParams,
+    SwashPlateParams,
+)
+
+__all__ = [
+    "Parameters",
+    "SECTIONS",
+    "load_parameters",
+    "default_parameters",
+    "parse_parameters",
+    "template_text",
+    "dump_template",
+]
+
+#: TOML table name -> section dataclass, in file order.
+SECTIONS: dict[str, type] = {
+    "motor": MotorParams,
+    "coupling": CouplingParams,
+    "ball_screw": BallScrewParams,
+    "double_nut": DoubleNutParams,
+    "piezo_preload": PiezoPreloadParams,
+    "friction": LuGreParams,
+    "swash_plate": SwashPlateParams,
+    "load": LoadParams,
+    "controller": ControllerParams,
+}
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """All parameter sections of one configuration (SI units)."""
+
+    motor: MotorParams
+    coupling: CouplingParams
+    ball_screw: BallScrewParams
+    double_nut: DoubleNutParams
+    piezo_preload: PiezoPreloadParams
+    friction: LuGreParams
+    swash_plate: SwashPlateParams
+    load: LoadParams
+    controller: ControllerParams
+    source: str = "paper.toml"
+
+    def as_dict(self) -> dict[str, dict]:
+        return {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
+
+    def replaced(self, **changes) -> Parameters:
+        """A validated copy with ``section__field=value`` (or ``{"section.field": value}``) changed."""
+        data = self.as_dict()
+        for key, value in changes.items():
+            section, _, fld = key.replace("__", ".").partition(".")
+            if section not in data or fld not in data[section]:
+                raise ConfigError(f"{key}: no such parameter (use section.field, e.g. friction.coulomb_n)")
+            data[section][fld] = value
+        return parse_parameters(data, source=self.source)
+
+
+def _cross_check(p: Parameters) -> None:
+    """Checks that involve more than one field."""
+    bs, dn, sw = p.ball_screw, p.double_nut, p.swash_plate
+    if bs.root_diameter_m >= bs.nominal_diameter_m:
+        raise ConfigError(
+            f"ball_screw.root_diameter_m = {bs.root_diameter_m}: must be below nominal_diameter_m = {bs.nominal_diameter_m}"
+        )
+    if p.friction.static_n < p.friction.coulomb_n:
+        raise ConfigError(
+            f"friction.static_n = {p.friction.static_n}: must be >= friction.coulomb_n = {p.friction.coulomb_n}"
+        )
+    if bs.youngs_modulus_pa <= bs.shear_modulus_pa:
+        raise ConfigError(
+            f"ball_screw.shear_modulus_pa = {bs.shear_modulus_pa:g}: must be below youngs_modulus_pa "
+            f"(steel: E = 206e9, G = 79.3e9; check for a unit slip)"
+        )
+    travel = sw.lever_m * (math.tan(sw.max_angle_rad) if sw.kinematics == "tangent" else sw.max_angle_rad)
+    if bs.bearing_to_nut_at_centre_m <= travel:
+        raise ConfigError(
+            f"ball_screw.bearing_to_nut_at_centre_m = {bs.bearing_to_nut_at_centre_m}: must exceed the nut travel "
+            f"{travel:.4g} m (swash_plate.lever_m * tan(max_angle_rad)) so the nut never reaches the bearing"
+        )
+    pz = p.piezo_preload
+    if pz.force_n > pz.blocking_force_n:
+        raise ConfigError(
+            f"piezo_preload.force_n = {pz.force_n}: must be within [0, blocking_force_n = {pz.blocking_force_n}]"
+        )
+    if dn.base_preload_n + pz.blocking_force_n >= dn.dynamic_load_rating_n:
+        raise ConfigError(
+            f"double_nut.base_preload_n = {dn.base_preload_n}: base preload plus the piezo's blocking force "
+            f"({pz.blocking_force_n}) must stay below the load rating dynamic_load_rating_n = {dn.dynamic_load_rating_n}"
+        )
+    if dn.base_preload_n > 0.15 * dn.dynamic_load_rating_n:
+        raise ConfigError(
+            f"double_nut.base_preload_n = {dn.base_preload_n}: above 15 % of the load rating "
+            f"({0.15 * dn.dynamic_load_rating_n:g} N); catalogues allow up to 10 % of C for a double nut"
+        )
+    if p.load.kind == "table" and not p.load.table_csv:
+        raise ConfigError('load.table_csv is empty: kind = "table" needs a CSV with columns time_s, moment_nm')
+    if p.load.kind == "sine" and p.load.frequency_hz <= 0 and p.load.amplitude_nm != 0:
+        raise ConfigError(f"load.frequency_hz = {p.load.frequency_hz}: a sine load needs a positive frequency")
+    if p.motor.back_emf_v_s_per_rad * p.motor.max_speed_rad_s >= p.motor.max_voltage_v:
+        raise ConfigError(
+            f"motor.max_speed_rad_s = {p.motor.max_speed_rad_s}: its back-EMF "
+            f"{p.motor.back_emf_v_s_per_rad * p.motor.max_speed_rad_s:.4g} V exceeds max_voltage_v = "
+            f"{p.motor.max_voltage_v}; lower the speed limit or check for an rpm/rad/s slip"
+        )
+
+
+def parse_parameters(data: dict, source: str = "<dict>", base_dir: Path | None = None) -> Parameters:
+    """Validate a nested dict (as read from TOML) and build :class:`Parameters`."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: the top level must be a table")
+    unknown = [k for k in data if k not in SECTIONS]
+    if unknown:
+        raise ConfigError(
+            f"{source}: unknown section [{unknown[0]}]; allowed sections: {', '.join(SECTIONS)}"
+        )
+    missing = [k for k in SECTIONS if k not in data]
+    if missing:
+        raise ConfigError(
+            f"{source}: section [{missing[0]}] is missing; write a complete template with "
+            "'swashplate params --dump FILE'"
+        )
+    sections = {name: build_section(cls, data[name], name) for name, cls in SECTIONS.items()}
+    load = sections["load"]
+    if load.table_csv and base_dir is not None and not os.path.isabs(load.table_csv):
+        sections["load"] = dataclasses.replace(load, table_csv=str((base_dir / load.table_csv).resolve()))
+    params = Parameters(**sections, source=source)
+    _cross_check(params)
+    return params
+
+
+def template_text() -> str:
+    """The paper's parameter file, with every value's source: the template users edit."""
+    return resources.files(__package__).joinpath("paper.toml").read_text(encoding="utf-8")
+
+
+def default_parameters() -> Parameters:
+    """The paper's worked example."""
+    return parse_parameters(tomllib.loads(template_text()), source="paper.toml")
+
+
+def load_parameters(path: str | os.PathLike | None = None) -> Parameters:
+    """Load and validate a parameter file; ``None`` gives the paper's example."""
+    if path is None:
+        return default_parameters()
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: parameter file not found (write a template with 'swashplate params --dump {path}')")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    return parse_parameters(data, source=str(path), base_dir=path.parent)
+
+
+def dump_template(path: str | os.PathLike) -> None:
+    """Write the complete, commented template (the paper's example) to ``path``, atomically."""
+    from ..io import atomic_write
+
+    with atomic_write(path, "w") as fh:
+        fh.write(template_text())

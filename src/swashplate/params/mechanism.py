@@ -1,0 +1,133 @@
+"""Parameter sections of the electromechanical variable displacement mechanism (model-spec §1).
+
+Every field is SI with its unit in the name; the values live in ``paper.toml`` with their sources.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ._schema import spec
+
+__all__ = [
+    "MotorParams",
+    "CouplingParams",
+    "BallScrewParams",
+    "DoubleNutParams",
+    "PiezoPreloadParams",
+    "LuGreParams",
+    "SwashPlateParams",
+    "LoadParams",
+    "ControllerParams",
+]
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """Servo motor as a DC-equivalent RL armature (Eqs 11-13) with voltage and current limits."""
+
+    rotor_inertia_kg_m2: float = spec("kg*m^2", "rotor inertia J1", lo=0, lo_open=True)
+    torque_constant_nm_per_a: float = spec("N*m/A", "torque constant K2", lo=0, lo_open=True)
+    back_emf_v_s_per_rad: float = spec("V*s/rad", "back-EMF constant Ce", lo=0, lo_open=True)
+    resistance_ohm: float = spec("ohm", "armature resistance R", lo=0, lo_open=True)
+    inductance_h: float = spec("H", "armature inductance L", lo=0, lo_open=True)
+    viscous_damping_nm_s_per_rad: float = spec("N*m*s/rad", "motor shaft viscous damping C0", lo=0)
+    max_voltage_v: float = spec("V", "armature voltage limit (DC bus)", lo=0, lo_open=True)
+    peak_current_a: float = spec("A", "peak current limit (current-loop clamp)", lo=0, lo_open=True)
+    max_speed_rad_s: float = spec("rad/s", "maximum motor speed (speed-command clamp)", lo=0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class CouplingParams:
+    """Coupling between motor shaft and screw as a torsional spring-damper (model-spec §1.2)."""
+
+    torsional_stiffness_nm_per_rad: float = spec("N*m/rad", "coupling torsional stiffness k_c", lo=0, lo_open=True)
+    damping_nm_s_per_rad: float = spec("N*m*s/rad", "coupling torsional damping c_c", lo=0)
+
+
+@dataclass(frozen=True)
+class BallScrewParams:
+    """Ball screw shaft and its bearings (Eqs 1, 3, 6-9)."""
+
+    nominal_diameter_m: float = spec("m", "nominal screw diameter d (Eq 7)", lo=0, lo_open=True, hi=0.5)
+    root_diameter_m: float = spec("m", "root diameter d_r (Eq 8)", lo=0, lo_open=True, hi=0.5)
+    lead_m: float = spec("m", "lead P_h", lo=0, lo_open=True, hi=0.2)
+    youngs_modulus_pa: float = spec("Pa", "Young's modulus E of the shaft", lo=1e9, hi=1e12)
+    shear_modulus_pa: float = spec("Pa", "shear modulus G of the shaft", lo=1e9, hi=1e12)
+    screw_inertia_kg_m2: float = spec("kg*m^2", "screw shaft inertia J2", lo=0, lo_open=True)
+    viscous_damping_nm_s_per_rad: float = spec("N*m*s/rad", "screw viscous damping C1", lo=0)
+    bearing_to_nut_at_centre_m: float = spec(
+        "m", "distance B from the fixed bearing to the nut centre at zero swash angle", lo=0, lo_open=True
+    )
+    coulomb_torque_nm: float = spec("N*m", "bearing and seal drag torque T_f (preload drag is added)", lo=0)
+    preload_drag_coefficient: float = spec("-", "HIWIN preload drag coefficient K_p (0 = computed from lead angle)", lo=0)
+    coulomb_smoothing_rad_s: float = spec("rad/s", "width of the tanh that smooths sgn(omega) in T_f", lo=0, lo_open=True)
+    axial_damping_n_s_per_m: float = spec("N*s/m", "equivalent axial damping C_T of the feed chain (Eq 9, SI form)", lo=0)
+
+
+@dataclass(frozen=True)
+class DoubleNutParams:
+    """Double nut: two preloaded Hertzian ball contacts (catalogue stiffness law, Eq 8)."""
+
+    catalogue_rigidity_n_per_m: float = spec("N/m", "catalogue nut rigidity K at preload 0.1*C", lo=0, lo_open=True)
+    dynamic_load_rating_n: float = spec("N", "dynamic load rating C", lo=0, lo_open=True)
+    base_preload_n: float = spec("N", "mechanical base preload F_pre,0 (piezo force adds to it)", lo=0, lo_open=True)
+    nut_mass_kg: float = spec("kg", "mass of the nut assembly and slider", lo=0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class PiezoPreloadParams:
+    """The piezo stack between the nuts, as far as the preload is concerned (Table 1)."""
+
+    stack_stiffness_n_per_m: float = spec("N/m", "stack stiffness k_p", lo=0, lo_open=True)
+    blocking_force_n: float = spec("N", "blocking force F_b", lo=0, lo_open=True)
+    force_n: float = spec("N", "constant piezo force F_pzt added to the base preload (0..blocking force)", lo=0)
+
+
+@dataclass(frozen=True)
+class LuGreParams:
+    """LuGre friction between nut assembly and guideway (Eqs 14-16, sigma0 restored in Eq 15)."""
+
+    bristle_stiffness_n_per_m: float = spec("N/m", "sigma0", lo=0, lo_open=True)
+    bristle_damping_n_s_per_m: float = spec("N*s/m", "sigma1", lo=0)
+    viscous_n_s_per_m: float = spec("N*s/m", "sigma2", lo=0)
+    coulomb_n: float = spec("N", "Coulomb level F_c", lo=0, lo_open=True)
+    static_n: float = spec("N", "static (breakaway) level F_s >= F_c", lo=0, lo_open=True)
+    stribeck_velocity_m_s: float = spec("m/s", "Stribeck velocity v_s", lo=0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class SwashPlateParams:
+    """Swash plate and cradle, driven by the nut through the lever l (Eq 10)."""
+
+    lever_m: float = spec("m", "lever l from the swash plate pivot to the nut's point of action", lo=0, lo_open=True, hi=1)
+    inertia_kg_m2: float = spec("kg*m^2", "swash plate + cradle inertia about the pivot", lo=0)
+    viscous_damping_nm_s_per_rad: float = spec("N*m*s/rad", "cradle viscous damping", lo=0)
+    coulomb_friction_nm: float = spec("N*m", "cradle Coulomb friction moment", lo=0)
+    coulomb_smoothing_rad_s: float = spec("rad/s", "width of the tanh smoothing the cradle's sgn", lo=0, lo_open=True)
+    max_angle_rad: float = spec("rad", "maximum swash angle (18 deg = 0.3142 rad)", lo=0, lo_open=True, hi=0.6)
+    kinematics: str = spec("-", "nut-to-angle kinematics", choices=("tangent", "small_angle"))
+
+
+@dataclass(frozen=True)
+class LoadParams:
+    """External moment on the swash plate when the pump model is not coupled. Positive increases the angle."""
+
+    kind: str = spec("-", "moment input kind", choices=("constant", "sine", "table"))
+    moment_nm: float = spec("N*m", "constant moment, or the mean of the sine")
+    amplitude_nm: float = spec("N*m", "sine amplitude", lo=0)
+    frequency_hz: float = spec("Hz", "sine frequency", lo=0)
+    table_csv: str = spec("-", "CSV with columns time_s, moment_nm (kind = 'table'; relative to this file)")
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Cascade swash-angle controller: position PID -> speed PI -> current PI, gains from bandwidths."""
+
+    current_bandwidth_hz: float = spec("Hz", "current-loop bandwidth (PI, pole-zero cancellation of L/R)", lo=0, lo_open=True)
+    speed_bandwidth_hz: float = spec("Hz", "speed-loop crossover (PI on the total reflected inertia)", lo=0, lo_open=True)
+    speed_integral_time_s: float = spec("s", "speed-loop integral time (0 = P only)", lo=0)
+    position_bandwidth_hz: float = spec("Hz", "position-loop crossover (P gain = 2*pi*f * dtheta_motor/dgamma)", lo=0, lo_open=True)
+    position_integral_time_s: float = spec("s", "position-loop integral time (0 = no integral)", lo=0)
+    position_derivative_time_s: float = spec("s", "position-loop derivative time, on the measurement (0 = none)", lo=0)
+    derivative_filter_time_s: float = spec("s", "first-order filter on the derivative", lo=0, lo_open=True)

@@ -1,0 +1,16 @@
+"""All default solver tolerances and settings in one place (PathSim's ``_constants.py`` habit)."""
+
+#: Default relative tolerance. States are given per-state absolute tolerances by each system (SI units,
+#: chosen so that one atol means the same accuracy for every state: nm for positions, µrad for angles...).
+DEFAULT_RTOL = 1e-6
+#: Multiplier on every system's per-state absolute tolerance.
+DEFAULT_ATOL_SCALE = 1.0
+#: Default integrator: LSODA switches between Adams (non-stiff) and BDF (stiff) automatically; it was the
+#: fastest accurate backend on the plant proxy (see ../shared/design/architecture.md, "Solvers").
+DEFAULT_METHOD = "LSODA"
+#: Default output sample rate of the dense output, Hz.
+DEFAULT_SAMPLE_RATE_HZ = 10_000.0
+#: Progress display appears only for runs that take longer than this (wall seconds).
+PROGRESS_DELAY_S = 2.0
+#: Number of chunks a run is split into for the progress display (each a solver restart).
+PROGRESS_CHUNKS = 10

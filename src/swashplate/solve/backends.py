@@ -1,0 +1,71 @@
+"""A small registry of integrators for stiff problems.
+
+Contract of a backend: ``backend(fun, t0, t1, y0, rtol, atol, max_step, **options)`` integrates
+``dy/dt = fun(t, y)`` from ``t0`` to ``t1`` and returns a :class:`BackendResult` with the accepted step
+times, a dense-output callable ``sol(t_array) -> (n_states, n_t)`` valid on ``[t0, t1]``, the number of
+right-hand side and Jacobian evaluations, a success flag and a message. It must not print.
+
+Every entry is exercised by the test suite (tests are parametrised over :data:`BACKENDS`).
+
+* ``LSODA`` (default): ODEPACK's automatic Adams/BDF switching with a finite-difference Jacobian
+  (Petzold 1983). Right for problems that are stiff in some phases only, such as LuGre bristles that are
+  stiff while sliding and mild while sticking. Fastest accurate choice on our plant proxy.
+* ``BDF``: variable-order (1-5) backward differentiation formulas, stiff, low to medium accuracy
+  (Shampine & Reichelt 1997, SciPy ``solve_ivp``).
+* ``Radau``: implicit Runge-Kutta Radau IIA of order 5, stiff, L-stable, accurate; costlier per step
+  (Hairer & Wanner 1996).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+__all__ = ["BackendResult", "BACKENDS"]
+
+
+@dataclass(frozen=True)
+class BackendResult:
+    t_steps: np.ndarray
+    sol: Callable[[np.ndarray], np.ndarray]
+    nfev: int
+    njev: int
+    success: bool
+    message: str
+
+
+def _scipy_backend(method: str):
+    def run(fun, t0, t1, y0, rtol, atol, max_step, **options) -> BackendResult:
+        res = solve_ivp(
+            fun,
+            (t0, t1),
+            y0,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            max_step=max_step,
+            dense_output=True,
+            **options,
+        )
+        sol = res.sol if res.sol is not None else (lambda t: np.full((len(y0), np.size(t)), np.nan))
+        return BackendResult(
+            t_steps=res.t,
+            sol=sol,
+            nfev=int(res.nfev),
+            njev=int(res.njev),
+            success=bool(res.success),
+            message=str(res.message),
+        )
+
+    run.__name__ = f"scipy_{method}"
+    return run
+
+
+BACKENDS: dict[str, Callable[..., BackendResult]] = {
+    "LSODA": _scipy_backend("LSODA"),
+    "BDF": _scipy_backend("BDF"),
+    "Radau": _scipy_backend("Radau"),
+}

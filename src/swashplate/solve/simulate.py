@@ -1,0 +1,146 @@
+"""The one solver entry point: :func:`simulate`.
+
+It integrates an :class:`~swashplate.solve.system.OdeSystem` with a backend from the registry, restarting at
+the system's input discontinuities, samples the dense output at the requested rate, computes the named output
+signals, and checks the answer. A failed or diverging solve raises :class:`~swashplate.errors.SolverError`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..errors import SolverError
+from ._constants import PROGRESS_CHUNKS, PROGRESS_DELAY_S
+from .backends import BACKENDS
+from .options import SolverOptions
+from .result import SimulationResult, SolverStats
+from .system import OdeSystem
+
+__all__ = ["simulate"]
+
+
+def _segments(t0: float, t1: float, breakpoints, chunks: int) -> list[tuple[float, float]]:
+    edges = {t0, t1}
+    edges.update(b for b in breakpoints if t0 < b < t1)
+    if chunks > 1:
+        edges.update(np.linspace(t0, t1, chunks + 1)[1:-1].tolist())
+    e = sorted(edges)
+    return [(a, b) for a, b in zip(e[:-1], e[1:], strict=True) if b - a > 1e-12 * max(1.0, abs(b))]
+
+
+def simulate(
+    system: OdeSystem,
+    duration_s: float,
+    options: SolverOptions | None = None,
+    *,
+    t_start_s: float = 0.0,
+    description: str | None = None,
+) -> SimulationResult:
+    """Integrate ``system`` over ``[t_start_s, t_start_s + duration_s]`` and return sampled signals."""
+    options = options or SolverOptions()
+    if not (duration_s > 0 and math.isfinite(duration_s)):
+        raise SolverError(f"duration {duration_s!r} s: must be a positive finite number of seconds")
+    backend = BACKENDS[options.method]
+    t0, t1 = float(t_start_s), float(t_start_s + duration_s)
+    n_samples = max(2, int(round(duration_s * options.sample_rate_hz)) + 1)
+    t_out = np.linspace(t0, t1, n_samples)
+    atol = np.asarray(system.atol, dtype=float) * options.atol_scale
+    y = np.array(system.y0, dtype=float)
+    if not np.all(np.isfinite(y)):
+        bad = [n for n, v in zip(system.state_names, y, strict=True) if not np.isfinite(v)]
+        raise SolverError(f"{system.name}: initial state {', '.join(bad)} is not finite; check the parameters")
+
+    show = options.progress
+    segs = _segments(t0, t1, system.breakpoints, PROGRESS_CHUNKS if show is not False else 1)
+    Y = np.empty((len(y), n_samples))
+    filled = np.zeros(n_samples, dtype=bool)
+    nfev = njev = steps = 0
+    wall0 = time.perf_counter()
+    bar = None
+    try:
+        for a, b in segs:
+            if bar is None and show is not False and time.perf_counter() - wall0 > (
+                0.0 if show else PROGRESS_DELAY_S
+            ):
+                from tqdm import tqdm
+
+                bar = tqdm(
+                    total=round(t1 - t0, 9),
+                    initial=round(a - t0, 9),
+                    unit="sim-s",
+                    desc=description or system.name,
+                    leave=False,
+                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} sim-s [{elapsed}<{remaining}]",
+                )
+            try:
+                with np.errstate(all="ignore"):
+                    r = backend(system.rhs, a, b, y, options.rtol, atol, options.max_step_s, **options.backend_options)
+            except SolverError:
+                raise
+            except Exception as exc:  # a kernel error (e.g. ZeroDivision) becomes a SolverError
+                raise SolverError(
+                    f"{system.name}: the right-hand side failed between t = {a:.6g} s and {b:.6g} s "
+                    f"({type(exc).__name__}: {exc}); check the parameters"
+                ) from None
+            nfev += r.nfev
+            njev += r.njev
+            steps += max(len(r.t_steps) - 1, 0)
+            if not r.success:
+                t_fail = float(r.t_steps[-1]) if len(r.t_steps) else a
+                raise SolverError(
+                    f"{system.name}: {options.method} failed at t = {t_fail:.6g} s ({r.message}); "
+                    "try --method Radau or a tighter rtol, or check the parameters for a non-physical value"
+                )
+            mask = (t_out >= a) & (t_out <= b)
+            if mask.any():
+                Y[:, mask] = r.sol(t_out[mask])
+                filled |= mask
+            y = np.asarray(r.sol(np.array([b])))[:, 0]
+            if not np.all(np.isfinite(y)):
+                raise SolverError(
+                    f"{system.name}: the solution became non-finite before t = {b:.6g} s; "
+                    "the model diverged: check gains and parameters, or try a tighter rtol"
+                )
+            if bar is not None:
+                bar.update(round(b - a, 9))
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - wall0
+    if not filled.all() or not np.all(np.isfinite(Y)):
+        bad_t = t_out[~np.all(np.isfinite(Y), axis=0) | ~filled]
+        raise SolverError(
+            f"{system.name}: non-finite solution from t = {bad_t[0]:.6g} s; the model diverged: "
+            "check gains and parameters, or try a tighter rtol"
+        )
+    if system.check is not None:
+        msg = system.check(t_out, Y)
+        if msg:
+            raise SolverError(f"{system.name}: {msg}")
+    signals = dict(system.outputs(t_out, Y))
+    for name, v in signals.items():
+        if not np.all(np.isfinite(v)):
+            k = int(np.argmin(np.isfinite(v)))
+            raise SolverError(f"{system.name}: output {name} is not finite at t = {t_out[k]:.6g} s")
+    stats = SolverStats(
+        method=options.method,
+        rhs_calls=nfev,
+        jacobian_evals=njev,
+        steps=steps,
+        segments=len(segs),
+        wall_time_s=wall,
+        rtol=options.rtol,
+    )
+    return SimulationResult(
+        name=system.name,
+        time_s=t_out,
+        signals=signals,
+        units=dict(system.output_units),
+        states=Y,
+        state_names=system.state_names,
+        stats=stats,
+        metadata=dict(system.metadata),
+    )
