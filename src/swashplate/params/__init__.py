@@ -11,23 +11,18 @@ import dataclasses
 import math
 import os
 import tomllib
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from ..errors import ConfigError
+from . import piezo as _piezo_module
+from . import pump as _pump_module
 from ._schema import build_section
-from .mechanism import (
-    BallScrewParams,
-    ControllerParams,
-    CouplingParams,
-    DoubleNutParams,
-    LoadParams,
-    LuGreParams,
-    MotorParams,
-    PiezoPreloadParams,
-    SwashPlateParams,
-)
+from .mechanism import SECTIONS as _MECHANISM_SECTIONS
+
+#: Modules that contribute sections beyond the mechanism's. Each has ``SECTIONS`` and may define
+#: ``cross_check(params)`` raising ConfigError for checks that involve more than one field.
+_COMPONENT_MODULES = (_piezo_module, _pump_module)
 
 __all__ = [
     "Parameters",
@@ -39,47 +34,36 @@ __all__ = [
     "dump_template",
 ]
 
-#: TOML table name -> section dataclass, in file order.
-SECTIONS: dict[str, type] = {
-    "motor": MotorParams,
-    "coupling": CouplingParams,
-    "ball_screw": BallScrewParams,
-    "double_nut": DoubleNutParams,
-    "piezo_preload": PiezoPreloadParams,
-    "friction": LuGreParams,
-    "swash_plate": SwashPlateParams,
-    "load": LoadParams,
-    "controller": ControllerParams,
-}
+#: TOML table name -> section dataclass, in file order. Each component module of this package contributes
+#: its own ``SECTIONS``; :class:`Parameters` has one attribute per entry.
+SECTIONS: dict[str, type] = {**_MECHANISM_SECTIONS}
+for _m in _COMPONENT_MODULES:
+    SECTIONS.update(_m.SECTIONS)
 
 
-@dataclass(frozen=True)
-class Parameters:
-    """All parameter sections of one configuration (SI units)."""
+def _as_dict(self) -> dict[str, dict]:
+    return {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
 
-    motor: MotorParams
-    coupling: CouplingParams
-    ball_screw: BallScrewParams
-    double_nut: DoubleNutParams
-    piezo_preload: PiezoPreloadParams
-    friction: LuGreParams
-    swash_plate: SwashPlateParams
-    load: LoadParams
-    controller: ControllerParams
-    source: str = "paper.toml"
 
-    def as_dict(self) -> dict[str, dict]:
-        return {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
+def _replaced(self, **changes):
+    """A validated copy with ``section__field=value`` (or ``**{"section.field": value}``) changed."""
+    data = self.as_dict()
+    for key, value in changes.items():
+        section, _, fld = key.replace("__", ".").partition(".")
+        if section not in data or fld not in data[section]:
+            raise ConfigError(f"{key}: no such parameter (use section.field, e.g. friction.coulomb_n)")
+        data[section][fld] = value
+    return parse_parameters(data, source=self.source)
 
-    def replaced(self, **changes) -> Parameters:
-        """A validated copy with ``section__field=value`` (or ``{"section.field": value}``) changed."""
-        data = self.as_dict()
-        for key, value in changes.items():
-            section, _, fld = key.replace("__", ".").partition(".")
-            if section not in data or fld not in data[section]:
-                raise ConfigError(f"{key}: no such parameter (use section.field, e.g. friction.coulomb_n)")
-            data[section][fld] = value
-        return parse_parameters(data, source=self.source)
+
+#: All parameter sections of one configuration (SI units): a frozen dataclass with one typed attribute per
+#: entry of :data:`SECTIONS` (``p.motor``, ``p.ball_screw``, ...), plus ``source`` (where it was read from).
+Parameters = dataclasses.make_dataclass(
+    "Parameters",
+    [(name, cls) for name, cls in SECTIONS.items()] + [("source", str, dataclasses.field(default="paper.toml"))],
+    frozen=True,
+    namespace={"as_dict": _as_dict, "replaced": _replaced, "__module__": __name__},
+)
 
 
 def _cross_check(p: Parameters) -> None:
@@ -152,6 +136,10 @@ def parse_parameters(data: dict, source: str = "<dict>", base_dir: Path | None =
         sections["load"] = dataclasses.replace(load, table_csv=str((base_dir / load.table_csv).resolve()))
     params = Parameters(**sections, source=source)
     _cross_check(params)
+    for module in _COMPONENT_MODULES:
+        check = getattr(module, "cross_check", None)
+        if check is not None:
+            check(params)
     return params
 
 

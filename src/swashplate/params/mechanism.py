@@ -131,3 +131,17 @@ class ControllerParams:
     position_integral_time_s: float = spec("s", "position-loop integral time (0 = no integral)", lo=0)
     position_derivative_time_s: float = spec("s", "position-loop derivative time, on the measurement (0 = none)", lo=0)
     derivative_filter_time_s: float = spec("s", "first-order filter on the derivative", lo=0, lo_open=True)
+
+
+#: TOML table name -> section, in file order.
+SECTIONS: dict[str, type] = {
+    "motor": MotorParams,
+    "coupling": CouplingParams,
+    "ball_screw": BallScrewParams,
+    "double_nut": DoubleNutParams,
+    "piezo_preload": PiezoPreloadParams,
+    "friction": LuGreParams,
+    "swash_plate": SwashPlateParams,
+    "load": LoadParams,
+    "controller": ControllerParams,
+}
