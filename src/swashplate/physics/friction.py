@@ -1,0 +1,46 @@
+"""LuGre friction between the nut assembly and its guideway (paper Eqs 14-16, model-spec §1.5).
+
+    F_f  = sigma0 z + sigma1 dz/dt + sigma2 v                         (Eq 14)
+    dz/dt = v - sigma0 |v| z / g(v)                                    (Eq 15, sigma0 restored)
+    g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)                         (Eq 16)
+
+Canudas de Wit, Olsson, Astrom & Lischinsky, "A new model for control of systems with friction",
+IEEE TAC 40(3), 1995. The paper's Eq 15 omits sigma0; with g in newtons it must be there.
+Steady sliding (dz/dt = 0): z = g(v) sgn(v) / sigma0 and F_f = g(v) sgn(v) + sigma2 v. |z| <= F_s / sigma0 when
+z starts inside that bound.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["stribeck", "lugre_state_rate", "lugre_force", "lugre_steady_force"]
+
+
+@njit(cache=True)
+def stribeck(v, coulomb_n, static_n, stribeck_velocity_m_s):
+    """g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)  (Eq 16)."""
+    r = v / stribeck_velocity_m_s
+    return coulomb_n + (static_n - coulomb_n) * math.exp(-r * r)
+
+
+@njit(cache=True)
+def lugre_state_rate(v, z, sigma0, coulomb_n, static_n, stribeck_velocity_m_s):
+    """dz/dt = v - sigma0 |v| z / g(v)  (Eq 15)."""
+    return v - sigma0 * abs(v) * z / stribeck(v, coulomb_n, static_n, stribeck_velocity_m_s)
+
+
+@njit(cache=True)
+def lugre_force(v, z, zdot, sigma0, sigma1, sigma2):
+    """F_f = sigma0 z + sigma1 dz/dt + sigma2 v  (Eq 14)."""
+    return sigma0 * z + sigma1 * zdot + sigma2 * v
+
+
+def lugre_steady_force(v, coulomb_n, static_n, stribeck_velocity_m_s, sigma2):
+    """Closed-form steady sliding force g(v) sgn(v) + sigma2 v (vectorised over v)."""
+    v = np.asarray(v, dtype=float)
+    g = coulomb_n + (static_n - coulomb_n) * np.exp(-((v / stribeck_velocity_m_s) ** 2))
+    return g * np.sign(v) + sigma2 * v
