@@ -1,0 +1,169 @@
+"""CLI commands of the mechanism: ``params``, ``step``, ``friction``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .cli import ConfigOpt, app
+from .errors import ConfigError
+
+MethodOpt = Annotated[str, typer.Option("--method", help="Integrator: LSODA (default), BDF or Radau.")]
+RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
+RateOpt = Annotated[float, typer.Option("--sample-rate-hz", help="Rate at which the trace is sampled (Hz).")]
+
+
+def solver_options(method: str, rtol: float, sample_rate_hz: float):
+    from .solve import SolverOptions
+
+    return SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
+
+
+@app.command("params")
+def params_cmd(
+    dump: Annotated[
+        Path | None, typer.Option("--dump", help="Write the complete, commented parameter template to FILE.")
+    ] = None,
+    config: ConfigOpt = None,
+) -> None:
+    """Write the parameter template (--dump FILE), or validate a file (--config FILE) and print derived values."""
+    from .params import dump_template, load_parameters
+
+    if dump is not None:
+        if dump.exists() and dump.is_dir():
+            raise ConfigError(f"--dump {dump}: is a directory; give a file name such as my_pump.toml")
+        dump_template(dump)
+        typer.echo(f"wrote {dump} (the paper's example; every value tagged with its source)")
+        return
+    p = load_parameters(config)
+    from .physics.ball_screw import (
+        axial_shaft_stiffness,
+        catalogue_nut_stiffness,
+        disengagement_load,
+        torsional_stiffness,
+    )
+
+    bs, dn = p.ball_screw, p.double_nut
+    k1 = bs.lead_m / (2 * math.pi)
+    b = bs.bearing_to_nut_at_centre_m
+    k_th = torsional_stiffness(bs.shear_modulus_pa, bs.nominal_diameter_m, b)
+    k_s = axial_shaft_stiffness(bs.youngs_modulus_pa, bs.root_diameter_m, b)
+    pre = dn.base_preload_n + p.piezo_preload.force_n
+    k_n = catalogue_nut_stiffness(dn.catalogue_rigidity_n_per_m, dn.dynamic_load_rating_n, pre)
+    k_t = 1 / (k1**2 / k_th + 1 / k_s + 1 / k_n)
+    m_eq = dn.nut_mass_kg + p.swash_plate.inertia_kg_m2 / p.swash_plate.lever_m**2
+    j_refl = (p.motor.rotor_inertia_kg_m2 + bs.screw_inertia_kg_m2) / k1**2
+    typer.echo(f"{p.source}: valid")
+    typer.echo(f"  K1 = P_h/2pi              {k1 * 1e3:.4f} mm/rad")
+    typer.echo(f"  K_theta (B = {b:g} m)      {k_th:.4g} N*m/rad  -> K1^2/K_theta = {k1**2 / k_th:.3g} m/N")
+    typer.echo(f"  K_s                        {k_s / 1e6:.1f} N/um")
+    typer.echo(f"  K_N at F_pre = {pre:g} N     {k_n / 1e6:.1f} N/um (one half unloads at {disengagement_load(pre):.0f} N)")
+    typer.echo(f"  K_T (centre, zero load)    {k_t / 1e6:.1f} N/um")
+    typer.echo(f"  nut-side mass m_eq         {m_eq:.3f} kg; rotor+screw reflected to the nut {j_refl:.1f} kg")
+
+
+@app.command("step")
+def step_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder (trace.csv, trace.mat, metrics.json, step.png).")],
+    target_deg: Annotated[float, typer.Option("--target-deg", help="Target swash angle (deg).")] = 18.0,
+    from_deg: Annotated[float, typer.Option("--from-deg", help="Initial swash angle, at rest (deg).")] = 0.0,
+    duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
+    no_friction: Annotated[bool, typer.Option("--no-friction", help="Switch the LuGre nut friction off.")] = False,
+    config: ConfigOpt = None,
+    method: MethodOpt = "LSODA",
+    rtol: RtolOpt = 1e-6,
+    sample_rate_hz: RateOpt = 10_000.0,
+) -> None:
+    """Simulate a swash-angle step of the electromechanical mechanism and write its trace and metrics.
+
+    The step is applied at t = 0 to the mechanism at rest at --from-deg. Metrics come from python-control's
+    step_info: rise time 10-90 %, settling time to 2 % of the step, overshoot as a percentage of the step.
+    """
+    from .experiments.step import TRACE_COLUMNS, run_step
+    from .io import write_json
+    from .params import load_parameters
+    from .report.figures import render_figure, step_figure
+
+    params = load_parameters(config)
+    opts = solver_options(method, rtol, sample_rate_hz)
+    run = run_step(
+        params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s, friction=not no_friction, options=opts
+    )
+    res = run.result
+    png = render_figure(step_figure(run))
+    columns = TRACE_COLUMNS + [n for n in res.signals if n not in TRACE_COLUMNS]
+    metrics = dict(run.metrics)
+    metrics.update(
+        from_deg=from_deg,
+        target_deg=target_deg,
+        friction=not no_friction,
+        config=params.source,
+        solver=res.stats.as_dict(),
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    res.to_csv(out / "trace.csv", columns)
+    res.to_mat(out / "trace.mat", columns)
+    write_json(out / "metrics.json", metrics)
+    from .io import atomic_write
+
+    with atomic_write(out / "step.png", "wb") as fh:
+        fh.write(png)
+    m = run.metrics
+    typer.echo(
+        f"step {from_deg:g} -> {target_deg:g} deg: rise {m['rise_time_s'] * 1e3:.1f} ms, settling "
+        f"{m['settling_time_s'] * 1e3:.1f} ms, overshoot {m['overshoot_pct']:.2f} %, steady-state error "
+        f"{m['steady_state_error_deg']:.4f} deg, peak current {m['peak_current_a']:.2f} A, peak speed "
+        f"{m['peak_speed_rad_s']:.0f} rad/s"
+    )
+    typer.echo(
+        f"solver {res.stats.method}: {res.stats.steps} steps, {res.stats.rhs_calls} RHS calls, "
+        f"{res.stats.wall_time_s:.2f} s wall; wrote {out}/trace.csv, trace.mat, metrics.json, step.png"
+    )
+
+
+@app.command("friction")
+def friction_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder (friction.png, friction.csv, metrics.json).")],
+    target_deg: Annotated[float, typer.Option("--target-deg", help="Target swash angle (deg).")] = 18.0,
+    from_deg: Annotated[float, typer.Option("--from-deg", help="Initial swash angle (deg).")] = 0.0,
+    duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
+    config: ConfigOpt = None,
+    method: MethodOpt = "LSODA",
+    rtol: RtolOpt = 1e-6,
+    sample_rate_hz: RateOpt = 10_000.0,
+) -> None:
+    """The paper's Fig. 11: the same step with the LuGre nut friction on and off, and their metrics."""
+    from .experiments.step import friction_comparison
+    from .io import atomic_write, write_csv, write_json
+    from .params import load_parameters
+    from .report.figures import friction_figure, render_figure
+
+    params = load_parameters(config)
+    runs = friction_comparison(
+        params,
+        target_deg=target_deg,
+        from_deg=from_deg,
+        duration_s=duration_s,
+        options=solver_options(method, rtol, sample_rate_hz),
+    )
+    png = render_figure(friction_figure(runs))
+    t = runs["with_friction"].result.time_s
+    cols = {"time_s": t}
+    for key, run in runs.items():
+        for sig in ("swash_angle_deg", "drive_force_n", "motor_current_a", "friction_force_n"):
+            cols[f"{sig}_{key}"] = run.result[sig]
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "friction.csv", cols)
+    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()})
+    with atomic_write(out / "friction.png", "wb") as fh:
+        fh.write(png)
+    for key, run in runs.items():
+        m = run.metrics
+        typer.echo(
+            f"{key:17s}: overshoot {m['overshoot_pct']:.3f} %, settling {m['settling_time_s'] * 1e3:.1f} ms, "
+            f"excess variation {m['excess_variation_deg']:.4f} deg"
+        )
+    typer.echo(f"wrote {out}/friction.png, friction.csv, metrics.json")

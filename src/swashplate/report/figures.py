@@ -1,0 +1,101 @@
+"""Figures of the mechanism's experiments (matplotlib, Agg), saved atomically as PNG (and SVG on request)."""
+
+from __future__ import annotations
+
+import io as _io
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from ..io import atomic_write  # noqa: E402
+
+__all__ = ["save_figure", "render_figure", "step_figure", "friction_figure"]
+
+
+def render_figure(fig, fmt: str = "png") -> bytes:
+    """The figure's bytes in ``fmt`` (rendered in memory, so nothing is written if rendering fails)."""
+    buf = _io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=120, bbox_inches="tight")
+    return buf.getvalue()
+
+
+def save_figure(fig, path: str | os.PathLike, formats: tuple[str, ...] = ("png",)) -> list[Path]:
+    """Write ``fig`` as ``path`` with each suffix in ``formats``, atomically; close the figure."""
+    path = Path(path)
+    blobs = {fmt: render_figure(fig, fmt) for fmt in formats}
+    plt.close(fig)
+    written = []
+    for fmt, data in blobs.items():
+        target = path.with_suffix("." + fmt)
+        with atomic_write(target, "wb") as fh:
+            fh.write(data)
+        written.append(target)
+    return written
+
+
+def step_figure(run, title: str | None = None):
+    """Swash angle vs command, motor speed and current, drive/friction force and chain stiffness."""
+    r = run.result
+    t_ms = r.time_s * 1e3
+    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    a = ax[0, 0]
+    a.plot(t_ms, r["command_deg"], "k--", lw=1, label="command")
+    a.plot(t_ms, r["swash_angle_deg"], lw=1.6, label="swash angle")
+    m = run.metrics
+    a.set_ylabel("angle (deg)")
+    a.set_title(
+        f"rise {m['rise_time_s'] * 1e3:.1f} ms, settling {m['settling_time_s'] * 1e3:.1f} ms, "
+        f"overshoot {m['overshoot_pct']:.2f} %",
+        fontsize=9,
+    )
+    a.legend(loc="lower right")
+    a = ax[0, 1]
+    a.plot(t_ms, r["motor_speed_rad_s"], label="motor speed (rad/s)")
+    a.plot(t_ms, r["speed_command_rad_s"], ":", label="speed command (rad/s)")
+    a.set_ylabel("rad/s")
+    a.legend(loc="upper right", fontsize=8)
+    a = ax[1, 0]
+    a.plot(t_ms, r["motor_current_a"], label="current (A)")
+    a.plot(t_ms, r["motor_voltage_v"] / 20.0, label="voltage / 20 (V)")
+    a.set_ylabel("A, V/20")
+    a.set_xlabel("time (ms)")
+    a.legend(loc="upper right", fontsize=8)
+    a = ax[1, 1]
+    a.plot(t_ms, r["drive_force_n"], label="drive force F_d (N)")
+    a.plot(t_ms, r["friction_force_n"], label="LuGre friction (N)")
+    a.set_ylabel("N")
+    a.set_xlabel("time (ms)")
+    a2 = a.twinx()
+    a2.plot(t_ms, r["stiffness_n_per_m"] / 1e6, "g:", label="K_T (N/um)")
+    a2.set_ylabel("chain stiffness K_T (N/um)", color="g")
+    a.legend(loc="upper right", fontsize=8)
+    for a in ax.flat:
+        a.grid(alpha=0.3)
+    fig.suptitle(title or f"step {run.from_deg:g} -> {run.target_deg:g} deg ({'with' if run.friction else 'without'} friction)")
+    fig.tight_layout()
+    return fig
+
+
+def friction_figure(runs: dict):
+    """Paper Fig. 11: the step with and without LuGre friction, and the difference."""
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for key, run in runs.items():
+        r = run.result
+        lab = key.replace("_", " ")
+        ax[0].plot(r.time_s * 1e3, r["swash_angle_deg"], label=f"{lab} (overshoot {run.metrics['overshoot_pct']:.2f} %)")
+        ax[1].plot(r.time_s * 1e3, r["drive_force_n"], lw=0.8, label=lab)
+    ax[0].plot(r.time_s * 1e3, r["command_deg"], "k--", lw=1, label="command")
+    ax[0].set_xlabel("time (ms)")
+    ax[0].set_ylabel("swash angle (deg)")
+    ax[1].set_xlabel("time (ms)")
+    ax[1].set_ylabel("drive force F_d (N)")
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle("Step response with and without LuGre friction (paper Fig. 11)")
+    fig.tight_layout()
+    return fig
