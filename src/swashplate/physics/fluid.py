@@ -1,0 +1,139 @@
+"""Hydraulic fluid: bulk modulus with entrained air, regularised orifice flow, laminar gap leakage, valves.
+
+All functions are scalar, pure and compiled with numba (``@njit(cache=True)``) so that a system's right-hand
+side can call them without Python overhead. SI units throughout (Pa, m³/s, m, Pa·s, kg/m³).
+
+Smooth helpers
+--------------
+``softplus(x, w) = w · ln(1 + exp(x / w))`` is the smooth ramp ``max(x, 0)`` with width ``w``: it differs
+from the ramp by at most ``w · ln 2`` (at ``x = 0``) and by ``w · exp(-|x|/w)`` away from it, so it has no
+long tails (unlike ``(x + sqrt(x² + w²))/2``, whose tail ``w²/4|x|`` would leave a spurious opening on a
+valve-plate bridge).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+__all__ = [
+    "softplus",
+    "sigmoid",
+    "effective_bulk_modulus",
+    "cavitation_factor",
+    "orifice_flow",
+    "orifice_conductance_at_zero",
+    "laminar_annulus_conductance",
+    "slipper_conductance",
+    "smooth_valve_flow",
+]
+
+
+@njit(cache=True)
+def softplus(x: float, w: float) -> float:
+    """Smooth ramp ``w·ln(1 + e^{x/w})`` ≈ ``max(x, 0)``, overflow-safe; width ``w`` > 0."""
+    u = x / w
+    if u > 0.0:
+        return x + w * math.log1p(math.exp(-u))
+    return w * math.log1p(math.exp(u))
+
+
+@njit(cache=True)
+def sigmoid(x: float, w: float) -> float:
+    """Logistic step ``1/(1 + e^{-x/w})``, the derivative of :func:`softplus`; overflow-safe."""
+    u = x / w
+    if u >= 0.0:
+        return 1.0 / (1.0 + math.exp(-u))
+    e = math.exp(u)
+    return e / (1.0 + e)
+
+
+@njit(cache=True)
+def effective_bulk_modulus(
+    p: float, k_liquid: float, air_fraction: float, p_ref: float, polytropic_n: float, p_floor: float
+) -> float:
+    """Effective bulk modulus of oil with entrained (undissolved) air, Pa.
+
+    A unit volume at ``p_ref`` holds liquid ``1 - x0`` and free air ``x0`` (``x0 = air_fraction``). The air
+    follows a polytropic law ``V_g = x0 (p_ref / p)^(1/n)`` and the liquid has constant modulus ``K_l``::
+
+        K_eff = (V_l + V_g) / (V_l / K_l + V_g / (n p)),     V_l = (1 - x0)(1 - (p - p_ref)/K_l) ≈ 1 - x0
+
+    (e.g. Merritt, *Hydraulic Control Systems*, 1967, §2.3; Manring & Fales, *Hydraulic Control Systems*,
+    2019, §2.5.) With ``x0 = 0`` this is ``K_l``. The pressure entering the air term is floored smoothly at
+    ``p_floor`` so the expression stays finite at and below zero absolute pressure; the pressure state itself
+    is kept physical by :func:`cavitation_factor`.
+    """
+    if air_fraction <= 0.0:
+        return k_liquid
+    pe = p_floor + softplus(p - p_floor, p_floor)
+    vg = air_fraction * (p_ref / pe) ** (1.0 / polytropic_n)
+    vl = 1.0 - air_fraction
+    return (vl + vg) / (vl / k_liquid + vg / (polytropic_n * pe))
+
+
+@njit(cache=True)
+def cavitation_factor(p: float, net_inflow: float, p_cav: float) -> float:
+    """Factor on ``dp/dt`` that keeps an absolute pressure from going below zero (a gaseous-cavitation clamp).
+
+    When a closed volume is being emptied (``net_inflow < 0``) and its pressure approaches zero, the pressure
+    can no longer fall: the missing volume is vapour/released gas. The factor ``p⁺/(p⁺ + p_cav)`` with
+    ``p⁺ = softplus(p, p_cav)`` lets ``dp/dt`` tend to zero as ``p → 0`` (so ``p`` stays above about
+    ``-p_cav``), and is 1 whenever the volume is being filled, so a cavitated volume refills at once.
+    At pressures well above ``p_cav`` the factor is ``1 - O(p_cav/p)``: with ``p_cav`` = 2 kPa it costs
+    under 1 % of the compressibility at 0.2 MPa and nothing measurable at working pressure.
+    """
+    if net_inflow >= 0.0:
+        return 1.0
+    pp = softplus(p, p_cav)
+    return pp / (pp + p_cav)
+
+
+@njit(cache=True)
+def orifice_flow(dp: float, cd_area: float, rho: float, dp_transition: float) -> float:
+    """Turbulent orifice flow with a regularised square root, m³/s (positive in the direction of ``dp``).
+
+    ``Q = C_d A sqrt(2/ρ) · Δp / (Δp² + Δp_t²)^{1/4}``: equals the orifice equation
+    ``C_d A sqrt(2|Δp|/ρ) sgn Δp`` for ``|Δp| ≫ Δp_t`` (relative error below ``(Δp_t/Δp)²/4``) and is linear
+    (laminar-like, conductance ``C_d A sqrt(2/ρ)/sqrt(Δp_t)``) near zero, so the Jacobian stays finite.
+    ``cd_area`` is the product ``C_d · A`` in m².
+    """
+    return cd_area * math.sqrt(2.0 / rho) * dp / (dp * dp + dp_transition * dp_transition) ** 0.25
+
+
+@njit(cache=True)
+def orifice_conductance_at_zero(cd_area: float, rho: float, dp_transition: float) -> float:
+    """Slope ``dQ/dΔp`` of :func:`orifice_flow` at ``Δp = 0``: ``C_d A sqrt(2/ρ)/sqrt(Δp_t)``, m³/(s·Pa)."""
+    return cd_area * math.sqrt(2.0 / rho) / math.sqrt(dp_transition)
+
+
+@njit(cache=True)
+def laminar_annulus_conductance(diameter: float, gap: float, length: float, viscosity: float, eccentricity: float) -> float:
+    """Leakage conductance of an annular gap (piston in bore), m³/(s·Pa).
+
+    Poiseuille flow through an annulus of mean diameter ``d``, radial clearance ``h`` and length ``L``,
+    with relative eccentricity ``ε``: ``Q = π d h³ Δp (1 + 1.5 ε²) / (12 μ L)``
+    (Ivantysyn & Ivantysynova, *Hydrostatic Pumps and Motors*, 2001, §5; Merritt 1967, §3.4).
+    """
+    return math.pi * diameter * gap**3 * (1.0 + 1.5 * eccentricity * eccentricity) / (12.0 * viscosity * length)
+
+
+@njit(cache=True)
+def slipper_conductance(gap: float, r_inner: float, r_outer: float, viscosity: float) -> float:
+    """Leakage conductance of a hydrostatic slipper (radial flow across a flat annular land), m³/(s·Pa).
+
+    ``Q = π h³ Δp / (6 μ ln(r_o / r_i))`` (Ivantysyn & Ivantysynova 2001, §5; Manring & Fales 2019, §6).
+    """
+    return math.pi * gap**3 / (6.0 * viscosity * math.log(r_outer / r_inner))
+
+
+@njit(cache=True)
+def smooth_valve_flow(dp: float, p_crack: float, gain: float, width: float) -> float:
+    """Pressure-relief or check valve: ``Q = G · softplus(Δp - p_crack, w)``, m³/s (``≥ 0``).
+
+    The valve is closed below its cracking pressure and opens with the pressure-flow gradient ``G``
+    (m³/(s·Pa), the rated flow over the override pressure) above it; the corner is rounded over ``w`` Pa.
+    A check valve is the same with a small ``p_crack``.
+    """
+    return gain * softplus(dp - p_crack, width)
