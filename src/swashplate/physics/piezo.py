@@ -89,11 +89,21 @@ def _log1p_ratio(x):
     return math.log1p(x) / x
 
 
+@njit(cache=True, inline="always")
+def _linear_piece(g, d, alpha, c):
+    """g e^{−cd} + α d φ(cd): one transcendental call (expm1), accurate for cd → 0 and cd < 0."""
+    x = c * d
+    em = math.expm1(-x)  # e^{−x} − 1
+    if abs(x) < 1e-8:
+        return g * (1.0 + em) + alpha * d * (1.0 - 0.5 * x)
+    return g * (1.0 + em) - alpha * d * em / x
+
+
 @njit(cache=True)
 def _advance(g, d, alpha, c1, c2):
     """Exact solution of dg/dΔ = α − c₁g (g ≥ 0), α − c₂g (g < 0) after travelling Δ = d ≥ 0."""
     if g < 0.0:
-        ge = g * math.exp(-c2 * d) + alpha * d * _phi(c2 * d)
+        ge = _linear_piece(g, d, alpha, c2)
         if ge <= 0.0:
             return ge
         # zero crossing at Δ* = ln(1 − c₂ g/α)/c₂ = (−g/α)·ln(1 + x)/x with x = −c₂ g/α (α > 0 here)
@@ -103,7 +113,7 @@ def _advance(g, d, alpha, c1, c2):
             ds = d
         d = d - ds
         g = 0.0
-    return g * math.exp(-c1 * d) + alpha * d * _phi(c1 * d)
+    return _linear_piece(g, d, alpha, c1)
 
 
 @njit(cache=True)
