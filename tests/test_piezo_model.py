@@ -123,3 +123,10 @@ def test_inverse_exact_when_plant_equals_model():
 def test_inverse_saturates():
     u, _ = pz.inverse_bouc_wen(np.array([1e5, -1e5]), THETA, -20.0, 120.0)
     assert u[0] == 120.0 and u[1] == -20.0
+
+
+def test_table2_matches_paper_toml():
+    from swashplate.params import load_parameters
+    from swashplate.params.piezo import bouc_wen_theta
+
+    np.testing.assert_array_equal(bouc_wen_theta(load_parameters(None).piezo), THETA)
