@@ -779,7 +779,7 @@ def lumped_moment_from_result(result, z: int, delivery_pressure_pa: float, charg
     m = np.asarray(result["swash_moment_nm"])
     gamma = float(np.median(result["swash_angle_rad"]))
     revs = (phi - phi[0]) / (2 * math.pi)
-    nrev = int(math.floor(revs[-1]))
+    nrev = int(math.floor(revs[-1] + 1e-9))
     if nrev - settle_revs < 1:
         raise ConfigError(f"lumped moment fit: need more than {settle_revs} whole revolutions, got {nrev}")
     sel = (revs >= settle_revs) & (revs < nrev)

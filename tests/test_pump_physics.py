@@ -1,0 +1,158 @@
+"""Closed forms of the pump kinematics, valve plate and moment kernels."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swashplate.params import default_parameters
+from swashplate.physics.pump import (
+    geometric_displacement,
+    kinematic_flow,
+    kinematic_ripple,
+    kinematic_ripple_order,
+    piston_area,
+    piston_kinematics,
+    port_areas_geometric,
+    port_areas_table,
+)
+from swashplate.systems.pump import pump_chambers, pump_model
+
+R, D = 0.04925, 0.0222
+
+
+def test_displacement_from_table_3():
+    p = default_parameters()
+    disp = geometric_displacement(p.pump.piston_count, p.pump.piston_diameter_m, p.pump.pitch_radius_m, p.swash_plate.max_angle_rad)
+    assert disp * 1e6 == pytest.approx(111.5, abs=0.05)
+
+
+def test_kinematics_derivatives_by_finite_differences():
+    omega, alpha = 157.0, 30.0
+    g = lambda t: 0.2 + 0.1 * math.sin(20 * t)  # noqa: E731
+    gd = lambda t: 2.0 * math.cos(20 * t)  # noqa: E731
+    gdd = lambda t: -40.0 * math.sin(20 * t)  # noqa: E731
+    phi = lambda t: 0.3 + omega * t + 0.5 * alpha * t * t  # noqa: E731
+    w = lambda t: omega + alpha * t  # noqa: E731
+    t0, h = 0.01, 1e-6
+    x = lambda t: piston_kinematics(phi(t), w(t), alpha, g(t), gd(t), gdd(t), R)  # noqa: E731
+    x0, v0, a0 = x(t0)
+    assert x0 == pytest.approx(R * math.tan(g(t0)) * math.cos(phi(t0)))
+    assert v0 == pytest.approx((x(t0 + h)[0] - x(t0 - h)[0]) / (2 * h), rel=1e-6)
+    assert a0 == pytest.approx((x(t0 + h)[1] - x(t0 - h)[1]) / (2 * h), rel=1e-5)
+
+
+@pytest.mark.parametrize("z", [5, 7, 8, 9, 10])
+def test_kinematic_ripple_closed_form_matches_the_piston_sum(z):
+    phi = np.linspace(0, 2 * math.pi, 400_001)
+    q = kinematic_flow(phi, z, piston_area(D), R, math.radians(18), 157.0)
+    mean = z * piston_area(D) * R * 157.0 * math.tan(math.radians(18)) / math.pi
+    assert q.mean() == pytest.approx(mean, rel=1e-4)
+    assert (q.max() - q.min()) / mean == pytest.approx(kinematic_ripple(z), rel=1e-4)
+    amp = np.abs(np.fft.rfft(q[:-1] - q[:-1].mean()))
+    assert int(np.argmax(amp)) == kinematic_ripple_order(z) == (2 * z if z % 2 else z)
+
+
+def test_kinematic_ripple_values():
+    assert kinematic_ripple(9) == pytest.approx(math.pi / 18 * math.tan(math.pi / 36))
+    assert kinematic_ripple(9) * 100 == pytest.approx(1.527, abs=1e-3)
+    assert kinematic_ripple(8) * 100 == pytest.approx(7.81, abs=1e-2)
+
+
+def test_valve_plate_areas():
+    vp = default_parameters().valve_plate
+    args = (vp.port_angle_rad, vp.window_angle_rad, vp.window_area_m2, vp.groove_angle_rad, vp.groove_area_m2, vp.smoothing_rad)
+    t = vp.timing_offset_rad
+    a_mid, b_mid = port_areas_geometric(math.pi / 2 + t, t, *args)
+    assert a_mid == pytest.approx(vp.window_area_m2, rel=1e-9) and b_mid < 1e-12
+    a2, b2 = port_areas_geometric(3 * math.pi / 2 + t, t, *args)
+    assert b2 == pytest.approx(vp.window_area_m2, rel=1e-9) and a2 < 1e-12
+    for dc in (0.0, math.pi):  # dead-centre bridges: closed to both ports but for the groove tip (8 deg groove
+        a, b = port_areas_geometric(dc + t, t, *args)  # reaches 0.5 deg past the dead centre with these values)
+        assert a < 5e-4 * vp.window_area_m2 and b < 5e-4 * vp.window_area_m2
+    no_groove = args[:4] + (0.0, args[5])
+    for dc in (0.0, math.pi):
+        a, b = port_areas_geometric(dc + t, t, *no_groove)
+        assert a < 1e-6 * vp.window_area_m2 and b < 1e-6 * vp.window_area_m2  # exp(-7.5 deg / 0.5 deg) tails
+    # the relief groove opens port A before its kidney edge: area grows ~ quadratically
+    a_edge = math.pi / 2 - vp.port_angle_rad / 2 - vp.window_angle_rad / 2 + t
+    g1 = port_areas_geometric(a_edge - vp.groove_angle_rad / 2, t, *args)[0]
+    g2 = port_areas_geometric(a_edge - 0.05 * vp.groove_angle_rad, t, *args)[0]
+    assert 0.15 * vp.groove_area_m2 < g1 < 0.35 * vp.groove_area_m2
+    assert g2 > 0.8 * vp.groove_area_m2
+    # periodic
+    assert port_areas_geometric(1.0, t, *args)[0] == pytest.approx(port_areas_geometric(1.0 + 2 * math.pi, t, *args)[0])
+
+
+def test_valve_plate_table_is_periodic_linear():
+    ang = np.deg2rad([0.0, 90.0, 180.0, 270.0])
+    aa = np.array([0.0, 1.0, 0.0, 0.0])
+    ab = np.array([0.0, 0.0, 0.0, 1.0])
+    assert port_areas_table(math.radians(45), ang, aa, ab) == pytest.approx((0.5, 0.0))
+    assert port_areas_table(math.radians(315 + 360), ang, aa, ab) == pytest.approx((0.0, 0.5))
+
+
+def _moment(model, phi, gamma, pch):
+    dp = np.zeros(model.z)
+    out = pump_chambers(phi, 157.0, 0.0, gamma, 0.0, 0.0, pch, 35e6, 2e6, model.P, *model.arrays[:3], dp)
+    return out
+
+
+def test_moment_sign_and_size_against_hand_calculation():
+    p = default_parameters().replaced(**{"pump.piston_mass_kg": 0.0, "pump.slipper_friction_coefficient": 0.0})
+    m = pump_model(p)
+    z, A, pc = m.z, piston_area(D), m.P[5]
+    g = math.radians(18)
+    p_hi = 35e6
+    # pistons on (a, a + pi) pressurised, with a carry-over a past the dead centres: hand calculation
+    for phi0 in (0.05, 0.2):
+        phis = phi0 + 2 * math.pi * np.arange(z) / z
+        carry = math.radians(5)
+        hi = ((phis - carry) % (2 * math.pi)) < math.pi
+        pch = np.where(hi, p_hi, pc)
+        hand = sum((p_hi - pc) * A * R * math.cos(f) / math.cos(g) ** 2 for f, h in zip(phis, hi, strict=True) if h)
+        mp = _moment(m, phi0, g, pch)[4]
+        assert mp == pytest.approx(hand, rel=1e-12)
+    # time average over a pitch with carry-over a: -z dp A R sin(a) / (pi cos^2 g)  (destroking, negative)
+    acc = []
+    for phi0 in np.linspace(0, 2 * math.pi / z, 400, endpoint=False):
+        phis = phi0 + 2 * math.pi * np.arange(z) / z
+        pch = np.where(((phis - carry) % (2 * math.pi)) < math.pi, p_hi, pc)
+        acc.append(_moment(m, phi0, g, pch)[4])
+    mean = float(np.mean(acc))
+    expect = -z * (p_hi - pc) * A * R * math.sin(carry) / (math.pi * math.cos(g) ** 2)
+    assert mean < 0
+    assert mean == pytest.approx(expect, rel=0.02)
+
+
+def test_moment_jump_when_a_piston_crosses_the_dead_centre():
+    p = default_parameters().replaced(**{"pump.piston_mass_kg": 0.0, "pump.slipper_friction_coefficient": 0.0})
+    m = pump_model(p)
+    g = math.radians(18)
+    pc = m.P[5]
+    pch = np.full(m.z, pc)
+    before = _moment(m, 0.0, g, pch)[4]
+    pch[0] = 35e6  # piston 1 at the outer dead centre becomes pressurised
+    after = _moment(m, 0.0, g, pch)[4]
+    jump = (35e6 - pc) * piston_area(D) * R / math.cos(g) ** 2
+    assert after - before == pytest.approx(jump, rel=1e-12)
+    assert 700 < jump < 780  # parameters.md: about 740 N*m at 35 MPa
+    # at the inner dead centre the same pressure change gives the opposite jump
+    pch = np.full(m.z, pc)
+    pch0 = pch.copy()
+    pch[0] = 35e6
+    d_idc = _moment(m, math.pi, g, pch)[4] - _moment(m, math.pi, g, pch0)[4]
+    assert d_idc == pytest.approx(-jump, rel=1e-12)
+
+
+def test_piston_inertia_reflected_to_the_pivot():
+    m = pump_model(default_parameters())
+    g = math.radians(10)
+    pch = np.full(m.z, 2e6)
+    dp = np.zeros(m.z)
+    base = pump_chambers(0.3, 157.0, 0.0, g, 0.0, 0.0, pch, 2e6, 2e6, m.P, *m.arrays[:3], dp)
+    acc = pump_chambers(0.3, 157.0, 0.0, g, 0.0, 100.0, pch, 2e6, 2e6, m.P, *m.arrays[:3], dp)
+    jadd = base[8]
+    assert acc[5] - base[5] == pytest.approx(-jadd * 100.0, rel=1e-9)
+    # sum m R^2 cos^2 / cos^4 = z m R^2 / (2 cos^4 g) for z >= 3
+    assert jadd == pytest.approx(m.z * 0.2 * R**2 / (2 * math.cos(g) ** 4), rel=1e-9)
