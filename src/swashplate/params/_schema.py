@@ -108,7 +108,7 @@ def build_section(cls, table: Any, section: str):
         elif typ is float:
             value = _check_number(where, value, meta, want_int=False)
         elif typing.get_origin(typ) is tuple:
-            if not isinstance(value, list) or not value:
+            if not isinstance(value, list | tuple) or not value:
                 raise ConfigError(f"{where} = {value!r}: must be a non-empty list of numbers")
             value = tuple(_check_number(f"{where}[{i}]", v, meta, want_int=False) for i, v in enumerate(value))
         else:  # pragma: no cover - schema authoring error

@@ -1,0 +1,82 @@
+"""The solver layer: every backend, convergence, failures as SolverError, exports."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.io
+
+from swashplate.errors import SolverError
+from swashplate.io import read_csv_columns
+from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
+
+
+def _oscillator(zeta=0.05, wn=2 * math.pi * 10):
+    def rhs(t, y):
+        return np.array([y[1], -2 * zeta * wn * y[1] - wn**2 * y[0]])
+
+    def outputs(t, y):
+        return {"x_m": y[0], "v_m_s": y[1]}
+
+    return OdeSystem("oscillator", rhs, np.array([1.0, 0.0]), np.array([1e-9, 1e-9]), ("x", "v"), ("m", "m/s"),
+                     outputs, {"x_m": "m", "v_m_s": "m/s"})
+
+
+@pytest.mark.parametrize("method", sorted(BACKENDS))
+def test_every_backend_solves_a_damped_oscillator(method):
+    zeta, wn = 0.05, 2 * math.pi * 10
+    res = simulate(_oscillator(zeta, wn), 0.5, SolverOptions(method=method, rtol=1e-8, sample_rate_hz=2000))
+    wd = wn * math.sqrt(1 - zeta**2)
+    t = res.time_s
+    exact = np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t))
+    assert np.max(np.abs(res["x_m"] - exact)) < 1e-5
+    assert res.stats.rhs_calls > 0 and res.stats.steps > 0 and res.stats.method == method
+
+
+@pytest.mark.parametrize("method", sorted(BACKENDS))
+def test_non_finite_right_hand_side_raises_solver_error(method):
+    def rhs(t, y):
+        return np.array([np.nan]) if t > 0.5 else np.array([1.0])
+
+    sys_ = OdeSystem("broken", rhs, np.array([1.0]), np.array([1e-9]), ("y",), ("-",), lambda t, y: {"y": y[0]},
+                     {"y": "-"})
+    with pytest.raises(SolverError, match=r"broken: .*(failed|non-finite)"):
+        simulate(sys_, 2.0, SolverOptions(method=method, progress=False))
+
+
+def test_divergence_guard_raises_solver_error():
+    sys_ = OdeSystem("growth", lambda t, y: y, np.array([1.0]), np.array([1e-9]), ("y",), ("-",),
+                     lambda t, y: {"y": y[0]}, {"y": "-"}, check=lambda t, y: "too big" if y.max() > 100 else None)
+    with pytest.raises(SolverError, match="growth: too big"):
+        simulate(sys_, 10.0, SolverOptions(progress=False))
+
+
+def test_bad_options():
+    from swashplate.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="solver.method"):
+        SolverOptions(method="Euler")
+    with pytest.raises(ConfigError, match="solver.rtol"):
+        SolverOptions(rtol=-1)
+
+
+def test_csv_and_mat_export_round_trip(tmp_path):
+    res = simulate(_oscillator(), 0.1, SolverOptions(sample_rate_hz=1000))
+    res.to_csv(tmp_path / "t.csv")
+    cols = read_csv_columns(tmp_path / "t.csv", ("time_s", "x_m", "v_m_s"))
+    np.testing.assert_allclose(cols["x_m"], res["x_m"], rtol=1e-9, atol=1e-12)
+    res.to_mat(tmp_path / "t.mat")
+    mat = scipy.io.loadmat(tmp_path / "t.mat")
+    np.testing.assert_allclose(mat["v_m_s"].ravel(), res["v_m_s"], rtol=1e-15)
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_breakpoints_restart_integration():
+    # dy/dt = step input: exact ramp after the breakpoint, a kink the solver must not smear
+    def rhs(t, y):
+        return np.array([1.0 if t >= 0.3 else 0.0])
+
+    sys_ = OdeSystem("ramp", rhs, np.array([0.0]), np.array([1e-12]), ("y",), ("-",), lambda t, y: {"y": y[0]},
+                     {"y": "-"}, breakpoints=(0.3,))
+    res = simulate(sys_, 1.0, SolverOptions(progress=False, sample_rate_hz=100))
+    np.testing.assert_allclose(res["y"], np.maximum(res.time_s - 0.3, 0), atol=1e-9)
