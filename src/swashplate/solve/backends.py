@@ -1,7 +1,8 @@
 """A small registry of integrators for stiff problems.
 
-Contract of a backend: ``backend(fun, t0, t1, y0, rtol, atol, max_step, **options)`` integrates
-``dy/dt = fun(t, y)`` from ``t0`` to ``t1`` and returns a :class:`BackendResult` with the accepted step
+Contract of a backend: ``backend(system, t0, t1, y0, rtol, atol, max_step, **options)`` integrates
+``dy/dt = system.rhs(t, y)`` (or its compiled ``system.kernel``; see :class:`~swashplate.solve.OdeSystem`) from
+``t0`` to ``t1`` and returns a :class:`BackendResult` with the accepted step
 times, a dense-output callable ``sol(t_array) -> (n_states, n_t)`` valid on ``[t0, t1]``, the number of
 right-hand side and Jacobian evaluations, a success flag and a message. It must not print.
 
@@ -38,9 +39,11 @@ class BackendResult:
 
 
 def _scipy_backend(method: str):
-    def run(fun, t0, t1, y0, rtol, atol, max_step, **options) -> BackendResult:
+    def run(system, t0, t1, y0, rtol, atol, max_step, **options) -> BackendResult:
+        if system.jac is not None and "jac" not in options:
+            options = dict(options, jac=system.jac)
         res = solve_ivp(
-            fun,
+            system.rhs,
             (t0, t1),
             y0,
             method=method,

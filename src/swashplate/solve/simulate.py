@@ -77,7 +77,7 @@ def simulate(
                 )
             try:
                 with np.errstate(all="ignore"):
-                    r = backend(system.rhs, a, b, y, options.rtol, atol, options.max_step_s, **options.backend_options)
+                    r = backend(system, a, b, y, options.rtol, atol, options.max_step_s, **options.backend_options)
             except SolverError:
                 raise
             except Exception as exc:  # a kernel error (e.g. ZeroDivision) becomes a SolverError

@@ -23,6 +23,10 @@ class OdeSystem:
     breakpoints: times at which an input is discontinuous; the integration restarts there.
     check(t, Y) -> message | None: a divergence guard applied to the sampled solution (e.g. a position
     far outside the mechanism's travel). Returning a message makes the solve fail with SolverError.
+    jac(t, y) -> (n, n) array: optional analytic Jacobian for the implicit backends (None: finite differences).
+    kernel, kernel_args: optional compiled form of the right-hand side for backends that integrate entirely in
+    compiled code: ``kernel(t, y, *kernel_args) -> dy`` must be a numba ``@njit`` function computing the same
+    derivative as ``rhs`` (``jac_kernel(t, y, *kernel_args) -> (n, n)`` likewise, optional).
     """
 
     name: str
@@ -36,3 +40,7 @@ class OdeSystem:
     breakpoints: tuple[float, ...] = ()
     check: Callable[[np.ndarray, np.ndarray], str | None] | None = None
     metadata: Mapping[str, object] = field(default_factory=dict)
+    jac: Callable[[float, np.ndarray], np.ndarray] | None = None
+    kernel: Callable | None = None
+    kernel_args: tuple = ()
+    jac_kernel: Callable | None = None
