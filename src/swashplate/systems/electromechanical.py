@@ -57,6 +57,9 @@ __all__ = [
     "pack_parameters",
     "build_electromechanical",
     "load_moment_signal",
+    "mechanism_core",
+    "initial_state",
+    "divergence_check",
 ]
 
 STATE_NAMES = (
@@ -209,10 +212,20 @@ def _linear_chain(p, x):
 
 @njit(cache=True)
 def _evaluate(t, y, p, cmd, load, pzt, dy, out):
-    """The model: fills dy (state derivatives) and out (named outputs, OUTPUT_NAMES order) at (t, y)."""
-    cmd_k, cmd_c, cmd_t, cmd_v = cmd
-    ld_k, ld_c, ld_t, ld_v = load
-    pz_k, pz_c, pz_t, pz_v = pzt
+    """The model with its three input signals: fills dy and out (OUTPUT_NAMES order) at (t, y)."""
+    gamma_cmd = eval_signal(cmd[0], cmd[1], cmd[2], cmd[3], t)
+    m_ext = eval_signal(load[0], load[1], load[2], load[3], t)
+    f_pzt = eval_signal(pzt[0], pzt[1], pzt[2], pzt[3], t)
+    mechanism_core(y, p, gamma_cmd, m_ext, f_pzt, 0.0, dy, out)
+
+
+@njit(cache=True)
+def mechanism_core(y, p, gamma_cmd, m_ext, f_pzt, j_extra, dy, out):
+    """The mechanism for given input values: fills dy[:N_STATES] and out[:N_OUT] at state y[:N_STATES].
+
+    ``m_ext``: total external moment on the swash plate (N*m, positive increases the angle); ``j_extra``: inertia
+    added to the swash plate's about the pivot (kg*m^2, e.g. the pump pistons' reflected inertia).
+    """
     i = y[0]
     w0 = y[1]
     twist = y[2]
@@ -222,10 +235,6 @@ def _evaluate(t, y, p, cmd, load, pzt, dy, out):
     v = y[6]
     z = y[7]
     k1 = p[P_K1]
-
-    gamma_cmd = eval_signal(cmd_k, cmd_c, cmd_t, cmd_v, t)
-    m_ext = eval_signal(ld_k, ld_c, ld_t, ld_v, t)
-    f_pzt = eval_signal(pz_k, pz_c, pz_t, pz_v, t)
     preload = p[P_PRE0] + max(f_pzt, 0.0)
 
     # --- swash plate kinematics
@@ -269,8 +278,9 @@ def _evaluate(t, y, p, cmd, load, pzt, dy, out):
 
     # --- nut + swash plate as one body (Eq 10, swash_plate.py)
     m_sw = m_ext - p[P_CSW] * gamma_dot - p[P_MC] * smooth_sign(gamma_dot, p[P_WS_SW])
-    m_eff = p[P_MNUT] + p[P_JSW] * g1 * g1
-    dv = (f_d - f_f + g1 * m_sw - p[P_JSW] * g1 * g2 * v * v) / m_eff
+    j_sw = p[P_JSW] + j_extra
+    m_eff = p[P_MNUT] + j_sw * g1 * g1
+    dv = (f_d - f_f + g1 * m_sw - j_sw * g1 * g2 * v * v) / m_eff
 
     dy[0] = di
     dy[1] = dw0
@@ -354,12 +364,12 @@ def load_moment_signal(params) -> Signal:
     return Signal.table(t, cols["moment_nm"])
 
 
-def _initial_state(p: np.ndarray, gamma0: float, inputs: MechanismInputs, t0: float) -> np.ndarray:
-    """Static equilibrium at swash angle gamma0 under the inputs at t0 (bristles relaxed, loops settled)."""
+def initial_state(p: np.ndarray, gamma0: float, m0: float, f_pzt0: float) -> np.ndarray:
+    """Static equilibrium at swash angle gamma0 under moment m0 and piezo force f_pzt0 (bristles relaxed,
+    loops settled): F_d = -gamma'(x0) m0, chain deflection from the series law, T_in = K1 F_d = K2 i."""
     x0 = nut_from_angle(gamma0, p[P_LEVER], int(p[P_KIN]))
     g1, _ = angle_derivatives(x0, p[P_LEVER], int(p[P_KIN]))
-    m0 = float(inputs.load_moment_nm(t0)[0])
-    preload = p[P_PRE0] + max(float(inputs.piezo_force_n(t0)[0]), 0.0)
+    preload = p[P_PRE0] + max(f_pzt0, 0.0)
     f_d = -g1 * m0  # F_d balances the moment's force on the nut
     k_lin = _linear_chain(p, x0)
     if f_d == 0.0:
@@ -388,6 +398,24 @@ def _initial_state(p: np.ndarray, gamma0: float, inputs: MechanismInputs, t0: fl
     return y0
 
 
+def divergence_check(params):
+    """A guard on sampled states: the nut far outside its travel or the motor far beyond its speed limit."""
+    x_lim = 3.0 * params.swash_plate.lever_m * math.tan(params.swash_plate.max_angle_rad)
+    w_lim = 3.0 * params.motor.max_speed_rad_s
+
+    def check(ts, ys):
+        bad = np.flatnonzero((np.abs(ys[5]) > x_lim) | (np.abs(ys[1]) > w_lim))
+        if bad.size:
+            k = bad[0]
+            return (
+                f"diverged at t = {ts[k]:.6g} s (nut at {ys[5, k] * 1e3:.4g} mm, motor at {ys[1, k]:.4g} rad/s, "
+                "far outside the mechanism's travel and speed); check the controller gains and the load"
+            )
+        return None
+
+    return check
+
+
 def build_electromechanical(
     params,
     inputs: MechanismInputs,
@@ -406,7 +434,7 @@ def build_electromechanical(
         )
     p = pack_parameters(params, friction=friction)
     args = (inputs.command_rad.args(), inputs.load_moment_nm.args(), inputs.piezo_force_n.args())
-    y0 = _initial_state(p, initial_angle_rad, inputs, t0)
+    y0 = initial_state(p, initial_angle_rad, float(inputs.load_moment_nm(t0)[0]), float(inputs.piezo_force_n(t0)[0]))
 
     def rhs(t, y):
         return electromechanical_rhs(t, y, p, *args)
@@ -415,18 +443,7 @@ def build_electromechanical(
         res = electromechanical_outputs(np.ascontiguousarray(ts), np.ascontiguousarray(ys), p, *args)
         return {name: res[k] for k, name in enumerate(OUTPUT_NAMES)}
 
-    x_lim = 3.0 * params.swash_plate.lever_m * math.tan(gmax)
-    w_lim = 3.0 * params.motor.max_speed_rad_s
-
-    def check(ts, ys):
-        bad = np.flatnonzero((np.abs(ys[5]) > x_lim) | (np.abs(ys[1]) > w_lim))
-        if bad.size:
-            k = bad[0]
-            return (
-                f"diverged at t = {ts[k]:.6g} s (nut at {ys[5, k] * 1e3:.4g} mm, motor at {ys[1, k]:.4g} rad/s, "
-                "far outside the mechanism's travel and speed); check the controller gains and the load"
-            )
-        return None
+    check = divergence_check(params)
 
     breakpoints = tuple(
         sorted(set(inputs.command_rad.breakpoints + inputs.load_moment_nm.breakpoints + inputs.piezo_force_n.breakpoints))
@@ -443,4 +460,6 @@ def build_electromechanical(
         breakpoints=breakpoints,
         check=check,
         metadata={"parameter_vector": p, "friction": friction},
+        kernel=electromechanical_rhs,
+        kernel_args=(p, *args),
     )
