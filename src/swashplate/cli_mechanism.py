@@ -72,6 +72,18 @@ def step_cmd(
     from_deg: Annotated[float, typer.Option("--from-deg", help="Initial swash angle, at rest (deg).")] = 0.0,
     duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
     no_friction: Annotated[bool, typer.Option("--no-friction", help="Switch the LuGre nut friction off.")] = False,
+    pump: Annotated[
+        bool, typer.Option("--pump", help="Drive the per-chamber 9-piston pump: its moment is the load (one simulation).")
+    ] = False,
+    speed_rpm: Annotated[
+        float | None, typer.Option("--speed-rpm", help="With --pump: shaft speed (default: circuit section).")
+    ] = None,
+    pressure_mpa: Annotated[
+        float | None, typer.Option("--pressure-mpa", help="With --pump: working pressure (default: circuit section).")
+    ] = None,
+    pre_roll_s: Annotated[
+        float, typer.Option("--pre-roll-s", help="With --pump: time the pump runs before the step (t < 0).")
+    ] = 0.04,
     config: ConfigOpt = None,
     method: MethodOpt = "LSODA",
     rtol: RtolOpt = 1e-6,
@@ -81,16 +93,25 @@ def step_cmd(
 
     The step is applied at t = 0 to the mechanism at rest at --from-deg. Metrics come from python-control's
     step_info: rise time 10-90 %, settling time to 2 % of the step, overshoot as a percentage of the step.
+    Without --pump the load is the [load] section's moment; with --pump it is the pump's own moment.
     """
-    from .experiments.step import TRACE_COLUMNS, run_step
+    from .experiments.step import TRACE_COLUMNS, PumpLoad, run_step
     from .io import write_json
     from .params import load_parameters
     from .report.figures import render_figure, step_figure
 
     params = load_parameters(config)
     opts = solver_options(method, rtol, sample_rate_hz)
+    if not pump and (speed_rpm is not None or pressure_mpa is not None):
+        raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
     run = run_step(
-        params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s, friction=not no_friction, options=opts
+        params,
+        target_deg=target_deg,
+        from_deg=from_deg,
+        duration_s=duration_s,
+        friction=not no_friction,
+        options=opts,
+        pump=PumpLoad(speed_rpm, pressure_mpa, pre_roll_s) if pump else None,
     )
     res = run.result
     png = render_figure(step_figure(run))
@@ -100,6 +121,7 @@ def step_cmd(
         from_deg=from_deg,
         target_deg=target_deg,
         friction=not no_friction,
+        pump=pump,
         config=params.source,
         solver=res.stats.as_dict(),
     )

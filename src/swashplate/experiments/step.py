@@ -16,7 +16,7 @@ from ..solve import SimulationResult, SolverOptions, simulate
 from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
 from ..systems.signals import Signal
 
-__all__ = ["StepRun", "run_step", "friction_comparison", "excess_variation", "TRACE_COLUMNS"]
+__all__ = ["PumpLoad", "StepRun", "run_step", "friction_comparison", "excess_variation", "TRACE_COLUMNS"]
 
 #: Columns written first to trace.csv (then every other signal).
 TRACE_COLUMNS = [
@@ -47,6 +47,16 @@ def _check_angle(name: str, value_deg: float, params) -> None:
         raise ConfigError(f"{name} = {value_deg}: must be within +-{gmax:.4g} deg (swash_plate.max_angle_rad)")
 
 
+@dataclass(frozen=True)
+class PumpLoad:
+    """Couple the per-chamber pump: its moment loads the mechanism. The pump runs ``pre_roll_s`` at the initial
+    angle before the step (t < 0 in the trace) so the step starts from its periodic regime."""
+
+    speed_rpm: float | None = None
+    pressure_mpa: float | None = None
+    pre_roll_s: float = 0.04
+
+
 def run_step(
     params,
     *,
@@ -55,25 +65,54 @@ def run_step(
     duration_s: float = 0.2,
     friction: bool = True,
     options: SolverOptions | None = None,
+    pump: PumpLoad | None = None,
 ) -> StepRun:
-    """Simulate a swash-angle step from rest at ``from_deg`` to ``target_deg`` applied at t = 0."""
+    """Simulate a swash-angle step from rest at ``from_deg`` to ``target_deg`` applied at t = 0.
+
+    With ``pump``, the mechanism drives the per-chamber pump model and carries its moment (one simulation).
+    """
     _check_angle("--target-deg", target_deg, params)
     _check_angle("--from-deg", from_deg, params)
     if target_deg == from_deg:
         raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a step needs two different angles")
     if not (0 < duration_s <= 100):
         raise ConfigError(f"--duration-s = {duration_s}: must be in (0, 100] s")
+    pre = 0.0 if pump is None else float(pump.pre_roll_s)
+    if pre < 0:
+        raise ConfigError(f"--pre-roll-s = {pre}: must be >= 0")
+    command = (
+        Signal.constant(math.radians(target_deg))
+        if pre == 0
+        else Signal.steps([-pre, 0.0], [math.radians(from_deg), math.radians(target_deg)])
+    )
     inputs = MechanismInputs(
-        command_rad=Signal.constant(math.radians(target_deg)),
+        command_rad=command,
         load_moment_nm=load_moment_signal(params),
         piezo_force_n=Signal.constant(params.piezo_preload.force_n),
     )
-    system = build_electromechanical(params, inputs, initial_angle_rad=math.radians(from_deg), friction=friction)
-    res = simulate(system, duration_s, options, description=f"step {from_deg:g} -> {target_deg:g} deg")
-    metrics = step_metrics(res.time_s, res["swash_angle_deg"], from_deg, target_deg, res["motor_current_a"])
-    metrics["peak_speed_rad_s"] = float(np.max(np.abs(res["motor_speed_rad_s"])))
-    metrics["peak_voltage_v"] = float(np.max(np.abs(res["motor_voltage_v"])))
-    metrics["excess_variation_deg"] = excess_variation(res["swash_angle_deg"])
+    if pump is None:
+        system = build_electromechanical(params, inputs, initial_angle_rad=math.radians(from_deg), friction=friction)
+    else:
+        from ..systems.coupled import build_coupled
+        from ..systems.pump import SwashInput, pump_model
+
+        model = pump_model(
+            params,
+            swash=SwashInput.constant(math.radians(from_deg)),
+            speed_rad_s=None if pump.speed_rpm is None else pump.speed_rpm * math.pi / 30.0,
+            delivery_pressure_pa=None if pump.pressure_mpa is None else pump.pressure_mpa * 1e6,
+        )
+        system = build_coupled(params, inputs, model, initial_angle_rad=math.radians(from_deg), friction=friction,
+                               t0=-pre)
+    res = simulate(system, duration_s + pre, options, t_start_s=-pre,
+                   description=f"step {from_deg:g} -> {target_deg:g} deg")
+    after = res.time_s >= 0.0
+    metrics = step_metrics(res.time_s[after], res["swash_angle_deg"][after], from_deg, target_deg,
+                           res["motor_current_a"][after])
+    metrics["peak_speed_rad_s"] = float(np.max(np.abs(res["motor_speed_rad_s"][after])))
+    metrics["peak_voltage_v"] = float(np.max(np.abs(res["motor_voltage_v"][after])))
+    metrics["excess_variation_deg"] = excess_variation(res["swash_angle_deg"][after])
+    metrics["peak_nut_deflection_m"] = float(np.max(np.abs(res["nut_deflection_m"][after])))
     return StepRun(from_deg, target_deg, friction, res, metrics)
 
 
