@@ -18,7 +18,7 @@ demo: install
 	$(BIN)/swashplate step --target-deg 18 --from-deg 0 --out $(OUT)/step
 
 test: install
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks scripts
 	$(BIN)/python -m pytest -q
 
 bench: install

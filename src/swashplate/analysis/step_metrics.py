@@ -25,9 +25,14 @@ def step_metrics(time_s, angle_deg, from_deg: float, target_deg: float, current_
         raise ValueError("step_metrics needs a non-zero step")
     sgn = math.copysign(1.0, step)
     yn = (y - from_deg) * sgn
-    info = control.step_info(yn, timepts=t - t[0], final_output=abs(step), SettlingTimeThreshold=settling_threshold)
     tail = y[t >= t[0] + 0.95 * (t[-1] - t[0])]
-    settled = bool(np.all(np.abs(y[t >= t[0] + info["SettlingTime"]] - target_deg) <= settling_threshold * abs(step)))
+    if np.max(yn) < 0.9 * abs(step):  # never reached 90 %: no rise or settling time in this trace
+        nan = float("nan")
+        info = {"RiseTime": nan, "SettlingTime": nan, "Overshoot": 0.0, "PeakTime": nan}
+        settled = False
+    else:
+        info = control.step_info(yn, timepts=t - t[0], final_output=abs(step), SettlingTimeThreshold=settling_threshold)
+        settled = bool(np.all(np.abs(y[t >= t[0] + info["SettlingTime"]] - target_deg) <= settling_threshold * abs(step)))
     return {
         "rise_time_s": float(info["RiseTime"]),
         "settling_time_s": float(info["SettlingTime"]),
