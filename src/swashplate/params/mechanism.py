@@ -19,6 +19,7 @@ __all__ = [
     "SwashPlateParams",
     "LoadParams",
     "ControllerParams",
+    "StiffnessCompensationParams",
 ]
 
 
@@ -133,6 +134,20 @@ class ControllerParams:
     derivative_filter_time_s: float = spec("s", "first-order filter on the derivative", lo=0, lo_open=True)
 
 
+@dataclass(frozen=True)
+class StiffnessCompensationParams:
+    """The stiffness-compensation law and the piezo's force loop inside the nut (control/stiffness_compensation)."""
+
+    engagement_margin: float = spec("-", "keep the double nut's disengagement load this many times the nut load", lo=1)
+    load_filter_time_s: float = spec("s", "low-pass time constant of the nut load estimate", lo=0, lo_open=True)
+    move_threshold_rad: float = spec("rad", "|command - angle| above which a large move is under way", lo=0, lo_open=True)
+    move_force_fraction: float = spec("-", "fraction of the deliverable piezo force held during a large move", lo=0, hi=1)
+    force_kp_v_per_n: float = spec("V/N", "force-loop PI proportional gain", lo=0)
+    force_ki_v_per_n_s: float = spec("V/(N*s)", "force-loop PI integral gain", lo=0)
+    amplifier_time_constant_s: float = spec("s", "piezo amplifier first-order lag", lo=0, lo_open=True)
+    amplifier_current_a: float = spec("A", "piezo amplifier current limit (slew = I / C)", lo=0, lo_open=True)
+
+
 #: TOML table name -> section, in file order.
 SECTIONS: dict[str, type] = {
     "motor": MotorParams,
@@ -144,4 +159,5 @@ SECTIONS: dict[str, type] = {
     "swash_plate": SwashPlateParams,
     "load": LoadParams,
     "controller": ControllerParams,
+    "stiffness_compensation": StiffnessCompensationParams,
 }

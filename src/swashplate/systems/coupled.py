@@ -12,8 +12,6 @@ zero swash acceleration: no algebraic loop (see ``pump_chambers``).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -39,7 +37,7 @@ from .pump import PumpModel, Z, pump_chambers, pump_lines, speed_input, state_at
 from .pump import initial_state as pump_initial_state
 from .signals import eval_signal
 
-__all__ = ["build_coupled", "coupled_rhs", "PUMP_OUTPUTS"]
+__all__ = ["build_coupled", "coupled_rhs", "coupled_core", "PUMP_OUTPUTS", "N_PUMP_OUT", "pump_start"]
 
 #: Pump signals added to the mechanism's outputs.
 PUMP_OUTPUTS = (
@@ -61,6 +59,15 @@ _OUT_LOAD_FORCE = OUTPUT_NAMES.index("load_force_n")
 
 @njit(cache=True)
 def _coupled(t, y, p, cmd, load, pzt, P, tab_ang, tab_a, tab_b, wt, wv, dy, out, pout):
+    gamma_cmd = eval_signal(cmd[0], cmd[1], cmd[2], cmd[3], t)
+    m_ext = eval_signal(load[0], load[1], load[2], load[3], t)
+    f_pzt = eval_signal(pzt[0], pzt[1], pzt[2], pzt[3], t)
+    coupled_core(t, y, p, gamma_cmd, m_ext, f_pzt, P, tab_ang, tab_a, tab_b, wt, wv, dy, out, pout)
+
+
+@njit(cache=True)
+def coupled_core(t, y, p, gamma_cmd, m_ext, f_pzt, P, tab_ang, tab_a, tab_b, wt, wv, dy, out, pout):
+    """Mechanism + pump for given input values: fills dy over the mechanism's and pump's states."""
     z = int(P[Z])
     x = y[5]
     v = y[6]
@@ -81,9 +88,6 @@ def _coupled(t, y, p, cmd, load, pzt, P, tab_ang, tab_a, tab_b, wt, wv, dy, out,
     dy[o + 1 + z] = dpa
     dy[o + 2 + z] = dpb
     m_pump = mp + mi + mf
-    gamma_cmd = eval_signal(cmd[0], cmd[1], cmd[2], cmd[3], t)
-    m_ext = eval_signal(load[0], load[1], load[2], load[3], t)
-    f_pzt = eval_signal(pzt[0], pzt[1], pzt[2], pzt[3], t)
     mechanism_core(y, p, gamma_cmd, m_ext + m_pump, f_pzt, jadd, dy, out)
     out[_OUT_LOAD_MOMENT] = m_ext + m_pump  # the total moment on the plate
     out[_OUT_LOAD_FORCE] = g1 * (m_ext + m_pump)
@@ -123,6 +127,16 @@ def coupled_outputs(ts, ys, p, cmd, load, pzt, P, tab_ang, tab_a, tab_b, wt, wv)
     return res
 
 
+def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[np.ndarray, float]:
+    """The pump's near-periodic initial state and its moment on the plate at rest at ``angle_rad``."""
+    z = pump.z
+    y_pump = pump_initial_state(pump, t0)
+    omega, alpha = speed_input(t0, pump.P, pump.speed_t, pump.speed_v)
+    res = pump_chambers(y_pump[0], omega, alpha, angle_rad, 0.0, 0.0, y_pump[1 : 1 + z].copy(), y_pump[1 + z],
+                        y_pump[2 + z], pump.P, pump.tab_ang, pump.tab_a, pump.tab_b, np.empty(z))
+    return y_pump, float(res[4] + res[5] + res[6])
+
+
 def build_coupled(
     params,
     inputs: MechanismInputs,
@@ -139,17 +153,8 @@ def build_coupled(
     sig = (inputs.command_rad.args(), inputs.load_moment_nm.args(), inputs.piezo_force_n.args())
     parr = (pump.P, pump.tab_ang, pump.tab_a, pump.tab_b, pump.speed_t, pump.speed_v)
     z = pump.z
-    y_pump = pump_initial_state(pump, t0)
-    # moment of the pump at the start, with the mechanism at rest at the initial angle
-    x0 = params.swash_plate.lever_m * (
-        math.tan(initial_angle_rad) if params.swash_plate.kinematics == "tangent" else initial_angle_rad
-    )
-    omega, alpha = speed_input(t0, pump.P, pump.speed_t, pump.speed_v)
-    dpch = np.empty(z)
-    res = pump_chambers(y_pump[0], omega, alpha, angle_from_nut(x0, p[P_LEVER], p[P_KIN]), 0.0, 0.0,
-                        y_pump[1 : 1 + z].copy(), y_pump[1 + z], y_pump[2 + z], pump.P, pump.tab_ang, pump.tab_a,
-                        pump.tab_b, dpch)
-    m0 = res[4] + res[5] + res[6] + float(inputs.load_moment_nm(t0)[0])
+    y_pump, m_pump0 = pump_start(pump, initial_angle_rad, t0)
+    m0 = m_pump0 + float(inputs.load_moment_nm(t0)[0])
     y_mech = initial_state(p, initial_angle_rad, m0, float(inputs.piezo_force_n(t0)[0]))
     y0 = np.concatenate([y_mech, y_pump])
     atol = np.concatenate([STATE_ATOL, state_atol(pump)[: 3 + z]])
