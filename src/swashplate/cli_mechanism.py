@@ -189,3 +189,57 @@ def friction_cmd(
             f"excess variation {m['excess_variation_deg']:.4f} deg"
         )
     typer.echo(f"wrote {out}/friction.png, friction.csv, metrics.json")
+
+
+@app.command("switching")
+def switching_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder (switching.png/svg, switching.csv, metrics.json).")],
+    from_deg: Annotated[float, typer.Option("--from-deg", help="Initial swash angle (deg).")] = 18.0,
+    target_deg: Annotated[float, typer.Option("--target-deg", help="Target swash angle (deg).")] = -18.0,
+    duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time after the command (s).")] = 0.15,
+    speed_rpm: Annotated[float | None, typer.Option("--speed-rpm", help="Pump shaft speed (default: circuit).")] = None,
+    pressure_mpa: Annotated[
+        float | None, typer.Option("--pressure-mpa", help="Pump working pressure (default: circuit).")
+    ] = None,
+    config: ConfigOpt = None,
+    method: MethodOpt = "LSODA",
+    rtol: RtolOpt = 1e-6,
+    sample_rate_hz: RateOpt = 10_000.0,
+) -> None:
+    """Paper Figs 12-13: full positive -> negative displacement switching against the pump's moment, without and
+    with the piezo stiffness compensation (the piezo raising the double nut's preload in real time)."""
+    from .experiments.switching import switching_comparison
+    from .io import write_csv, write_json
+    from .params import load_parameters
+    from .report.figures import render_figure, switching_figure
+
+    params = load_parameters(config)
+    runs = switching_comparison(
+        params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
+        pressure_mpa=pressure_mpa, options=solver_options(method, rtol, sample_rate_hz),
+    )
+    fig = switching_figure(runs)
+    blobs = {fmt: render_figure(fig, fmt) for fmt in ("png", "svg")}
+    t = runs["with_compensation"].result.time_s
+    cols = {"time_s": t, "command_deg": runs["with_compensation"].result["command_deg"]}
+    for key, run in runs.items():
+        for sig in ("swash_angle_deg", "nut_deflection_m", "stiffness_n_per_m", "preload_n", "drive_force_n",
+                    "load_moment_nm", "piezo_voltage_v", "piezo_stack_force_n", "motor_current_a"):
+            cols[f"{sig}_{key}"] = run.result[sig]
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "switching.csv", cols)
+    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()})
+    from .io import atomic_write
+
+    for fmt, data in blobs.items():
+        with atomic_write(out / f"switching.{fmt}", "wb") as fh:
+            fh.write(data)
+    for key, run in runs.items():
+        m = run.metrics
+        typer.echo(
+            f"{key:21s}: overshoot {m['overshoot_pct']:.2f} %, settling {m['settling_time_s'] * 1e3:.1f} ms, "
+            f"peak nut deflection {m['peak_nut_deflection_m'] * 1e6:.1f} um, min stiffness "
+            f"{m['min_stiffness_n_per_m'] / 1e6:.0f} N/um, piezo {m['min_piezo_voltage_v']:.0f}..{m['max_piezo_voltage_v']:.0f} V"
+            f" / {m['peak_piezo_force_n']:.0f} N"
+        )
+    typer.echo(f"wrote {out}/switching.png, switching.svg, switching.csv, metrics.json")

@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from ..io import atomic_write  # noqa: E402
 
-__all__ = ["save_figure", "render_figure", "step_figure", "friction_figure"]
+__all__ = ["save_figure", "render_figure", "step_figure", "friction_figure", "switching_figure"]
 
 
 def render_figure(fig, fmt: str = "png") -> bytes:
@@ -97,5 +97,39 @@ def friction_figure(runs: dict):
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
     fig.suptitle("Step response with and without LuGre friction (paper Fig. 11)")
+    fig.tight_layout()
+    return fig
+
+
+def switching_figure(runs: dict):
+    """Paper Figs 12-13: full positive -> negative switching without and with stiffness compensation."""
+    fig, ax = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True)
+    for key, run in runs.items():
+        r = run.result
+        t = r.time_s * 1e3
+        lab = key.replace("_", " ")
+        m = run.metrics
+        ax[0, 0].plot(t, r["swash_angle_deg"], label=f"{lab}: overshoot {m['overshoot_pct']:.2f} %, "
+                      f"settling {m['settling_time_s'] * 1e3:.0f} ms")
+        ax[0, 1].plot(t, r["nut_deflection_m"] * 1e6, lw=0.8, label=lab)
+        ax[1, 0].plot(t, r["stiffness_n_per_m"] / 1e6, lw=0.8, label=lab)
+        ax[1, 1].plot(t, r["preload_n"], lw=1.0, label=f"preload, {lab}")
+    r = runs[next(iter(runs))].result
+    ax[0, 0].plot(r.time_s * 1e3, r["command_deg"], "k--", lw=1, label="command")
+    on = runs.get("with_compensation")
+    if on is not None:
+        a2 = ax[1, 1].twinx()
+        a2.plot(on.result.time_s * 1e3, on.result["piezo_voltage_v"], "r:", lw=1, label="piezo voltage (with)")
+        a2.set_ylabel("piezo voltage (V)", color="r")
+    ax[0, 0].set_ylabel("swash angle (deg)")
+    ax[0, 1].set_ylabel("nut contact deflection (um)")
+    ax[1, 0].set_ylabel("feed-chain stiffness K_T (N/um)")
+    ax[1, 1].set_ylabel("double-nut preload (N)")
+    for a in ax[1]:
+        a.set_xlabel("time from the switching command (ms)")
+    for a in ax.flat:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, loc="best")
+    fig.suptitle("Positive -> negative full-displacement switching, pump at work (paper Figs 12-13)")
     fig.tight_layout()
     return fig
