@@ -17,12 +17,13 @@ from pathlib import Path
 from ..errors import ConfigError
 from . import piezo as _piezo_module
 from . import pump as _pump_module
+from . import valve as _valve_module
 from ._schema import build_section
 from .mechanism import SECTIONS as _MECHANISM_SECTIONS
 
 #: Modules that contribute sections beyond the mechanism's. Each has ``SECTIONS`` and may define
 #: ``cross_check(params)`` raising ConfigError for checks that involve more than one field.
-_COMPONENT_MODULES = (_piezo_module, _pump_module)
+_COMPONENT_MODULES = (_piezo_module, _pump_module, _valve_module)
 
 __all__ = [
     "Parameters",

@@ -1,0 +1,475 @@
+"""Frequency response of the two mechanisms: (a) linearised, (b) measured on the nonlinear model by sine testing.
+
+(a) Linearised at rest at an operating angle (numerical Jacobian -> python-control ``StateSpace``):
+
+* the closed loop T(s): swash angle command -> swash angle; its -3 dB cutoff is where |T(j w)| first falls
+  3 dB below its DC gain (|T| at 1e-3 Hz);
+* the loop transfer function L(s), for the phase and gain margins (``control.stability_margins``). The loop is
+  broken at the output of the position controller, which both mechanisms drive from the error
+  e = gamma* - gamma:
+
+  - electromechanical (cascade): the plant G(s) is from the speed command w* (the position loop's output,
+    rad/s of motor) to the swash angle, with the inner speed and current loops closed; L(s) = C_pos(s) G(s),
+    C_pos = K_pos (1 + 1/(T_i s) + T_d s/(T_f s + 1)). G is linearised with K_pos = 0 for A and with
+    K_pos = 1 (no integral/derivative) for B, so B = df/dw*.
+  - valve-controlled: G(s) from the spool command u (before its clamp) to the swash angle; L = K_p (1 + 1/(T_i s)) G.
+
+  With an error-driven controller and unity feedback, T = L / (1 + L): checked in the tests.
+
+  Friction in the linearisation: at rest the smoothed Coulomb terms (cradle tanh, LuGre bristles) have
+  stiction slopes (bristle spring sigma0 = 1e7 N/m to ground, cradle M_c / w = 1000 N*m*s/rad, screw drag
+  T_f / w = 0.26 N*m*s/rad on the motor shaft, three times the speed loop's own gain) that hold only
+  for micrometre motion (F_c / sigma0 = 4 um). A sine test of 0.1 deg already moves the nut 175 um, so the plate
+  slides and friction is a bounded force (+-F_c). The linear model therefore leaves the Coulomb/LuGre terms out
+  (the "sliding small-signal model"); the nonlinear sine test keeps them, and the agreement of (a) and (b) at
+  small amplitude shows that they barely matter there.
+
+(b) Measured: the nonlinear model, from rest at the offset, follows ``offset + A sin(2 pi f t)``; after the
+transient (whole periods, at least ``SETTLE_MIN_S``) the fundamental of the swash angle is fitted by least
+squares (offset + a sin + b cos over whole periods) -> gain sqrt(a^2 + b^2)/A and phase atan2(b, a). The cutoff is
+interpolated (log-frequency) where the gain crosses -3 dB relative to the lowest grid frequency's gain.
+Margins from the measurement use L = T / (1 - T) (the same unity-feedback identity), an equivalent-linear
+(describing-function) estimate at that amplitude.
+
+Large-signal limit: a rate limit R (plate rad/s) caps the output's slope. Its describing function depends only on
+nu = 2 pi f A / R: gain 1 for nu <= 1 and, for a triangle output, 4 / (pi nu). :func:`rate_limit_cutoff_hz` gives
+the -3 dB point of an ideal rate limiter, f = nu_3dB R / (2 pi A) with nu_3dB ~ 1.8 (computed, not assumed).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from ..solve import SolverOptions, simulate
+from ..systems.signals import Signal
+
+__all__ = [
+    "MECHANISMS",
+    "LinearLoop",
+    "SinePoint",
+    "SineSweep",
+    "linear_loop",
+    "closed_loop_response",
+    "loop_margins",
+    "cutoff_frequency",
+    "fit_fundamental",
+    "sine_test",
+    "sine_sweep",
+    "margins_from_closed_loop",
+    "rate_limit_cutoff_hz",
+    "rate_limit_nu",
+    "plate_rate_limit",
+    "DC_FREQUENCY_HZ",
+]
+
+MECHANISMS = ("electromechanical", "valve")
+#: Frequency at which the "DC" gain of a linear model is evaluated (Hz).
+DC_FREQUENCY_HZ = 1e-3
+#: Shortest transient discarded before fitting (s): several times the slowest closed-loop time constant.
+SETTLE_MIN_S = 0.4
+
+
+def _check_mechanism(mechanism: str) -> None:
+    from ..errors import ConfigError
+
+    if mechanism not in MECHANISMS:
+        raise ConfigError(f"--mechanism {mechanism!r}: allowed {', '.join(MECHANISMS)} (or 'both')")
+
+
+# ------------------------------------------------------------------------------------------------ (a) linear
+
+
+@dataclass(frozen=True)
+class LinearLoop:
+    """The linearised mechanism at ``angle_rad``: closed loop T, plant G, controller C, loop L = C G."""
+
+    mechanism: str
+    angle_rad: float
+    closed: object  # control.StateSpace, command (rad) -> angle (rad)
+    plant: object  # control.StateSpace, controller output -> angle (rad)
+    controller: object  # control.TransferFunction
+    loop: object  # control LTI, L = C G
+    broken_at: str
+
+
+def _controller_tf(kp: float, ti: float, td: float = 0.0, tf: float = 1.0):
+    import control
+
+    s = control.tf("s")
+    c = kp + 0 * s
+    if ti > 0:
+        c = c + kp / (ti * s)
+    if td > 0:
+        c = c + kp * td * s / (tf * s + 1)
+    return control.tf(c)
+
+
+def _linearize_em(params, angle_rad: float, step_scale: float = 100.0):
+    """Closed loop and plant (loop broken at the speed command) of the electromechanical mechanism."""
+    import control
+
+    from ..systems import electromechanical as em
+    from .linearize import numerical_jacobian
+
+    load = em.load_moment_signal(params)
+    pz = Signal.constant(params.piezo_preload.force_n)
+    system = em.build_electromechanical(
+        params, em.MechanismInputs(Signal.constant(angle_rad), load, pz), initial_angle_rad=angle_rad, friction=False
+    )
+    p = np.array(system.metadata["parameter_vector"], dtype=float)
+    # Coulomb terms out of the Jacobian (module docstring): cradle friction, screw bearing/seal and preload drag
+    p[em.P_MC] = 0.0
+    p[em.P_TF0] = 0.0
+    p[em.P_KP_DRAG] = 0.0
+    x0 = np.asarray(system.y0, dtype=float)
+    steps = em.STATE_ATOL * step_scale
+    la, pa = load.args(), pz.args()
+    k_out = em.OUTPUT_NAMES.index("swash_angle_rad")
+
+    def lin(p_a, p_b, x_a, x_b, c_ref, c_ref_b):
+        def f_x(x):
+            return em.electromechanical_rhs(0.0, x, p_a, Signal.constant(c_ref).args(), la, pa)
+
+        def f_u(u):
+            return em.electromechanical_rhs(0.0, x_b, p_b, Signal.constant(c_ref_b + u[0]).args(), la, pa)
+
+        def h_x(x):
+            return em.electromechanical_outputs(
+                np.zeros(1), x.reshape(-1, 1).copy(), p_a, Signal.constant(c_ref).args(), la, pa
+            )[k_out]
+
+        a = numerical_jacobian(f_x, x_a, steps)
+        b = numerical_jacobian(f_u, np.zeros(1), np.array([math.radians(1e-3)]))
+        c = numerical_jacobian(h_x, x_a, steps)
+        keep = ~((np.abs(a).max(axis=1) == 0.0) & (np.abs(b).max(axis=1) == 0.0))
+        return control.ss(a[np.ix_(keep, keep)], b[keep], c[:, keep], np.zeros((1, 1)))
+
+    closed = lin(p, p, x0, x0, angle_rad, angle_rad)
+    # open loop: K_pos = 0 in A (the speed command is the constant integrator state), K_pos = 1 without I/D in B
+    gamma0 = float(em.electromechanical_outputs(np.zeros(1), x0.reshape(-1, 1).copy(), p,
+                                                Signal.constant(angle_rad).args(), la, pa)[k_out][0])
+    w0 = p[em.P_KP_POS] * (angle_rad - gamma0) + x0[8]
+    p_a, p_b = p.copy(), p.copy()
+    p_a[em.P_KP_POS] = 0.0
+    p_b[em.P_KP_POS], p_b[em.P_TI_POS], p_b[em.P_TD_POS] = 1.0, 0.0, 0.0
+    x_a = x0.copy()
+    x_a[8] = w0
+    x_b = x0.copy()
+    x_b[8] = 0.0
+    plant = lin(p_a, p_b, x_a, x_b, angle_rad, gamma0 + w0)
+    ctrl = _controller_tf(p[em.P_KP_POS], p[em.P_TI_POS], p[em.P_TD_POS], p[em.P_TF_POS])
+    return closed, plant, ctrl
+
+
+def linear_loop(params, mechanism: str, angle_rad: float) -> LinearLoop:
+    """Linearise ``mechanism`` ('electromechanical' or 'valve') at rest at ``angle_rad`` (module docstring)."""
+    _check_mechanism(mechanism)
+    if mechanism == "electromechanical":
+        closed, plant, ctrl = _linearize_em(params, angle_rad)
+        where = "speed command (position-loop output, rad/s of motor)"
+    else:
+        from ..systems.valve_controlled import linearize_valve_controlled, valve_gains
+
+        closed, _ = linearize_valve_controlled(params, angle_rad)
+        plant, _ = linearize_valve_controlled(params, angle_rad, open_loop=True)
+        g = valve_gains(params)
+        ctrl = _controller_tf(g.kp_per_rad, g.ti_s)
+        where = "spool command (position-loop output, fraction of full opening)"
+    import control
+
+    loop = control.series(ctrl, plant)
+    return LinearLoop(mechanism, angle_rad, closed, plant, ctrl, loop, where)
+
+
+def _freqresp(sys, freqs_hz) -> np.ndarray:
+    w = 2.0 * np.pi * np.asarray(freqs_hz, dtype=float)
+    resp = sys.frequency_response(w)
+    return np.asarray(resp.complex).reshape(-1)
+
+
+def closed_loop_response(loop: LinearLoop, freqs_hz) -> dict:
+    """Closed-loop gain (dB, relative to the DC gain), phase (deg, unwrapped from ~0) and the raw complex T."""
+    t = _freqresp(loop.closed, freqs_hz)
+    dc = abs(_freqresp(loop.closed, [DC_FREQUENCY_HZ])[0])
+    phase = np.degrees(np.unwrap(np.angle(t)))
+    return {
+        "frequency_hz": np.asarray(freqs_hz, float),
+        "gain_db": 20 * np.log10(np.abs(t) / dc),
+        "phase_deg": phase,
+        "complex": t,
+        "dc_gain": dc,
+    }
+
+
+def loop_margins(loop) -> dict:
+    """Gain margin (dB), phase margin (deg) and their frequencies (Hz) of the loop transfer function L."""
+    import control
+
+    lti = loop.loop if isinstance(loop, LinearLoop) else loop
+    gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(lti)
+
+    def num(v, f=float):
+        v = float(v)
+        return f(v) if math.isfinite(v) and v > 0 else None
+
+    return {
+        "gain_margin_db": num(gm, lambda v: 20 * math.log10(v)),
+        "phase_margin_deg": float(pm) if math.isfinite(pm) else None,
+        "crossover_hz": num(wgc, lambda v: v / (2 * math.pi)),
+        "phase_crossover_hz": num(wpc, lambda v: v / (2 * math.pi)),
+    }
+
+
+def cutoff_frequency(freqs_hz, gain_db, level_db: float = -3.0) -> float | None:
+    """First frequency where ``gain_db`` falls below ``level_db`` (log-frequency interpolation); None if never."""
+    f = np.asarray(freqs_hz, float)
+    g = np.asarray(gain_db, float)
+    below = np.flatnonzero(g < level_db)
+    if below.size == 0:
+        return None
+    k = int(below[0])
+    if k == 0:
+        return float(f[0])
+    lf0, lf1 = math.log(f[k - 1]), math.log(f[k])
+    w = (level_db - g[k - 1]) / (g[k] - g[k - 1])
+    return float(math.exp(lf0 + w * (lf1 - lf0)))
+
+
+# ---------------------------------------------------------------------------------------------- (b) measured
+
+
+def fit_fundamental(time_s, y, frequency_hz: float) -> tuple[float, float, float, float]:
+    """Least-squares fit y ~ c + a sin(w t) + b cos(w t): (amplitude, phase_rad, offset, residual RMS)."""
+    t = np.asarray(time_s, float)
+    w = 2 * np.pi * frequency_hz
+    m = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t)])
+    coef, *_ = np.linalg.lstsq(m, np.asarray(y, float), rcond=None)
+    res = np.asarray(y, float) - m @ coef
+    return float(math.hypot(coef[1], coef[2])), float(math.atan2(coef[2], coef[1])), float(coef[0]), float(
+        np.sqrt(np.mean(res**2))
+    )
+
+
+@dataclass(frozen=True)
+class SinePoint:
+    frequency_hz: float
+    gain: float  # |fundamental of angle| / command amplitude
+    phase_deg: float  # in (-180, 180]
+    distortion: float  # residual RMS after the fit / fundamental amplitude
+    duration_s: float
+    wall_time_s: float
+
+
+def _build(params, mechanism: str, command: Signal, initial_angle_rad: float):
+    from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+
+    load = load_moment_signal(params)
+    if mechanism == "electromechanical":
+        inputs = MechanismInputs(command, load, Signal.constant(params.piezo_preload.force_n))
+        return build_electromechanical(params, inputs, initial_angle_rad=initial_angle_rad)
+    from ..systems.valve_controlled import ValveInputs, build_valve_controlled
+
+    return build_valve_controlled(params, ValveInputs(command, load), initial_angle_rad=initial_angle_rad)
+
+
+def sine_test(
+    params,
+    mechanism: str,
+    offset_rad: float,
+    amplitude_rad: float,
+    frequency_hz: float,
+    options: SolverOptions | None = None,
+    *,
+    measure_periods: int | None = None,
+) -> SinePoint:
+    """One point of (b): gain and phase of the fundamental of the swash angle for a sine command."""
+    import time
+
+    _check_mechanism(mechanism)
+    period = 1.0 / frequency_hz
+    n_settle = max(3, math.ceil(SETTLE_MIN_S / period))
+    n_meas = measure_periods or (3 if frequency_hz < 10 else 6)
+    duration = (n_settle + n_meas) * period
+    rate = max(2000.0, 200.0 * frequency_hz)
+    base = options or SolverOptions(progress=False)
+    import dataclasses
+
+    opts = dataclasses.replace(base, sample_rate_hz=rate, progress=False)
+    system = _build(params, mechanism, Signal.sine(offset_rad, amplitude_rad, frequency_hz), offset_rad)
+    wall = time.perf_counter()
+    res = simulate(system, duration, opts)
+    wall = time.perf_counter() - wall
+    mask = res.time_s >= n_settle * period - 1e-12
+    amp, ph, _off, rms = fit_fundamental(res.time_s[mask], res["swash_angle_rad"][mask], frequency_hz)
+    return SinePoint(frequency_hz, amp / amplitude_rad, math.degrees(ph), rms / max(amp, 1e-300), duration, wall)
+
+
+def _sine_worker(args):
+    params, mechanism, offset_rad, amplitude_rad, f, options = args
+    return sine_test(params, mechanism, offset_rad, amplitude_rad, f, options)
+
+
+@dataclass(frozen=True)
+class SineSweep:
+    mechanism: str
+    offset_rad: float
+    amplitude_rad: float
+    frequency_hz: np.ndarray
+    gain_db: np.ndarray  # relative to the gain at the lowest frequency of the grid
+    phase_deg: np.ndarray  # unwrapped from the lowest frequency
+    complex: np.ndarray  # raw T = gain * exp(j phase) (not normalised)
+    points: tuple[SinePoint, ...] = field(default_factory=tuple)
+
+    @property
+    def cutoff_hz(self) -> float | None:
+        return cutoff_frequency(self.frequency_hz, self.gain_db)
+
+
+def sine_sweep(
+    params,
+    mechanism: str,
+    offset_rad: float,
+    amplitude_rad: float,
+    freqs_hz: Sequence[float],
+    options: SolverOptions | None = None,
+    *,
+    workers: int = 2,
+    progress: bool = True,
+) -> SineSweep:
+    """(b) over a frequency grid, the points in parallel (``workers`` processes) with a tqdm bar."""
+    _check_mechanism(mechanism)
+    freqs = np.sort(np.asarray(freqs_hz, float))
+    jobs = [(params, mechanism, offset_rad, amplitude_rad, float(f), options) for f in freqs]
+    desc = f"sine {mechanism} {math.degrees(amplitude_rad):g} deg"
+    points = run_parallel(_sine_worker, jobs, workers=workers, progress=progress, desc=desc)
+    return _sweep_from_points(mechanism, offset_rad, amplitude_rad, points)
+
+
+def run_parallel(fn, jobs: list, *, workers: int = 2, progress: bool = True, desc: str = "") -> list:
+    """``[fn(j) for j in jobs]``, in ``workers`` processes when there is more than one job (order kept)."""
+    from tqdm import tqdm
+
+    results = [None] * len(jobs)
+    bar = tqdm(total=len(jobs), desc=desc, disable=not progress, leave=False, unit="pt")
+    try:
+        if workers <= 1 or len(jobs) <= 1:
+            for k, j in enumerate(jobs):
+                results[k] = fn(j)
+                bar.update(1)
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            # fork (Linux): workers inherit the compiled kernels, so they start at once; elsewhere spawn, and
+            # the numba cache makes the re-import fast
+            ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+            with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as ex:
+                futs = {ex.submit(fn, j): k for k, j in enumerate(jobs)}
+                for fut in as_completed(futs):
+                    results[futs[fut]] = fut.result()
+                    bar.update(1)
+    finally:
+        bar.close()
+    return results
+
+
+def _sweep_from_points(mechanism, offset_rad, amplitude_rad, points) -> SineSweep:
+    points = sorted(points, key=lambda q: q.frequency_hz)
+    f = np.array([q.frequency_hz for q in points])
+    g = np.array([q.gain for q in points])
+    ph = np.degrees(np.unwrap(np.radians([q.phase_deg for q in points])))
+    if ph.size and ph[0] > 90:
+        ph -= 360.0
+    t = g * np.exp(1j * np.radians(ph))
+    return SineSweep(mechanism, offset_rad, amplitude_rad, f, 20 * np.log10(g / g[0]), ph, t, tuple(points))
+
+
+def margins_from_closed_loop(freqs_hz, t_complex) -> dict:
+    """Equivalent-linear margins from a measured closed loop: L = T / (1 - T) (unity feedback, error-driven
+    controller), crossover where |L| = 1 and phase crossover where arg L = -180 deg (log interpolation)."""
+    f = np.asarray(freqs_hz, float)
+    t = np.asarray(t_complex, complex)
+    loop = t / (1.0 - t)
+    mag = np.abs(loop)
+    ph = np.degrees(np.unwrap(np.angle(loop)))
+    if ph.size and ph[0] > 0:
+        ph -= 360.0
+    out = {"gain_margin_db": None, "phase_margin_deg": None, "crossover_hz": None, "phase_crossover_hz": None}
+    lf = np.log(f)
+    for k in range(1, f.size):
+        if mag[k - 1] >= 1.0 > mag[k]:
+            w = (0.0 - math.log(mag[k - 1])) / (math.log(mag[k]) - math.log(mag[k - 1]))
+            out["crossover_hz"] = float(math.exp(lf[k - 1] + w * (lf[k] - lf[k - 1])))
+            out["phase_margin_deg"] = float(180.0 + ph[k - 1] + w * (ph[k] - ph[k - 1]))
+            break
+    for k in range(1, f.size):
+        if ph[k - 1] > -180.0 >= ph[k]:
+            w = (-180.0 - ph[k - 1]) / (ph[k] - ph[k - 1])
+            lm = math.log(mag[k - 1]) + w * (math.log(mag[k]) - math.log(mag[k - 1]))
+            out["phase_crossover_hz"] = float(math.exp(lf[k - 1] + w * (lf[k] - lf[k - 1])))
+            out["gain_margin_db"] = float(-20.0 * lm / math.log(10.0))
+            break
+    return out
+
+
+# ------------------------------------------------------------------------------------------ rate limit (slew)
+
+
+@lru_cache(maxsize=1)
+def rate_limit_nu(level_db: float = -3.0) -> float:
+    """nu = 2 pi f A / R at which an ideal rate limiter's describing-function gain is ``level_db``."""
+    from scipy.optimize import brentq
+
+    def gain(nu):
+        n = 4000
+        t = np.arange(6 * n + 1) / n  # 6 periods of a unit-frequency sine, amplitude 1, rate limit 2 pi / nu
+        u = np.sin(2 * np.pi * t)
+        dmax = 2 * np.pi / nu / n
+        y = np.empty_like(u)
+        y[0] = 0.0
+        for k in range(1, u.size):
+            y[k] = y[k - 1] + min(max(u[k] - y[k - 1], -dmax), dmax)
+        m = t >= 3.0
+        return fit_fundamental(t[m], y[m], 1.0)[0]
+
+    target = 10 ** (level_db / 20)
+    return float(brentq(lambda nu: gain(nu) - target, 1.0001, 5.0, xtol=1e-4))
+
+
+def rate_limit_cutoff_hz(rate_rad_s: float, amplitude_rad: float) -> dict:
+    """Slew-limit estimates of the large-signal cutoff: onset R/(2 pi A) and the ideal limiter's -3 dB point."""
+    onset = rate_rad_s / (2 * math.pi * amplitude_rad)
+    return {"rate_limit_rad_s": rate_rad_s, "onset_hz": onset, "cutoff_hz": rate_limit_nu() * onset}
+
+
+def plate_rate_limit(params, mechanism: str, angle_rad: float) -> float:
+    """The swash plate's rate limit (rad/s) at ``angle_rad``.
+
+    Electromechanical: the motor speed clamp, w_max K1 dgamma/dx. Valve: the full-opening flow against the
+    static load (centering spring + external moment) at that angle, the mean of the extending and retracting
+    speeds, Q_0 sqrt(1 -+ p_L/(p_S - p_T)) / A * dgamma/dx.
+    """
+    from ..physics.swash_plate import SMALL_ANGLE, TANGENT, angle_derivatives, nut_from_angle
+
+    sw = params.swash_plate
+    kin = TANGENT if sw.kinematics == "tangent" else SMALL_ANGLE
+    x = nut_from_angle(angle_rad, sw.lever_m, kin)
+    g1, _ = angle_derivatives(x, sw.lever_m, kin)
+    if mechanism == "electromechanical":
+        return params.motor.max_speed_rad_s * params.ball_screw.lead_m / (2 * math.pi) * g1
+    from ..physics.valve import centering_spring_force
+    from ..systems.valve_controlled import piston_area, valve_gains
+
+    cy, va = params.valve_cylinder, params.valve
+    area = piston_area(params)
+    f_load = centering_spring_force(x, cy.spring_stiffness_n_per_m, cy.spring_preload_n, cy.spring_smoothing_m)
+    f_load -= g1 * params.load.moment_nm if params.load.kind == "constant" else 0.0
+    pl = f_load / area / (va.supply_pressure_pa - va.tank_pressure_pa)
+    q0 = valve_gains(params).no_load_flow_m3_s * params.valve_controller.max_command
+    v = 0.5 * (math.sqrt(max(1 - pl, 0.0)) + math.sqrt(max(1 + pl, 0.0))) * q0 / area
+    return v * g1
