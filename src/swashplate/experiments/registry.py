@@ -1,0 +1,263 @@
+"""The paper's experiments as a registry: each a plain function ``(params, seed) -> ExperimentOutput``.
+
+The reproduction (``swashplate reproduce``) and its report iterate over :data:`EXPERIMENTS`; each function renders
+its own figures (PNG and SVG bytes) and tables in memory, so outputs are written only once everything ran.
+Every number comes from a simulation or identification run inside the function.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["ExperimentOutput", "Comparison", "ReproSettings", "EXPERIMENTS", "run_experiment"]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One row of the report's table: the paper's result beside ours."""
+
+    quantity: str
+    paper: str
+    ours: float | str | None
+    unit: str
+    how: str
+    differs: str = ""
+
+
+@dataclass(frozen=True)
+class ReproSettings:
+    """Settings shared by the experiments: the random seed and the PSO comparison's number of seeds."""
+
+    seed: int = 0
+    pso_seeds: int = 10
+
+
+@dataclass
+class ExperimentOutput:
+    name: str
+    title: str
+    figures: dict[str, dict[str, bytes]] = field(default_factory=dict)  # stem -> {"png": ..., "svg": ...}
+    tables: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # csv stem -> columns
+    numbers: dict[str, object] = field(default_factory=dict)  # into summary.json
+    rows: list[Comparison] = field(default_factory=list)
+    notes: str = ""
+    wall_time_s: float = 0.0
+
+
+def _render(fig) -> dict[str, bytes]:
+    import matplotlib.pyplot as plt
+
+    from ..report.figures import render_figure
+
+    out = {fmt: render_figure(fig, fmt) for fmt in ("png", "svg")}
+    plt.close(fig)
+    return out
+
+
+def exp_hysteresis(params, settings: ReproSettings) -> ExperimentOutput:
+    """Figs 3-5, Table 2: simulated identification test, standard vs improved PSO, reference fit."""
+    from ..experiments import piezo as ex
+    from ..report import piezo_figures as pf
+
+    seed = settings.seed
+    cols = ex.simulate_experiment(params, seed=seed)
+    meas = ex.measurement_from_columns(cols)
+    improved = ex.identify(meas, params, "improved", seed=seed)
+    n_seeds = settings.pso_seeds
+    cmp_ = ex.pso_compare(meas, params, seeds=n_seeds)
+    out = ExperimentOutput("hysteresis", "Piezo hysteresis identification (Figs 3-5, Table 2)")
+    ref = improved["reference_fit"]
+    out.figures["loop"] = _render(pf.loop_figure(meas.voltage_v, meas.force_n, improved["_arrays"]["model_force_n"],
+                                                 improved["_arrays"]["reference_force_n"],
+                                                 title="measured (simulated rig) vs identified (improved PSO)"))
+    out.figures["pso_comparison"] = _render(pf.comparison_figure(cmp_["_curves"], cmp_["reference_fitness"],
+                                                                 cmp_["threshold"], cmp_["fitness_definition"]))
+    out.tables["hysteresis_data"] = {"time_s": meas.time_s, "voltage_v": meas.voltage_v, "force_n": meas.force_n,
+                                     "force_improved_pso_n": improved["_arrays"]["model_force_n"],
+                                     "force_reference_fit_n": improved["_arrays"]["reference_force_n"]}
+    curves = {"iteration": np.arange(cmp_["_curves"]["improved"].shape[1])}
+    for v, c in cmp_["_curves"].items():
+        curves[f"{v}_median_fitness"] = np.median(c, axis=0)
+    out.tables["pso_convergence"] = curves
+    v = cmp_["variants"]
+    f_imp = v["improved"]["final_fitness"]["median"]
+    f_std = v["standard"]["final_fitness"]["median"]
+    out.numbers.update(pso_fitness_improved=f_imp, pso_fitness_standard=f_std,
+                       pso_fitness_reference=cmp_["reference_fitness"], pso_seeds=n_seeds,
+                       pso_fitness_definition=cmp_["fitness_definition"], pso_verdict=cmp_["verdict"],
+                       identified_params_improved=improved["params"], identified_params_reference=ref["params"])
+    how = (f"median final fitness over {n_seeds} seeds, same budget and bounds; fitness = "
+           f"{cmp_['fitness_definition']}; data: the Table 2 model through a simulated charge amplifier")
+    out.rows += [
+        Comparison("PSO fitness, standard", "0.0454", f_std, "-", how,
+                   "the paper does not define its fitness; ours is normalised differently, so compare the ratio"),
+        Comparison("PSO fitness, improved", "0.0215", f_imp, "-", how),
+        Comparison("fitness ratio improved / standard", f"{0.0215 / 0.0454:.3f}", f_imp / f_std, "-", how),
+        Comparison("reference (certified) fitness", "-", cmp_["reference_fitness"], "-",
+                   "(beta, lambda) grid + linear least squares: the global least-squares optimum"),
+    ]
+    for k in ("k1", "k2", "dp", "alpha", "beta", "lambda"):
+        paper_v = {"k1": 0.0001, "k2": 0.0423, "dp": 8.2510, "alpha": 6.3808, "beta": 0.1381, "lambda": 0.0904}[k]
+        out.rows.append(Comparison(f"Table 2 {k} (reference fit / improved PSO)", f"{paper_v}",
+                                   f"{ref['params'][k]:.4g} / {improved['params'][k]:.4g}", "-",
+                                   "identified from the simulated record made with Table 2 + noise"))
+    out.notes = cmp_["verdict"]
+    return out
+
+
+def exp_piezo_control(params, settings: ReproSettings) -> ExperimentOutput:
+    """Fig. 6: composite control of the stack force."""
+    from ..experiments.piezo import control_comparison
+    from ..report.piezo_figures import control_figure
+
+    res = control_comparison(params, seed=settings.seed)
+    out = ExperimentOutput("piezo_control", "Composite piezo force control (Fig. 6)")
+    out.figures["piezo_control"] = _render(control_figure(res))
+    m = res["metrics"]
+    out.numbers["piezo_control"] = m
+    for plant in ("nominal", "mismatch"):
+        for mode in ("open_loop", "ff", "pid", "ff+pid"):
+            out.rows.append(Comparison(f"sine force tracking RMS error, {mode}, plant {plant}", "qualitative",
+                                       m[plant]["sine"][mode]["rms_error_second_half_n"], "N",
+                                       "second half of the run; Bouc-Wen plant, sampled controller"))
+    return out
+
+
+def exp_friction(params, settings: ReproSettings) -> ExperimentOutput:
+    """Fig. 11: step with and without LuGre friction."""
+    from ..report.figures import friction_figure
+    from .step import friction_comparison
+
+    runs = friction_comparison(params, target_deg=18.0, duration_s=0.2)
+    out = ExperimentOutput("friction", "Step with and without friction (Fig. 11)")
+    out.figures["friction"] = _render(friction_figure(runs))
+    cols = {"time_s": runs["with_friction"].result.time_s}
+    for k, r in runs.items():
+        cols[f"swash_angle_deg_{k}"] = r.result["swash_angle_deg"]
+        cols[f"drive_force_n_{k}"] = r.result["drive_force_n"]
+    out.tables["friction"] = cols
+    on, off = runs["with_friction"].metrics, runs["without_friction"].metrics
+    out.numbers.update(friction_overshoot_pct=on["overshoot_pct"], no_friction_overshoot_pct=off["overshoot_pct"],
+                       friction_excess_variation_deg=on["excess_variation_deg"],
+                       no_friction_excess_variation_deg=off["excess_variation_deg"])
+    out.rows += [
+        Comparison("overshoot with / without friction", "less oscillation with friction",
+                   f"{on['overshoot_pct']:.3f} / {off['overshoot_pct']:.3f}", "%", "0 -> 18 deg step, no pump",
+                   "the cascade's speed loop damps the step far more than the nut friction can"),
+        Comparison("oscillation (excess total variation) with / without", "less with friction",
+                   f"{on['excess_variation_deg']:.4f} / {off['excess_variation_deg']:.4f}", "deg",
+                   "sum |d gamma| - |net change|, 0 for a monotone response"),
+    ]
+    return out
+
+
+def exp_switching(params, settings: ReproSettings) -> ExperimentOutput:
+    """Figs 12-13: positive -> negative full-displacement switching, without and with compensation."""
+    from ..report.figures import switching_figure
+    from .switching import switching_comparison
+
+    runs = switching_comparison(params, duration_s=0.15)
+    out = ExperimentOutput("switching", "Full-displacement switching without / with stiffness compensation (Figs 12-13)")
+    out.figures["switching"] = _render(switching_figure(runs))
+    cols = {"time_s": runs["with_compensation"].result.time_s}
+    for k, r in runs.items():
+        for s in ("swash_angle_deg", "nut_deflection_m", "stiffness_n_per_m", "preload_n", "piezo_voltage_v"):
+            cols[f"{s}_{k}"] = r.result[s]
+    out.tables["switching"] = cols
+    off, on = runs["without_compensation"].metrics, runs["with_compensation"].metrics
+    out.numbers.update(
+        switching_overshoot_pct=off["overshoot_pct"], switching_overshoot_compensated_pct=on["overshoot_pct"],
+        switching_settling_time_s=off["settling_time_s"], switching_settling_time_compensated_s=on["settling_time_s"],
+        switching_metrics={"without_compensation": off, "with_compensation": on},
+    )
+    why = ("the position loop measures the swash angle; the nut's contact deflection (tens of um) is 0.01 deg at "
+           "the plate, and the drive's mechanical modes sit at hundreds of Hz to kHz: stiffness cannot make 30 %")
+    out.rows += [
+        Comparison("switching overshoot, no compensation", "31.8", off["overshoot_pct"], "% of 36 deg",
+                   "+18 -> -18 deg against the pump at 35 MPa, 1500 rpm", why),
+        Comparison("switching overshoot, compensated", "1.9", on["overshoot_pct"], "% of 36 deg", "same, law on"),
+        Comparison("switching settling time (2 %), no compensation / compensated", "shorter with compensation",
+                   f"{off['settling_time_s'] * 1e3:.1f} / {on['settling_time_s'] * 1e3:.1f}", "ms", "same runs"),
+        Comparison("peak nut contact deflection, no compensation / compensated", "-",
+                   f"{off['peak_nut_deflection_m'] * 1e6:.1f} / {on['peak_nut_deflection_m'] * 1e6:.1f}", "um",
+                   "what the piezo preload physically changes"),
+        Comparison("minimum feed-chain stiffness, no compensation / compensated", "-",
+                   f"{off['min_stiffness_n_per_m'] / 1e6:.0f} / {on['min_stiffness_n_per_m'] / 1e6:.0f}", "N/um",
+                   "tangent stiffness K_T of Eqs 6-8 with the double nut"),
+        Comparison("piezo voltage range / peak stack force used", "within the stack's range",
+                   f"{on['min_piezo_voltage_v']:.0f}..{on['max_piezo_voltage_v']:.0f} V / "
+                   f"{on['peak_piezo_force_n']:.0f} N", "", "limits -20..120 V, blocking force 3800 N"),
+    ]
+    return out
+
+
+def exp_pump(params, settings: ReproSettings) -> ExperimentOutput:
+    """The pump's flow, pressure and moment at 1500 rpm, 35 MPa, 18 deg."""
+    from ..report.pump_figures import flow_figure, moment_figure, pressure_figure, spectra_figure
+    from .pump import run_pump
+
+    run = run_pump(params, speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.2)
+    out = ExperimentOutput("pump", "The 9-piston pump: flow, pressure, swash moment (paper section 5)")
+    for name, fn in (("pump_flow", flow_figure), ("pump_pressure", pressure_figure), ("pump_moment", moment_figure),
+                     ("pump_spectra", spectra_figure)):
+        out.figures[name] = _render(fn(run))
+    r = run.result
+    out.tables["pump"] = {k: r[k] for k in ("time_s", "shaft_angle_rad", "delivery_flow_m3_s", "delivery_pressure_pa",
+                                            "swash_moment_nm", "shaft_torque_nm")}
+    s = run.summary
+    out.numbers["pump"] = {k: v for k, v in s.items() if k != "solver"}
+    out.rows += [
+        Comparison("displacement per revolution", "z A 2R tan(18 deg) from Table 3", s["displacement_cm3_per_rev"],
+                   "cm^3/rev", "derived from Table 3 in code"),
+        Comparison("mean delivery flow at 1500 rpm, 35 MPa", "-", s["mean_flow_l_min"], "L/min",
+                   "per-chamber model, whole revolutions after start-up"),
+        Comparison("mean swash moment (positive increases the angle)", "-", s["mean_swash_moment_nm"], "N*m",
+                   "all piston forces about the pivot; 3 deg valve-plate carry-over (assumed)"),
+        Comparison("swash moment ripple (peak to peak)", "-", s["swash_moment_ripple_nm"], "N*m", "same run"),
+    ]
+    return out
+
+
+def exp_em_step(params, settings: ReproSettings) -> ExperimentOutput:
+    """Fig. 9 (electronic half): 0 -> 18 deg step of the electromechanical mechanism driving the pump."""
+    from ..report.figures import step_figure
+    from .step import PumpLoad, run_step
+
+    run = run_step(params, target_deg=18.0, duration_s=0.15, pump=PumpLoad(speed_rpm=1500, pressure_mpa=35))
+    out = ExperimentOutput("em_step", "Electromechanical step against the pump (Fig. 9)")
+    out.figures["em_step"] = _render(step_figure(run, title="0 -> 18 deg, mechanism driving the pump at 35 MPa"))
+    r = run.result
+    out.tables["em_step"] = {k: r[k] for k in ("time_s", "command_deg", "swash_angle_deg", "motor_current_a",
+                                               "motor_speed_rad_s", "drive_force_n", "swash_moment_nm")}
+    m = run.metrics
+    out.numbers.update(em_response_time_s=m["rise_time_s"], em_settling_time_s=m["settling_time_s"],
+                       em_step_metrics=m)
+    out.rows.append(Comparison("electromechanical response time 0 -> 18 deg", "about 0.06", m["rise_time_s"], "s",
+                               "10-90 % rise time; mechanism + per-chamber pump, one simulation",
+                               f"our 2 % settling time is {m['settling_time_s']:.3f} s"))
+    return out
+
+
+EXPERIMENTS: dict[str, Callable] = {
+    "hysteresis": exp_hysteresis,
+    "piezo_control": exp_piezo_control,
+    "em_step": exp_em_step,
+    "friction": exp_friction,
+    "switching": exp_switching,
+    "pump": exp_pump,
+}
+
+
+def run_experiment(name: str, params, settings: ReproSettings) -> ExperimentOutput:
+    """Run one registered experiment (a top-level function, so a process pool can call it)."""
+    import time
+
+    t0 = time.perf_counter()
+    out = EXPERIMENTS[name](params, settings)
+    out.wall_time_s = time.perf_counter() - t0
+    return out
+
+
