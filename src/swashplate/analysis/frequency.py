@@ -27,7 +27,8 @@
 (b) Measured: the nonlinear model, from rest at the offset, follows ``offset + A sin(2 pi f t)``; after the
 transient (whole periods, at least ``SETTLE_MIN_S``) the fundamental of the swash angle is fitted by least
 squares (offset + a sin + b cos over whole periods) -> gain sqrt(a^2 + b^2)/A and phase atan2(b, a). The cutoff is
-interpolated (log-frequency) where the gain crosses -3 dB relative to the lowest grid frequency's gain.
+interpolated (log-frequency) where the gain crosses -3 dB (re the static gain 1: both loops hold a constant
+command within 0.01 deg, 0.001 dB).
 Margins from the measurement use L = T / (1 - T) (the same unity-feedback identity), an equivalent-linear
 (describing-function) estimate at that amplitude.
 
@@ -320,7 +321,7 @@ class SineSweep:
     offset_rad: float
     amplitude_rad: float
     frequency_hz: np.ndarray
-    gain_db: np.ndarray  # relative to the gain at the lowest frequency of the grid
+    gain_db: np.ndarray  # 20 log10(gain): re the static gain 1 (both loops hold the command within 0.01 deg)
     phase_deg: np.ndarray  # unwrapped from the lowest frequency
     complex: np.ndarray  # raw T = gain * exp(j phase) (not normalised)
     points: tuple[SinePoint, ...] = field(default_factory=tuple)
@@ -386,7 +387,7 @@ def _sweep_from_points(mechanism, offset_rad, amplitude_rad, points) -> SineSwee
     if ph.size and ph[0] > 90:
         ph -= 360.0
     t = g * np.exp(1j * np.radians(ph))
-    return SineSweep(mechanism, offset_rad, amplitude_rad, f, 20 * np.log10(g / g[0]), ph, t, tuple(points))
+    return SineSweep(mechanism, offset_rad, amplitude_rad, f, 20 * np.log10(g), ph, t, tuple(points))
 
 
 def margins_from_closed_loop(freqs_hz, t_complex) -> dict:

@@ -1,0 +1,68 @@
+"""Step experiment of the valve-controlled baseline (paper Fig. 9), a plain function returning data."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..analysis.step_metrics import step_metrics
+from ..errors import ConfigError
+from ..solve import SolverOptions, simulate
+from ..systems.electromechanical import load_moment_signal
+from ..systems.signals import Signal
+from ..systems.valve_controlled import ValveInputs, build_valve_controlled
+from .step import StepRun
+
+__all__ = ["run_valve_step", "VALVE_TRACE_COLUMNS"]
+
+#: Columns written first to trace.csv (then every other signal).
+VALVE_TRACE_COLUMNS = [
+    "command_deg",
+    "swash_angle_deg",
+    "piston_position_m",
+    "spool_command",
+    "spool_position",
+    "pressure_a_pa",
+    "pressure_b_pa",
+    "flow_a_m3_s",
+    "hydraulic_force_n",
+    "spring_force_n",
+]
+
+
+def _check_angle(name: str, value_deg: float, params) -> None:
+    gmax = math.degrees(params.swash_plate.max_angle_rad)
+    if not math.isfinite(value_deg) or abs(value_deg) > gmax + 1e-9:
+        raise ConfigError(f"{name} = {value_deg}: must be within +-{gmax:.4g} deg (swash_plate.max_angle_rad)")
+
+
+def run_valve_step(
+    params,
+    target_deg: float = 18.0,
+    from_deg: float = 0.0,
+    duration_s: float = 0.5,
+    options: SolverOptions | None = None,
+) -> StepRun:
+    """Simulate a swash-angle step of the valve-controlled mechanism from rest at ``from_deg`` (step at t = 0).
+
+    Metrics as :func:`swashplate.experiments.step.run_step` (rise 10-90 %, settling 2 %, overshoot % of the step)
+    plus peak spool opening, peak chamber pressure and peak plate rate. ``StepRun.friction`` is True (the cradle
+    friction of [swash_plate] is always on).
+    """
+    _check_angle("--target-deg", target_deg, params)
+    _check_angle("--from-deg", from_deg, params)
+    if target_deg == from_deg:
+        raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a step needs two different angles")
+    if not (0 < duration_s <= 100):
+        raise ConfigError(f"--duration-s = {duration_s}: must be in (0, 100] s")
+    inputs = ValveInputs(Signal.constant(math.radians(target_deg)), load_moment_signal(params))
+    system = build_valve_controlled(params, inputs, initial_angle_rad=math.radians(from_deg))
+    res = simulate(system, duration_s, options, description=f"valve step {from_deg:g} -> {target_deg:g} deg")
+    metrics = step_metrics(res.time_s, res["swash_angle_deg"], from_deg, target_deg)
+    rate = np.gradient(res["swash_angle_deg"], res.time_s)
+    metrics["peak_spool_opening"] = float(np.max(np.abs(res["spool_position"])))
+    metrics["peak_pressure_pa"] = float(max(np.max(res["pressure_a_pa"]), np.max(res["pressure_b_pa"])))
+    metrics["min_pressure_pa"] = float(min(np.min(res["pressure_a_pa"]), np.min(res["pressure_b_pa"])))
+    metrics["peak_rate_deg_s"] = float(np.max(np.abs(rate)))
+    return StepRun(from_deg, target_deg, True, res, metrics)
