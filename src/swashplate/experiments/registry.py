@@ -47,6 +47,13 @@ class ExperimentOutput:
     wall_time_s: float = 0.0
 
 
+def _quiet():
+    """Solver options of the reproduction's runs: no nested progress bars (the experiments run in parallel)."""
+    from ..solve import SolverOptions
+
+    return SolverOptions(progress=False)
+
+
 def _render(fig) -> dict[str, bytes]:
     import matplotlib.pyplot as plt
 
@@ -131,7 +138,7 @@ def exp_friction(params, settings: ReproSettings) -> ExperimentOutput:
     from ..report.figures import friction_figure
     from .step import friction_comparison
 
-    runs = friction_comparison(params, target_deg=18.0, duration_s=0.2)
+    runs = friction_comparison(params, target_deg=18.0, duration_s=0.2, options=_quiet())
     out = ExperimentOutput("friction", "Step with and without friction (Fig. 11)")
     out.figures["friction"] = _render(friction_figure(runs))
     cols = {"time_s": runs["with_friction"].result.time_s}
@@ -159,7 +166,7 @@ def exp_switching(params, settings: ReproSettings) -> ExperimentOutput:
     from ..report.figures import switching_figure
     from .switching import switching_comparison
 
-    runs = switching_comparison(params, duration_s=0.15)
+    runs = switching_comparison(params, duration_s=0.15, options=_quiet())
     out = ExperimentOutput("switching", "Full-displacement switching without / with stiffness compensation (Figs 12-13)")
     out.figures["switching"] = _render(switching_figure(runs))
     cols = {"time_s": runs["with_compensation"].result.time_s}
@@ -199,7 +206,7 @@ def exp_pump(params, settings: ReproSettings) -> ExperimentOutput:
     from ..report.pump_figures import flow_figure, moment_figure, pressure_figure, spectra_figure
     from .pump import run_pump
 
-    run = run_pump(params, speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.2)
+    run = run_pump(params, speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.2, options=_quiet())
     out = ExperimentOutput("pump", "The 9-piston pump: flow, pressure, swash moment (paper section 5)")
     for name, fn in (("pump_flow", flow_figure), ("pump_pressure", pressure_figure), ("pump_moment", moment_figure),
                      ("pump_spectra", spectra_figure)):
@@ -226,7 +233,8 @@ def exp_em_step(params, settings: ReproSettings) -> ExperimentOutput:
     from ..report.figures import step_figure
     from .step import PumpLoad, run_step
 
-    run = run_step(params, target_deg=18.0, duration_s=0.15, pump=PumpLoad(speed_rpm=1500, pressure_mpa=35))
+    run = run_step(params, target_deg=18.0, duration_s=0.15, pump=PumpLoad(speed_rpm=1500, pressure_mpa=35),
+                   options=_quiet())
     out = ExperimentOutput("em_step", "Electromechanical step against the pump (Fig. 9)")
     out.figures["em_step"] = _render(step_figure(run, title="0 -> 18 deg, mechanism driving the pump at 35 MPa"))
     r = run.result

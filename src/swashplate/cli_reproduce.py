@@ -1,0 +1,87 @@
+"""CLI: ``swashplate reproduce`` — every experiment of the paper, its figures, data, summary and report."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .cli import ConfigOpt, app
+from .errors import ConfigError
+
+
+@app.command("reproduce")
+def reproduce_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder: one sub-folder per experiment, summary.json, "
+                                                     "report.html.")],
+    seed: Annotated[int, typer.Option("--seed", help="Random seed (noise of the simulated rig, PSO).")] = 0,
+    pso_seeds: Annotated[int, typer.Option("--pso-seeds", help="Seeds per PSO variant in the comparison.")] = 10,
+    workers: Annotated[int, typer.Option("--workers", help="Parallel processes (default: up to 2).")] = 0,
+    only: Annotated[str, typer.Option("--only", help="Comma-separated experiment names (default: all).")] = "",
+    config: ConfigOpt = None,
+) -> None:
+    """Reproduce the paper: hysteresis identification (Figs 3-5, Table 2), piezo force control (Fig. 6), step
+    comparison (Fig. 9), Bode plots (Fig. 10), friction on/off (Fig. 11), switching without and with stiffness
+    compensation (Figs 12-13), and the pump's flow, pressure and moment. Writes each figure as PNG and SVG with
+    its data as CSV, DIR/summary.json and a self-contained DIR/report.html. The same seed gives the same numbers.
+    """
+    from tqdm import tqdm
+
+    from .experiments.registry import EXPERIMENTS, ReproSettings
+    from .experiments.reproduce import DIFFERENCES, run_reproduction
+    from .io import write_csv, write_json
+    from .params import load_parameters
+    from .report.html import build_report
+
+    params = load_parameters(config)
+    if pso_seeds < 2:
+        raise ConfigError(f"--pso-seeds = {pso_seeds}: need at least 2 to compare the algorithms")
+    names = tuple(n.strip() for n in only.split(",") if n.strip())
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        raise ConfigError(f"--only {unknown[0]}: no such experiment; choose from {', '.join(EXPERIMENTS)}")
+    settings = ReproSettings(seed=seed, pso_seeds=pso_seeds)
+    total = len(names) if names else len(EXPERIMENTS)
+    with tqdm(total=total, desc="experiments", unit="exp") as bar:
+        outputs, summary, wall = run_reproduction(
+            params, settings, workers=workers or None, progress=lambda n: (bar.set_postfix_str(n), bar.update()),
+            only=names or None,
+        )
+    page = build_report(outputs, summary, config=params.source, seed=seed, differences=DIFFERENCES, wall_time_s=wall)
+    # write everything into a fresh folder beside DIR, then swap it into place: never a half-written DIR
+    out = out.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        for o in outputs:
+            d = tmp / o.name
+            d.mkdir()
+            for stem, blobs in o.figures.items():
+                for fmt, data in blobs.items():
+                    (d / f"{stem}.{fmt}").write_bytes(data)
+            for stem, cols in o.tables.items():
+                write_csv(d / f"{stem}.csv", cols)
+            write_json(d / "numbers.json", o.numbers)
+        write_json(tmp / "summary.json", summary)
+        (tmp / "report.html").write_text(page, encoding="utf-8")
+        if out.exists():
+            old = out.with_name(f".{out.name}.old")
+            if old.exists():
+                shutil.rmtree(old)
+            out.rename(old)
+            tmp.rename(out)
+            shutil.rmtree(old)
+        else:
+            tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    typer.echo(f"reproduced {len(outputs)} experiments in {wall:.0f} s; wrote {out}/report.html and summary.json")
+    for k in ("em_response_time_s", "valve_response_time_s", "em_cutoff_hz", "valve_cutoff_hz",
+              "switching_overshoot_pct", "switching_overshoot_compensated_pct", "pso_fitness_standard",
+              "pso_fitness_improved"):
+        v = summary.get(k)
+        typer.echo(f"  {k:38s} {v:.4g}" if isinstance(v, float) else f"  {k:38s} {v}")
