@@ -121,8 +121,21 @@ def _json_default(obj):
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
+def _finite(obj):
+    """Replace NaN and infinities by None (JSON null) recursively: 'not defined' (e.g. an infinite gain margin)."""
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, Mapping):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [_finite(v) for v in obj.tolist()]
+    return obj
+
+
 def write_json(path: str | os.PathLike, data: Mapping) -> None:
-    """Write a mapping as pretty JSON (numpy scalars converted), atomically."""
+    """Write a mapping as pretty JSON, atomically. numpy values are converted; NaN and inf become null."""
     with atomic_write(path, "w") as fh:
-        json.dump(data, fh, indent=2, default=_json_default, allow_nan=False)
+        json.dump(_finite(data), fh, indent=2, default=_json_default, allow_nan=False)
         fh.write("\n")

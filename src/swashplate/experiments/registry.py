@@ -228,31 +228,131 @@ def exp_pump(params, settings: ReproSettings) -> ExperimentOutput:
     return out
 
 
-def exp_em_step(params, settings: ReproSettings) -> ExperimentOutput:
-    """Fig. 9 (electronic half): 0 -> 18 deg step of the electromechanical mechanism driving the pump."""
-    from ..report.figures import step_figure
-    from .step import PumpLoad, run_step
+def _pump_mean_moment(params, angle_deg: float = 18.0) -> float:
+    """Mean swash moment of the per-chamber pump at 1500 rpm, 35 MPa (whole revolutions after start-up)."""
+    from .pump import run_pump
 
-    run = run_step(params, target_deg=18.0, duration_s=0.15, pump=PumpLoad(speed_rpm=1500, pressure_mpa=35),
-                   options=_quiet())
-    out = ExperimentOutput("em_step", "Electromechanical step against the pump (Fig. 9)")
-    out.figures["em_step"] = _render(step_figure(run, title="0 -> 18 deg, mechanism driving the pump at 35 MPa"))
-    r = run.result
-    out.tables["em_step"] = {k: r[k] for k in ("time_s", "command_deg", "swash_angle_deg", "motor_current_a",
-                                               "motor_speed_rad_s", "drive_force_n", "swash_moment_nm")}
-    m = run.metrics
-    out.numbers.update(em_response_time_s=m["rise_time_s"], em_settling_time_s=m["settling_time_s"],
-                       em_step_metrics=m)
-    out.rows.append(Comparison("electromechanical response time 0 -> 18 deg", "about 0.06", m["rise_time_s"], "s",
-                               "10-90 % rise time; mechanism + per-chamber pump, one simulation",
-                               f"our 2 % settling time is {m['settling_time_s']:.3f} s"))
+    return float(run_pump(params, speed_rpm=1500, pressure_mpa=35, angle_deg=angle_deg, duration_s=0.12,
+                          options=_quiet()).summary["mean_swash_moment_nm"])
+
+
+def step_comparison_figure(runs: dict):
+    """Fig. 9: swash angle of each mechanism's 0 -> 18 deg step."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 4.8))
+    for label, run in runs.items():
+        m = run.metrics
+        ax.plot(run.result.time_s * 1e3, run.result["swash_angle_deg"],
+                label=f"{label}: rise {m['rise_time_s'] * 1e3:.0f} ms, settling {m['settling_time_s'] * 1e3:.0f} ms")
+    ax.axhline(18.0, color="k", ls="--", lw=1, label="command")
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("swash angle (deg)")
+    ax.set_xlim(0, None)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title("0 -> 18 deg step: electromechanical vs valve-controlled (paper Fig. 9)")
+    fig.tight_layout()
+    return fig
+
+
+def exp_step_comparison(params, settings: ReproSettings) -> ExperimentOutput:
+    """Fig. 9: the 0 -> 18 deg step of both mechanisms against the pump's moment."""
+    from ..report.figures import step_figure
+    from ..report.frequency_figures import valve_step_figure
+    from .step import PumpLoad, run_step
+    from .valve import run_valve_step
+
+    m_pump = _pump_mean_moment(params)
+    loaded = params.replaced(**{"load.kind": "constant", "load.moment_nm": m_pump})
+    em_pump = run_step(params, target_deg=18.0, duration_s=0.15, pump=PumpLoad(speed_rpm=1500, pressure_mpa=35),
+                       options=_quiet())
+    em_const = run_step(loaded, target_deg=18.0, duration_s=0.15, options=_quiet())
+    valve = run_valve_step(loaded, target_deg=18.0, duration_s=0.6, options=_quiet())
+    runs = {"electromechanical, driving the pump": em_pump, "electromechanical, pump's mean moment": em_const,
+            "valve-controlled, pump's mean moment": valve}
+    out = ExperimentOutput("step_comparison", "0 -> 18 deg step: electromechanical vs valve-controlled (Fig. 9)")
+    out.figures["step_comparison"] = _render(step_comparison_figure(runs))
+    out.figures["em_step"] = _render(step_figure(em_pump, title="electromechanical 0 -> 18 deg, driving the pump"))
+    out.figures["valve_step"] = _render(valve_step_figure(valve, title="valve-controlled 0 -> 18 deg"))
+    for stem, run in (("em_step_pump", em_pump), ("em_step_mean_moment", em_const), ("valve_step", valve)):
+        r = run.result
+        out.tables[stem] = {"time_s": r.time_s, "command_deg": r["command_deg"], "swash_angle_deg": r["swash_angle_deg"]}
+    out.numbers.update(
+        em_response_time_s=em_pump.metrics["rise_time_s"], em_settling_time_s=em_pump.metrics["settling_time_s"],
+        valve_response_time_s=valve.metrics["rise_time_s"], valve_settling_time_s=valve.metrics["settling_time_s"],
+        pump_mean_moment_nm=m_pump,
+        step_metrics={"em_pump": em_pump.metrics, "em_mean_moment": em_const.metrics, "valve": valve.metrics},
+    )
+    how = f"10-90 % rise time; the pump at 1500 rpm, 35 MPa (mean moment {m_pump:.0f} N*m at 18 deg)"
+    out.rows += [
+        Comparison("electromechanical response time (driving the pump)", "about 0.06", em_pump.metrics["rise_time_s"],
+                   "s", how + "; mechanism and per-chamber pump in one simulation",
+                   f"2 % settling time {em_pump.metrics['settling_time_s']:.3f} s"),
+        Comparison("electromechanical response time (pump's mean moment)", "about 0.06",
+                   em_const.metrics["rise_time_s"], "s", how),
+        Comparison("valve-controlled response time (pump's mean moment)", "slower", valve.metrics["rise_time_s"], "s",
+                   how + "; valve flow-limited", f"2 % settling time {valve.metrics['settling_time_s']:.3f} s"),
+        Comparison("peak motor current / limit", "-",
+                   f"{em_pump.metrics['peak_current_a']:.1f} / {params.motor.peak_current_a:.1f}", "A",
+                   "the drive's current clamp"),
+    ]
+    return out
+
+
+def _bode(params, offset_deg: float, amplitude_deg: float, name: str, title: str) -> ExperimentOutput:
+    from ..report.frequency_figures import bode_figure
+    from .frequency import bode_columns, bode_metrics, default_grid, run_bode
+
+    run = run_bode(params, amplitudes_deg=(amplitude_deg,), offset_deg=offset_deg,
+                   freqs_hz=default_grid(0.5, 40.0, 10), options=_quiet(), workers=1, progress=False)
+    met = bode_metrics(run)
+    out = ExperimentOutput(name, title)
+    out.figures[name] = _render(bode_figure(run))
+    out.tables[name] = bode_columns(run)
+    out.numbers[name] = met
+    key = next(iter(met["mechanisms"]["electromechanical"]["sine"]))
+    for mech, paper in (("electromechanical", "5.9"), ("valve", "2.65")):
+        e = met["mechanisms"][mech]
+        sine = e["sine"][key]
+        out.rows += [
+            Comparison(f"{mech}: -3 dB cutoff, sine test +-{amplitude_deg:g} deg about {offset_deg:g} deg", paper,
+                       sine["cutoff_hz"], "Hz", "nonlinear model, fundamental of the response to a sine command",
+                       f"the rate limit alone predicts {sine['slew_limited_cutoff_hz']:.3g} Hz at this amplitude"),
+            Comparison(f"{mech}: -3 dB cutoff, linearised at {offset_deg:g} deg", paper, e["linear"]["cutoff_hz"], "Hz",
+                       "numerical Jacobian -> state space -> python-control"),
+            Comparison(f"{mech}: phase margin / gain margin (linearised loop)",
+                       "electronic larger" if mech == "electromechanical" else "smaller",
+                       f"{e['linear']['phase_margin_deg']:.1f} deg / {e['linear']['gain_margin_db']:.1f} dB", "",
+                       f"loop broken at {e['linear']['loop_broken_at']}"),
+        ]
+    return out, met, key
+
+
+def exp_bode_large(params, settings: ReproSettings) -> ExperimentOutput:
+    """Fig. 10 as the paper's cutoffs suggest: full +-18 deg sine swing about 0 (rate-limited)."""
+    out, met, key = _bode(params, 0.0, 18.0, "bode_large", "Frequency response, full +-18 deg swing (Fig. 10)")
+    em, va = met["mechanisms"]["electromechanical"], met["mechanisms"]["valve"]
+    out.numbers.update(em_cutoff_hz=em["sine"][key]["cutoff_hz"], valve_cutoff_hz=va["sine"][key]["cutoff_hz"])
+    out.notes = ("Large-signal bandwidth is set by each mechanism's rate limit (motor speed limit vs valve flow), so "
+                 "the -3 dB frequency depends on the test amplitude; the small-signal section shows the linear loops.")
+    return out
+
+
+def exp_bode_small(params, settings: ReproSettings) -> ExperimentOutput:
+    """Fig. 10 at small signal: 1 deg about 9 deg, linearised and measured."""
+    out, met, _ = _bode(params, 9.0, 1.0, "bode_small", "Frequency response, small signal (1 deg about 9 deg)")
+    out.numbers.update(em_phase_margin_deg=met["mechanisms"]["electromechanical"]["linear"]["phase_margin_deg"],
+                       valve_phase_margin_deg=met["mechanisms"]["valve"]["linear"]["phase_margin_deg"])
     return out
 
 
 EXPERIMENTS: dict[str, Callable] = {
     "hysteresis": exp_hysteresis,
     "piezo_control": exp_piezo_control,
-    "em_step": exp_em_step,
+    "step_comparison": exp_step_comparison,
+    "bode_large": exp_bode_large,
+    "bode_small": exp_bode_small,
     "friction": exp_friction,
     "switching": exp_switching,
     "pump": exp_pump,

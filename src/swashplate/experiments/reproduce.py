@@ -43,7 +43,8 @@ DIFFERENCES = {
 }
 
 #: Longest first, so the pool finishes early.
-ORDER = ("hysteresis", "bode", "switching", "em_step", "valve_step", "pump", "friction", "piezo_control")
+ORDER = ("bode_large", "bode_small", "hysteresis", "switching", "step_comparison", "pump", "friction",
+         "piezo_control")
 
 
 def default_workers() -> int:
