@@ -3,8 +3,9 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out
+SEED ?= 0
 
-.PHONY: demo test lint bench install clean
+.PHONY: demo test lint bench install browser clean
 
 $(BIN)/swashplate: pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -14,15 +15,24 @@ $(BIN)/swashplate: pyproject.toml
 
 install: $(BIN)/swashplate
 
+# The paper's reproduction on the embedded defaults: every figure (PNG, SVG, CSV), summary.json, report.html.
 demo: install
-	$(BIN)/swashplate step --target-deg 18 --from-deg 0 --out $(OUT)/step
+	$(BIN)/swashplate reproduce --out $(OUT) --seed $(SEED)
 
-test: install
+# Debian's chromium, for the test that opens the report in a real browser (installed when we can: root + apt).
+browser:
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
+	  echo "note: chromium not installed; the report's browser test will be skipped outside CI"
+
+test: install browser
 	$(BIN)/ruff check src tests benchmarks scripts
 	$(BIN)/python -m pytest -q
 
 bench: install
-	$(BIN)/python benchmarks/bench_step.py
+	$(BIN)/python benchmarks/bench_step.py --pump
+	$(BIN)/python benchmarks/bench_pump.py
+	$(BIN)/python benchmarks/bench_pso.py
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -123,6 +123,7 @@ def exp_piezo_control(params, settings: ReproSettings) -> ExperimentOutput:
     res = control_comparison(params, seed=settings.seed)
     out = ExperimentOutput("piezo_control", "Composite piezo force control (Fig. 6)")
     out.figures["piezo_control"] = _render(control_figure(res))
+    out.tables["piezo_control"] = {k.replace("/", "_").replace("+", "_plus_"): v for k, v in res["traces"].items()}
     m = res["metrics"]
     out.numbers["piezo_control"] = m
     for plant in ("nominal", "mismatch"):
