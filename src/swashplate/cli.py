@@ -37,7 +37,7 @@ def _register_subcommands() -> None:
     """Import the command modules, each of which adds its commands to :data:`app`."""
     from . import cli_mechanism  # noqa: F401
 
-    for optional in ("cli_piezo", "cli_pump", "cli_reproduce", "cli_frequency"):
+    for optional in ("cli_piezo", "cli_pump", "cli_reproduce", "cli_frequency", "cli_calibrate", "cli_study"):
         try:
             __import__(f"{__package__}.{optional}")
         except ModuleNotFoundError as exc:
