@@ -32,6 +32,7 @@ __all__ = [
     "default_parameters",
     "parse_parameters",
     "template_text",
+    "template_with_values",
     "dump_template",
 ]
 
@@ -168,6 +169,34 @@ def load_parameters(path: str | os.PathLike | None = None) -> Parameters:
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a UTF-8 text file") from None
     return parse_parameters(data, source=str(path), base_dir=path.parent)
+
+
+def template_with_values(values: dict, note: str) -> str:
+    """The template with ``{"section.field": value}`` replaced, each changed line tagged ``[T] <note>``.
+
+    The result is a complete parameter file (every other value keeps its source tag); it is validated before it is
+    returned, so a caller never writes a file that ``load_parameters`` would reject.
+    """
+    import re
+
+    lines = template_text().splitlines()
+    section = None
+    pending = dict(values)
+    for k, line in enumerate(lines):
+        m = re.match(r"^\[(\w+)\]\s*$", line)
+        if m:
+            section = m.group(1)
+            continue
+        m = re.match(r"^(\w+)(\s*=\s*)([^#]*?)(\s*)(#.*)?$", line)
+        if m and section and f"{section}.{m.group(1)}" in pending:
+            v = pending.pop(f"{section}.{m.group(1)}")
+            text = f'"{v}"' if isinstance(v, str) else ("true" if v is True else "false" if v is False else repr(v))
+            lines[k] = f"{m.group(1)} = {text:<24s} # [T] {note}; was {m.group(3).strip()}"
+    if pending:
+        raise ConfigError(f"{next(iter(pending))}: no such parameter in the template")
+    out = "\n".join(lines) + "\n"
+    parse_parameters(tomllib.loads(out), source="<calibrated>")
+    return out
 
 
 def dump_template(path: str | os.PathLike) -> None:
