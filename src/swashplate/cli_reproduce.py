@@ -31,7 +31,7 @@ def reproduce_cmd(
     from tqdm import tqdm
 
     from .experiments.registry import EXPERIMENTS, ReproSettings
-    from .experiments.reproduce import DIFFERENCES, run_reproduction
+    from .experiments.reproduce import differences, run_reproduction
     from .io import write_csv, write_json
     from .params import load_parameters
     from .report.html import build_report
@@ -50,7 +50,7 @@ def reproduce_cmd(
             params, settings, workers=workers or None, progress=lambda n: (bar.set_postfix_str(n), bar.update()),
             only=names or None,
         )
-    page = build_report(outputs, summary, config=params.source, seed=seed, differences=DIFFERENCES, wall_time_s=wall)
+    page = build_report(outputs, summary, config=params.source, seed=seed, differences=differences(summary), wall_time_s=wall)
     # write everything into a fresh folder beside DIR, then swap it into place: never a half-written DIR
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -9,7 +9,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from .registry import EXPERIMENTS, ExperimentOutput, ReproSettings, run_experiment
 
-__all__ = ["run_reproduction", "SUMMARY_KEYS", "DIFFERENCES", "default_workers"]
+__all__ = ["run_reproduction", "SUMMARY_KEYS", "differences", "default_workers"]
 
 #: Keys every summary.json has (issue 5), each computed in the run.
 SUMMARY_KEYS = (
@@ -27,20 +27,39 @@ SUMMARY_KEYS = (
     "pso_fitness_improved",
 )
 
-#: Where and why our results differ from the paper's (structural reasons; the numbers are in the table).
-DIFFERENCES = {
-    "em_response_time_s": "close: the step is limited by the motor's peak torque and speed, which set ~0.06 s",
-    "switching_overshoot_pct": (
-        "we get no such overshoot: our cascade controller (current and speed loops, as servo drives have) damps "
-        "the move, and the swash angle is measured directly; the paper's 31.8 % most likely reflects its controller, "
-        "not the nut's stiffness"),
-    "switching_overshoot_compensated_pct": (
-        "the piezo preload changes the nut's deflection by a few um (0.003 deg at the plate): stiffness alone "
-        "cannot turn 31.8 % into 1.9 %; what compensation does change is shown in the switching section"),
-    "switching_settling_time_compensated_s": "practically unchanged, for the same reason",
-    "pso_fitness_standard": "the paper does not define its fitness; ours is the RMS error over the measured range",
-    "pso_fitness_improved": "lower than standard, as in the paper; see the seed statistics in the hysteresis section",
-}
+def differences(summary: dict) -> dict[str, str]:
+    """Where and why our results differ from the paper's, with this run's numbers in the text."""
+    def f(key, fmt="{:.3g}"):
+        v = summary.get(key)
+        return fmt.format(v) if isinstance(v, int | float) else "n/a"
+
+    d = summary.get("details", {})
+    sw = d.get("switching_metrics", {})
+    off, on = sw.get("without_compensation", {}), sw.get("with_compensation", {})
+    out = {
+        "em_response_time_s": (f"ours {f('em_response_time_s')} s rise, {f('em_settling_time_s')} s to settle (2 %): "
+                               "set by the motor's peak torque and speed limit"),
+        "valve_response_time_s": "our valve (assumed design) is flow-limited; the paper gives no valve data",
+        "em_cutoff_hz": ("rate-limited: a +-18 deg swing; at small signal both loops reach ~17 Hz, so the cutoff "
+                         "depends on the test amplitude, which the paper does not state"),
+        "valve_cutoff_hz": "rate-limited by the valve's flow at this amplitude (see the small-signal section)",
+        "switching_overshoot_pct": (
+            "not reproduced: the swash angle is measured and the cascade controller (current and speed loops, as "
+            "servo drives have) damps the move; the paper's 31.8 % most likely reflects its controller"),
+        "switching_overshoot_compensated_pct": (
+            "stiffness cannot make the difference: the nut's contact deflection is "
+            f"{off.get('peak_nut_deflection_m', float('nan')) * 1e6:.0f} um without and "
+            f"{on.get('peak_nut_deflection_m', float('nan')) * 1e6:.0f} um with compensation (0.01 deg at the plate)"),
+        "switching_settling_time_compensated_s": (
+            f"{f('switching_settling_time_s')} s without, {f('switching_settling_time_compensated_s')} s with: "
+            "practically unchanged, for the same reason"),
+        "pso_fitness_standard": "the paper does not define its fitness; ours is the RMS error over the measured range",
+        "pso_fitness_improved": (
+            "lower than standard, as in the paper" if (summary.get("pso_fitness_improved") or 1) <
+            (summary.get("pso_fitness_standard") or 0) else "NOT lower than standard on this record"),
+    }
+    return out
+
 
 #: Longest first, so the pool finishes early.
 ORDER = ("bode_large", "bode_small", "hysteresis", "switching", "step_comparison", "pump", "friction",
