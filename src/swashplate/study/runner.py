@@ -122,11 +122,11 @@ def _jsonable(v):
 class ResultStore:
     """The study's files in DIR: the append-only ``cases.jsonl`` log and the results tables."""
 
-    def __init__(self, out_dir: str | os.PathLike):
+    def __init__(self, out_dir: str | os.PathLike, log_name: str = "cases.jsonl"):
         self.dir = Path(out_dir)
         if self.dir.exists() and not self.dir.is_dir():
             raise ConfigError(f"--out {self.dir}: exists and is not a directory")
-        self.log = self.dir / "cases.jsonl"
+        self.log = self.dir / log_name
         self.rows: dict[str, dict] = {}
         if self.log.is_file():
             for line in self.log.read_text(encoding="utf-8").splitlines():
@@ -209,7 +209,7 @@ def evaluate(client, cases: Iterable[Case], *, retries: int = 3, token: str | No
     token = token or uuid.uuid4().hex[:8]
     futures = {}
     for c in cases:
-        f = client.submit(run_case, c, key=f"swashplate-case-{c.key}-{token}", pure=False, retries=retries)
+        f = client.submit(run_case, c, key=f"swashplate-case-{c.key}-{c.index}-{token}", pure=False, retries=retries)
         futures[f] = c
     try:
         for fut in as_completed(futures):
