@@ -84,6 +84,10 @@ def step_cmd(
     pre_roll_s: Annotated[
         float, typer.Option("--pre-roll-s", help="With --pump: time the pump runs before the step (t < 0).")
     ] = 0.04,
+    pump_model: Annotated[
+        str, typer.Option("--pump-model", help="With --pump: 'chambers' (per-chamber, in the same simulation) or "
+                                               "'lumped' (mean moment + ripple fitted to a per-chamber run).")
+    ] = "chambers",
     config: ConfigOpt = None,
     method: MethodOpt = "LSODA",
     rtol: RtolOpt = 1e-6,
@@ -111,7 +115,7 @@ def step_cmd(
         duration_s=duration_s,
         friction=not no_friction,
         options=opts,
-        pump=PumpLoad(speed_rpm, pressure_mpa, pre_roll_s) if pump else None,
+        pump=PumpLoad(speed_rpm, pressure_mpa, pre_roll_s, pump_model) if pump else None,
     )
     res = run.result
     png = render_figure(step_figure(run))

@@ -54,3 +54,18 @@ def test_coupled_step_reaches_target_against_the_pump(coupled_hold):
     m = coupled_hold.metrics
     assert abs(m["steady_state_error_deg"]) < 0.1
     assert m["peak_current_a"] <= 14.6 + 1e-9
+
+
+def test_lumped_pump_moment_approximates_the_per_chamber_step(paper_params):
+    q = SolverOptions(progress=False)
+    full = run_step(paper_params, target_deg=18.0, duration_s=0.1, pump=PumpLoad(pre_roll_s=0.02), options=q)
+    lumped = run_step(paper_params, target_deg=18.0, duration_s=0.1, pump=PumpLoad(pre_roll_s=0.02, model="lumped"),
+                      options=q)
+    assert lumped.metrics["rise_time_s"] == pytest.approx(full.metrics["rise_time_s"], rel=0.1)
+    assert lumped.metrics["settling_time_s"] == pytest.approx(full.metrics["settling_time_s"], rel=0.15)
+    # the held load: mean moment at 18 deg within a few percent
+    tail = lumped.result.time_s > 0.07
+    assert lumped.result["load_moment_nm"][tail].mean() == pytest.approx(
+        full.result["swash_moment_nm"][full.result.time_s > 0.07].mean(), rel=0.08)
+    # and far fewer right-hand side evaluations: no chamber states
+    assert lumped.result.stats.rhs_calls < full.result.stats.rhs_calls / 2

@@ -112,10 +112,9 @@ def _controller_tf(kp: float, ti: float, td: float = 0.0, tf: float = 1.0):
 
 def _linearize_em(params, angle_rad: float, step_scale: float = 100.0):
     """Closed loop and plant (loop broken at the speed command) of the electromechanical mechanism."""
-    import control
 
     from ..systems import electromechanical as em
-    from .linearize import numerical_jacobian
+    from .linearize import lti_from_functions
 
     load = em.load_moment_signal(params)
     pz = Signal.constant(params.piezo_preload.force_n)
@@ -129,31 +128,27 @@ def _linearize_em(params, angle_rad: float, step_scale: float = 100.0):
     p[em.P_KP_DRAG] = 0.0
     x0 = np.asarray(system.y0, dtype=float)
     steps = em.STATE_ATOL * step_scale
-    la, pa = load.args(), pz.args()
+    la, pa, lump = load.args(), pz.args(), em.lumped_args()
     k_out = em.OUTPUT_NAMES.index("swash_angle_rad")
 
     def lin(p_a, p_b, x_a, x_b, c_ref, c_ref_b):
         def f_x(x):
-            return em.electromechanical_rhs(0.0, x, p_a, Signal.constant(c_ref).args(), la, pa)
+            return em.electromechanical_rhs(0.0, x, p_a, Signal.constant(c_ref).args(), la, pa, lump)
 
         def f_u(u):
-            return em.electromechanical_rhs(0.0, x_b, p_b, Signal.constant(c_ref_b + u[0]).args(), la, pa)
+            return em.electromechanical_rhs(0.0, x_b, p_b, Signal.constant(c_ref_b + u[0]).args(), la, pa, lump)
 
         def h_x(x):
             return em.electromechanical_outputs(
-                np.zeros(1), x.reshape(-1, 1).copy(), p_a, Signal.constant(c_ref).args(), la, pa
+                np.zeros(1), x.reshape(-1, 1).copy(), p_a, Signal.constant(c_ref).args(), la, pa, lump
             )[k_out]
 
-        a = numerical_jacobian(f_x, x_a, steps)
-        b = numerical_jacobian(f_u, np.zeros(1), np.array([math.radians(1e-3)]))
-        c = numerical_jacobian(h_x, x_a, steps)
-        keep = ~((np.abs(a).max(axis=1) == 0.0) & (np.abs(b).max(axis=1) == 0.0))
-        return control.ss(a[np.ix_(keep, keep)], b[keep], c[:, keep], np.zeros((1, 1)))
+        return lti_from_functions(f_x, f_u, h_x, x_a, steps, math.radians(1e-3))[0]
 
     closed = lin(p, p, x0, x0, angle_rad, angle_rad)
     # open loop: K_pos = 0 in A (the speed command is the constant integrator state), K_pos = 1 without I/D in B
     gamma0 = float(em.electromechanical_outputs(np.zeros(1), x0.reshape(-1, 1).copy(), p,
-                                                Signal.constant(angle_rad).args(), la, pa)[k_out][0])
+                                                Signal.constant(angle_rad).args(), la, pa, lump)[k_out][0])
     w0 = p[em.P_KP_POS] * (angle_rad - gamma0) + x0[8]
     p_a, p_b = p.copy(), p.copy()
     p_a[em.P_KP_POS] = 0.0

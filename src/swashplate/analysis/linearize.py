@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-__all__ = ["numerical_jacobian", "linearize_mechanism"]
+__all__ = ["numerical_jacobian", "lti_from_functions", "linearize_mechanism"]
 
 
 def numerical_jacobian(f, x0: np.ndarray, steps: np.ndarray) -> np.ndarray:
@@ -30,12 +30,23 @@ def numerical_jacobian(f, x0: np.ndarray, steps: np.ndarray) -> np.ndarray:
     return jac
 
 
+def lti_from_functions(f_x, f_u, h_x, x0: np.ndarray, steps: np.ndarray, du: float, x_u: np.ndarray | None = None):
+    """``control.StateSpace`` from dx/dt = f(x, u), y = h(x): A = df_x/dx at x0, B = df_u/du (at ``x_u``, default
+    x0, with step ``du``), C = dh/dx; states that never move (zero rows of A and B, e.g. the integrator of a loop
+    configured without integral action) are removed. Returns ``(sys, keep)`` with ``keep`` the kept-state mask."""
+    import control
+
+    a = numerical_jacobian(f_x, x0, steps)
+    b = numerical_jacobian(f_u, np.zeros(1), np.array([du]))
+    c = numerical_jacobian(h_x, x0, steps)
+    keep = ~((np.abs(a).max(axis=1) == 0.0) & (np.abs(b).max(axis=1) == 0.0))
+    return control.ss(a[np.ix_(keep, keep)], b[keep], c[:, keep], np.zeros((1, 1))), keep
+
+
 def linearize_mechanism(params, angle_rad: float = 0.0, friction: bool = True, step_scale: float = 100.0):
     """LTI model of the electromechanical mechanism at rest at ``angle_rad``: input command (rad),
     output swash angle (rad). Returns ``(sys, x0)`` with ``sys`` a ``control.StateSpace`` over the states that
     move (a loop configured without integral action contributes a constant state, which is removed)."""
-    import control
-
     from ..systems.electromechanical import (
         OUTPUT_NAMES,
         STATE_ATOL,
@@ -44,6 +55,7 @@ def linearize_mechanism(params, angle_rad: float = 0.0, friction: bool = True, s
         electromechanical_outputs,
         electromechanical_rhs,
         load_moment_signal,
+        lumped_args,
     )
     from ..systems.signals import Signal
 
@@ -56,21 +68,18 @@ def linearize_mechanism(params, angle_rad: float = 0.0, friction: bool = True, s
     x0 = np.asarray(system.y0, dtype=float)
     steps = STATE_ATOL * step_scale
     k_out = OUTPUT_NAMES.index("swash_angle_rad")
+    lump = lumped_args()
 
     def f_x(x):
-        return electromechanical_rhs(0.0, x, p, Signal.constant(angle_rad).args(), load.args(), pz.args())
+        return electromechanical_rhs(0.0, x, p, Signal.constant(angle_rad).args(), load.args(), pz.args(), lump)
 
     def f_u(u):
-        return electromechanical_rhs(0.0, x0, p, Signal.constant(angle_rad + u[0]).args(), load.args(), pz.args())
+        return electromechanical_rhs(0.0, x0, p, Signal.constant(angle_rad + u[0]).args(), load.args(), pz.args(),
+                                    lump)
 
     def h_x(x):
         return electromechanical_outputs(np.zeros(1), x.reshape(-1, 1).copy(), p, Signal.constant(angle_rad).args(),
-                                         load.args(), pz.args())[k_out]
+                                         load.args(), pz.args(), lump)[k_out]
 
-    a = numerical_jacobian(f_x, x0, steps)
-    b = numerical_jacobian(f_u, np.zeros(1), np.array([math.radians(1e-3)]))
-    c = numerical_jacobian(h_x, x0, steps)
-    # drop states that never move (e.g. the integrator of a loop configured without integral action)
-    keep = ~((np.abs(a).max(axis=1) == 0.0) & (np.abs(b).max(axis=1) == 0.0))
-    a, b, c = a[np.ix_(keep, keep)], b[keep], c[:, keep]
-    return control.ss(a, b, c, np.zeros((1, 1))), x0[keep]
+    sys_, keep = lti_from_functions(f_x, f_u, h_x, x0, steps, math.radians(1e-3))
+    return sys_, x0[keep]

@@ -55,6 +55,10 @@ class PumpLoad:
     speed_rpm: float | None = None
     pressure_mpa: float | None = None
     pre_roll_s: float = 0.04
+    #: "chambers": the per-chamber model in the same simulation; "lumped": its mean moment + ripple harmonics,
+    #: fitted to a short per-chamber run at the target angle (systems/pump.py LumpedMoment: adequate while the
+    #: control bandwidth is far below z n and no drive mode sits near z n or 2 z n)
+    model: str = "chambers"
 
 
 def run_step(
@@ -90,8 +94,14 @@ def run_step(
         load_moment_nm=load_moment_signal(params),
         piezo_force_n=Signal.constant(params.piezo_preload.force_n),
     )
+    if pump is not None and pump.model not in ("chambers", "lumped"):
+        raise ConfigError(f"--pump-model {pump.model!r}: allowed 'chambers', 'lumped'")
     if pump is None:
         system = build_electromechanical(params, inputs, initial_angle_rad=math.radians(from_deg), friction=friction)
+    elif pump.model == "lumped":
+        lumped, omega = _fit_lumped(params, pump, target_deg if target_deg != 0 else from_deg)
+        system = build_electromechanical(params, inputs, initial_angle_rad=math.radians(from_deg), friction=friction,
+                                         t0=-pre, lumped_pump=lumped, pump_speed_rad_s=omega)
     else:
         from ..systems.coupled import build_coupled
         from ..systems.pump import SwashInput, pump_model
@@ -114,6 +124,20 @@ def run_step(
     metrics["excess_variation_deg"] = excess_variation(res["swash_angle_deg"][after])
     metrics["peak_nut_deflection_m"] = float(np.max(np.abs(res["nut_deflection_m"][after])))
     return StepRun(from_deg, target_deg, friction, res, metrics)
+
+
+def _fit_lumped(params, pump: PumpLoad, angle_deg: float):
+    """LumpedMoment fitted to a 0.2 s per-chamber run at ``angle_deg`` (whole revolutions after start-up)."""
+    from ..systems.pump import lumped_moment_from_result
+    from .pump import run_pump
+
+    ci = params.circuit
+    rpm = pump.speed_rpm if pump.speed_rpm is not None else ci.shaft_speed_rad_s * 30.0 / math.pi
+    mpa = pump.pressure_mpa if pump.pressure_mpa is not None else ci.delivery_pressure_pa / 1e6
+    run = run_pump(params, speed_rpm=rpm, pressure_mpa=mpa, angle_deg=angle_deg, duration_s=max(0.2, 6 * 60 / rpm),
+                   options=SolverOptions(progress=False))
+    lm = lumped_moment_from_result(run.result, run.model.z, mpa * 1e6, ci.charge_pressure_pa, settle_revs=2)
+    return lm, rpm * math.pi / 30.0
 
 
 def excess_variation(y) -> float:

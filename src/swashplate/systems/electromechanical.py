@@ -60,6 +60,8 @@ __all__ = [
     "mechanism_core",
     "initial_state",
     "divergence_check",
+    "lumped_args",
+    "lumped_pump_moment",
 ]
 
 STATE_NAMES = (
@@ -211,11 +213,32 @@ def _linear_chain(p, x):
 
 
 @njit(cache=True)
-def _evaluate(t, y, p, cmd, load, pzt, dy, out):
+def lumped_pump_moment(gamma, t, lump):
+    """The pump's moment from its lumped model (systems/pump.py ``LumpedMoment``), shaft angle omega t:
+
+        M = tanh(gamma / 0.01) (M_mean + sum_k a_k cos(k omega t) + b_k sin(k omega t)) s cos^2(gamma_ref) / cos^2(gamma)
+
+    with s = dp / dp_ref. ``lump = (coef[enabled, M_mean, omega, s cos^2 gamma_ref], orders, a, b)``.
+    """
+    c, orders, a, b = lump
+    if c[0] == 0.0:
+        return 0.0
+    m = c[1]
+    wt = c[2] * t
+    for k in range(orders.shape[0]):
+        m += a[k] * math.cos(orders[k] * wt) + b[k] * math.sin(orders[k] * wt)
+    cg = math.cos(gamma)
+    return math.tanh(gamma / 0.01) * m * c[3] / (cg * cg)
+
+
+@njit(cache=True)
+def _evaluate(t, y, p, cmd, load, pzt, lump, dy, out):
     """The model with its three input signals: fills dy and out (OUTPUT_NAMES order) at (t, y)."""
     gamma_cmd = eval_signal(cmd[0], cmd[1], cmd[2], cmd[3], t)
     m_ext = eval_signal(load[0], load[1], load[2], load[3], t)
     f_pzt = eval_signal(pzt[0], pzt[1], pzt[2], pzt[3], t)
+    if lump[0][0] != 0.0:
+        m_ext += lumped_pump_moment(angle_from_nut(y[5], p[P_LEVER], p[P_KIN]), t, lump)
     mechanism_core(y, p, gamma_cmd, m_ext, f_pzt, 0.0, dy, out)
 
 
@@ -320,25 +343,36 @@ def mechanism_core(y, p, gamma_cmd, m_ext, f_pzt, j_extra, dy, out):
 
 
 @njit(cache=True)
-def electromechanical_rhs(t, y, p, cmd, load, pzt):
+def electromechanical_rhs(t, y, p, cmd, load, pzt, lump):
     """dy/dt of the mechanism (compiled)."""
     dy = np.empty(N_STATES)
     out = np.empty(N_OUT)
-    _evaluate(t, y, p, cmd, load, pzt, dy, out)
+    _evaluate(t, y, p, cmd, load, pzt, lump, dy, out)
     return dy
 
 
 @njit(cache=True)
-def electromechanical_outputs(ts, ys, p, cmd, load, pzt):
+def electromechanical_outputs(ts, ys, p, cmd, load, pzt, lump):
     """Named outputs at sampled times: array (N_OUT, n_t)."""
     n = ts.shape[0]
     res = np.empty((N_OUT, n))
     dy = np.empty(N_STATES)
     out = np.empty(N_OUT)
     for k in range(n):
-        _evaluate(ts[k], ys[:, k].copy(), p, cmd, load, pzt, dy, out)
+        _evaluate(ts[k], ys[:, k].copy(), p, cmd, load, pzt, lump, dy, out)
         res[:, k] = out
     return res
+
+
+def lumped_args(lumped=None, omega_rad_s: float = 0.0, pressure_scale: float = 1.0):
+    """Kernel argument for an optional lumped pump moment (a ``systems.pump.LumpedMoment``); None: none."""
+    if lumped is None:
+        z = np.zeros(1)
+        return (np.zeros(4), z, z, z)
+    cg = math.cos(lumped.reference_angle_rad) ** 2
+    return (np.array([1.0, lumped.mean_nm, omega_rad_s, pressure_scale * cg]),
+            np.asarray(lumped.orders, dtype=float), np.asarray(lumped.cos_nm, dtype=float),
+            np.asarray(lumped.sin_nm, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -424,8 +458,14 @@ def build_electromechanical(
     friction: bool = True,
     t0: float = 0.0,
     name: str = "electromechanical",
+    lumped_pump=None,
+    pump_speed_rad_s: float = 0.0,
 ) -> OdeSystem:
-    """Assemble the mechanism with its inputs into an :class:`OdeSystem` (compiled RHS and outputs)."""
+    """Assemble the mechanism with its inputs into an :class:`OdeSystem` (compiled RHS and outputs).
+
+    ``lumped_pump``: an optional ``systems.pump.LumpedMoment`` whose moment (mean + ripple at shaft speed
+    ``pump_speed_rad_s``, sign flipping with the angle) adds to the load input: the cheap pump for long studies.
+    """
     gmax = params.swash_plate.max_angle_rad
     if abs(initial_angle_rad) > gmax * (1 + 1e-9):
         raise ConfigError(
@@ -433,8 +473,10 @@ def build_electromechanical(
             "(swash_plate.max_angle_rad)"
         )
     p = pack_parameters(params, friction=friction)
-    args = (inputs.command_rad.args(), inputs.load_moment_nm.args(), inputs.piezo_force_n.args())
-    y0 = initial_state(p, initial_angle_rad, float(inputs.load_moment_nm(t0)[0]), float(inputs.piezo_force_n(t0)[0]))
+    lump = lumped_args(lumped_pump, pump_speed_rad_s)
+    args = (inputs.command_rad.args(), inputs.load_moment_nm.args(), inputs.piezo_force_n.args(), lump)
+    m0 = float(inputs.load_moment_nm(t0)[0]) + lumped_pump_moment(initial_angle_rad, t0, lump)
+    y0 = initial_state(p, initial_angle_rad, m0, float(inputs.piezo_force_n(t0)[0]))
 
     def rhs(t, y):
         return electromechanical_rhs(t, y, p, *args)
