@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import tempfile
 import time
 import tomllib
@@ -39,13 +38,13 @@ method = "grid"
 
 
 def measure(n_workers: int, spec) -> dict:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from swashplate.study import run_case, run_study
+    from swashplate.study.runner import local_cluster
 
     t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, memory_limit=0)
+    cluster = local_cluster(n_workers)
     client = Client(cluster)
     try:
         client.wait_for_workers(n_workers)

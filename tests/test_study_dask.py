@@ -4,7 +4,6 @@ interrupted study resumes without recomputing, the CLI on an existing scheduler,
 from __future__ import annotations
 
 import json
-import logging
 import math
 import os
 import signal
@@ -41,10 +40,11 @@ def make_spec(duration=0.1, bandwidths=(8.0, 10.0, 12.0, 15.0, 18.0, 22.0, 26.0,
 
 @pytest.fixture(scope="module")
 def client():
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, memory_limit=0)
+    from swashplate.study.runner import local_cluster
+
+    cluster = local_cluster(2)
     c = Client(cluster)
     try:
         yield c

@@ -37,7 +37,7 @@ from pathlib import Path
 from ..errors import ConfigError, SwashplateError
 from .spec import Case, StudySpec
 
-__all__ = ["run_case", "open_client", "ResultStore", "evaluate", "run_study", "StudyOutcome", "default_workers"]
+__all__ = ["run_case", "local_cluster", "open_client", "ResultStore", "evaluate", "run_study", "StudyOutcome", "default_workers"]
 
 DONE_STATUSES = ("ok", "failed")
 
@@ -74,10 +74,20 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def local_cluster(n_workers: int):
+    """An embedded ``LocalCluster``: ``n_workers`` processes of one thread, on localhost, no dashboard (the
+    scheduler's small HTTP server takes a free port instead of 8787), quiet logs, no memory limit."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                        silence_logs=logging.ERROR, memory_limit=0)
+
+
 @contextlib.contextmanager
 def open_client(scheduler: str | None = None, workers: int | None = None) -> Iterator:
     """A ``distributed.Client``: on ``scheduler`` if given, else on an embedded LocalCluster closed on exit."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         if workers is not None:
@@ -94,8 +104,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     n = default_workers() if workers is None else workers
     if not (isinstance(n, int) and 1 <= n <= 512):
         raise ConfigError(f"--workers {n}: must be an integer in [1, 512]")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, memory_limit=0)
+    cluster = local_cluster(n)
     try:
         client = Client(cluster)
         try:
