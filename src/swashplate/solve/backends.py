@@ -15,6 +15,9 @@ Every entry is exercised by the test suite (tests are parametrised over :data:`B
   (Shampine & Reichelt 1997, SciPy ``solve_ivp``).
 * ``Radau``: implicit Runge-Kutta Radau IIA of order 5, stiff, L-stable, accurate; costlier per step
   (Hairer & Wanner 1996).
+* ``Rodas4``: compiled L-stable Rosenbrock method of order 4(3) with a continuous extension (Hairer & Wanner
+  1996, §IV.7, ``rodas.f``), integrating entirely in numba: needs the system's compiled ``kernel`` (see
+  :mod:`swashplate.solve.rosenbrock`). Several times faster than LSODA on the per-chamber pump.
 """
 
 from __future__ import annotations
@@ -67,8 +70,35 @@ def _scipy_backend(method: str):
     return run
 
 
+def _rodas4_backend(system, t0, t1, y0, rtol, atol, max_step, **options) -> BackendResult:
+    from ..errors import SolverError
+    from .rosenbrock import solve
+
+    if system.kernel is None or not hasattr(system.kernel, "py_func"):
+        raise SolverError(
+            f"{system.name}: solver method Rodas4 integrates in compiled code and needs the system's compiled "
+            "right-hand side (OdeSystem.kernel = a numba @njit kernel(t, y, *kernel_args) -> dy), which this "
+            "system does not provide; use --method LSODA (or BDF, Radau) instead"
+        )
+    options = dict(options)
+    options.pop("jac", None)  # a Python Jacobian cannot be called from compiled code (jac_kernel is used instead)
+    allowed = {"max_steps", "first_step"}
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise SolverError(
+            f"{system.name}: solver backend option(s) {', '.join(unknown)} not understood by Rodas4; "
+            f"allowed: {', '.join(sorted(allowed))}"
+        )
+    t_steps, sol, nfev, njev, _nrej, status, msg = solve(
+        system.kernel, t0, t1, y0, rtol, atol, args=system.kernel_args, jac_kernel=system.jac_kernel,
+        max_step=max_step, **options,
+    )
+    return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg)
+
+
 BACKENDS: dict[str, Callable[..., BackendResult]] = {
     "LSODA": _scipy_backend("LSODA"),
     "BDF": _scipy_backend("BDF"),
     "Radau": _scipy_backend("Radau"),
+    "Rodas4": _rodas4_backend,
 }

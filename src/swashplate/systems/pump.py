@@ -732,6 +732,8 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
         breakpoints=model.swash.breakpoints(),
         check=check,
         metadata=dict(model.metadata),
+        kernel=_rhs_alloc,
+        kernel_args=(P, *arrs),
     )
 
 
