@@ -171,31 +171,35 @@ def load_parameters(path: str | os.PathLike | None = None) -> Parameters:
     return parse_parameters(data, source=str(path), base_dir=path.parent)
 
 
-def template_with_values(values: dict, note: str) -> str:
-    """The template with ``{"section.field": value}`` replaced, each changed line tagged ``[T] <note>``.
+def template_with_values(values: dict, note: str, text: str | None = None, validate: bool = True) -> str:
+    """A parameter file with ``{"section.field": value}`` replaced, each changed line tagged ``[T] <note>``.
 
-    The result is a complete parameter file (every other value keeps its source tag); it is validated before it is
-    returned, so a caller never writes a file that ``load_parameters`` would reject.
+    ``text``: the file to edit (default: the template, the paper's example); every other line is kept, so each
+    other value keeps its source tag. With ``validate`` the result is parsed and checked before it is returned,
+    so a caller never writes a file that ``load_parameters`` would reject (a user's file with relative CSV paths
+    can only be checked where it is written: pass ``validate=False`` and load it from there).
     """
     import re
 
-    lines = template_text().splitlines()
+    lines = (template_text() if text is None else text).splitlines()
     section = None
     pending = dict(values)
     for k, line in enumerate(lines):
-        m = re.match(r"^\[(\w+)\]\s*$", line)
+        m = re.match(r"^\s*\[(\w+)\]\s*(#.*)?$", line)
         if m:
             section = m.group(1)
             continue
-        m = re.match(r"^(\w+)(\s*=\s*)([^#]*?)(\s*)(#.*)?$", line)
+        m = re.match(r"^\s*(\w+)(\s*=\s*)([^#]*?)(\s*)(#.*)?$", line)
         if m and section and f"{section}.{m.group(1)}" in pending:
             v = pending.pop(f"{section}.{m.group(1)}")
-            text = f'"{v}"' if isinstance(v, str) else ("true" if v is True else "false" if v is False else repr(v))
-            lines[k] = f"{m.group(1)} = {text:<24s} # [T] {note}; was {m.group(3).strip()}"
+            text_v = f'"{v}"' if isinstance(v, str) else ("true" if v is True else "false" if v is False else repr(v))
+            lines[k] = f"{m.group(1)} = {text_v:<24s} # [T] {note}; was {m.group(3).strip()}"
     if pending:
-        raise ConfigError(f"{next(iter(pending))}: no such parameter in the template")
+        raise ConfigError(f"{next(iter(pending))}: no such line in the parameter file to replace; write a complete "
+                          "file with 'swashplate params --dump FILE'")
     out = "\n".join(lines) + "\n"
-    parse_parameters(tomllib.loads(out), source="<calibrated>")
+    if validate:
+        parse_parameters(tomllib.loads(out), source="<edited parameters>")
     return out
 
 

@@ -150,28 +150,10 @@ def _round(v: float, digits: int = 5) -> float:
 
 def tuned_text(text: str, values: dict[str, float], note: str) -> str:
     """``text`` (a parameter TOML) with the lines of ``values`` replaced and tagged ``# [T] tuned ...``."""
-    lines = text.splitlines(keepends=True)
-    section = None
-    found = set()
-    for i, line in enumerate(lines):
-        s = line.strip()
-        m = re.match(r"^\[([A-Za-z0-9_]+)\]\s*(#.*)?$", s)
-        if m:
-            section = m.group(1)
-            continue
-        m = re.match(r"^([A-Za-z0-9_]+)\s*=(.*)$", s)
-        if m and section is not None and f"{section}.{m.group(1)}" in values:
-            name = f"{section}.{m.group(1)}"
-            old = m.group(2).split("#", 1)[0].strip()
-            new = f"{m.group(1)} = {values[name]!r}"
-            lines[i] = f"{new:<40} # [T] tuned by swashplate tune: {note}; was {old}\n"
-            found.add(name)
-    missing = [n for n in values if n not in found]
-    if missing:
-        raise ConfigError(f"{missing[0]}: no such line in the parameter file to replace; write a complete file with "
-                          "'swashplate params --dump FILE'")
+    from ..params import template_with_values
+
     header = f"# Tuned by swashplate tune ({note}): the values tagged [T] were found by the improved PSO.\n"
-    return header + "".join(lines)
+    return header + template_with_values(values, f"tuned by swashplate tune: {note}", text=text, validate=False)
 
 
 def tune(params, settings: TuneSettings, out_dir, *, config_path=None, client=None, scheduler=None, workers=None,
