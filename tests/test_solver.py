@@ -5,11 +5,10 @@ import math
 import numpy as np
 import pytest
 import scipy.io
+from numba import njit
 
 from swashplate.errors import SolverError
 from swashplate.io import read_csv_columns
-from numba import njit
-
 from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
 
 
