@@ -31,6 +31,20 @@ ConfigOpt = Annotated[
     Path | None,
     typer.Option("--config", help="TOML parameter file (default: the paper's example, paper.toml)."),
 ]
+MethodOpt = Annotated[
+    str,
+    typer.Option("--method", help="Integrator: LSODA (default), BDF, Radau, or Rodas4 (compiled; compiles once per "
+                                   "model, then cached)."),
+]
+RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
+RateOpt = Annotated[float, typer.Option("--sample-rate-hz", help="Rate at which the trace is sampled (Hz).")]
+
+
+def solver_options(method: str, rtol: float, sample_rate_hz: float = 10_000.0):
+    """The solver options the commands' --method/--rtol/--sample-rate-hz describe (validated)."""
+    from .solve import SolverOptions
+
+    return SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
 
 
 def _register_subcommands() -> None:

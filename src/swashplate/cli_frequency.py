@@ -8,17 +8,9 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, app
+from .cli import ConfigOpt, MethodOpt, RtolOpt, app
+from .cli import solver_options as _options
 from .errors import ConfigError
-
-MethodOpt = Annotated[str, typer.Option("--method", help="Integrator: LSODA (default), BDF or Radau.")]
-RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
-
-
-def _options(method: str, rtol: float, sample_rate_hz: float = 10_000.0):
-    from .solve import SolverOptions
-
-    return SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
 
 
 @app.command("valve-step")

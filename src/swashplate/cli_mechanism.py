@@ -8,18 +8,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, app
+from .cli import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, solver_options
 from .errors import ConfigError
-
-MethodOpt = Annotated[str, typer.Option("--method", help="Integrator: LSODA (default), BDF or Radau.")]
-RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
-RateOpt = Annotated[float, typer.Option("--sample-rate-hz", help="Rate at which the trace is sampled (Hz).")]
-
-
-def solver_options(method: str, rtol: float, sample_rate_hz: float):
-    from .solve import SolverOptions
-
-    return SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
 
 
 @app.command("params")

@@ -28,7 +28,7 @@ def pump_cmd(
     angle_deg: Annotated[float, typer.Option("--angle-deg", help="Swash angle (deg); negative = over centre, line B delivers.")] = 18.0,
     duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
     config: ConfigOpt = None,
-    method: Annotated[str, typer.Option("--method", help="Integrator: LSODA (default), BDF or Radau.")] = "LSODA",
+    method: Annotated[str, typer.Option("--method", help="Integrator: LSODA (default), BDF, Radau, or Rodas4 (compiled; compiles once per model, then cached).")] = "LSODA",
     rtol: Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")] = 1e-6,
     sample_rate_hz: Annotated[float, typer.Option("--sample-rate-hz", help="Trace sample rate (Hz).")] = 20_000.0,
 ) -> None:
