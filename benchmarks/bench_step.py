@@ -39,6 +39,21 @@ def measure(pump: bool, duration_s: float, repeat: int, method: str) -> dict:
             "rhs_calls": r.result.stats.rhs_calls, "settling_time_s": r.metrics["settling_time_s"]}
 
 
+_BASELINE: dict = {}
+
+
+def slow_rate(a, pump: bool, base_dur: float, env: dict) -> float:
+    """sim-s per wall-s of the pure-Python baseline (run once per case, in a subprocess)."""
+    key = (pump, base_dur)
+    if key not in _BASELINE:
+        cmd = [sys.executable, __file__, "--child", "--duration-s", str(base_dur), "--method", a.method]
+        if pump:
+            cmd.append("--child-pump")
+        out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout
+        _BASELINE[key] = json.loads(out.strip().splitlines()[-1])
+    return _BASELINE[key]["sim_s_per_wall_s"]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -58,14 +73,14 @@ def main() -> None:
     print(f"{'case':44s} {'RHS':>14s} {'sim-s/wall-s':>13s} {'steps':>8s}  ratio")
     for label, pump, dur, base_dur in cases:
         fast = measure(pump, dur, a.repeat, a.method)
+        rodas = measure(pump, dur, a.repeat, "Rodas4")  # integrator and RHS both compiled
         env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-        cmd = [sys.executable, __file__, "--child", "--duration-s", str(base_dur), "--method", a.method]
-        if pump:
-            cmd.append("--child-pump")
-        out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout
-        slow = json.loads(out.strip().splitlines()[-1])
+        slow_rate(a, pump, base_dur, env)
+        slow = _BASELINE[(pump, base_dur)]
         ratio = fast["sim_s_per_wall_s"] / slow["sim_s_per_wall_s"]
-        print(f"{label:44s} {'numba':>14s} {fast['sim_s_per_wall_s']:13.3f} {fast['steps']:8d}")
+        print(f"{label:44s} {'numba':>14s} {fast['sim_s_per_wall_s']:13.3f} {fast['steps']:8d}  ({a.method})")
+        print(f"{'':44s} {'numba':>14s} {rodas['sim_s_per_wall_s']:13.3f} {rodas['steps']:8d}  (Rodas4, compiled "
+              f"integrator: {rodas['sim_s_per_wall_s'] / slow_rate(a, pump, base_dur, env):.1f}x the baseline)")
         print(f"{'':44s} {'pure Python':>14s} {slow['sim_s_per_wall_s']:13.3f} {slow['steps']:8d}  "
               f"numba is {ratio:.1f}x faster (baseline: same model, NUMBA_DISABLE_JIT=1, {base_dur:g} s)")
 
