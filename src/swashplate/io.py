@@ -24,6 +24,7 @@ __all__ = [
     "read_csv_columns",
     "write_mat",
     "write_json",
+    "read_toml",
 ]
 
 
@@ -111,6 +112,23 @@ def write_mat(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> Non
 
     with atomic_write(path, "wb") as fh:
         savemat(fh, {k: np.asarray(v, dtype=float).reshape(-1, 1) for k, v in columns.items()})
+
+
+def read_toml(path: str | os.PathLike, what: str, hint: str = "") -> dict:
+    """Parse a TOML file; a missing file (message + ``hint``), bad TOML or bad encoding is a one-line ConfigError."""
+    import tomllib
+
+    from .errors import ConfigError
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: {what} not found{hint}")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
 
 
 def _json_default(obj):

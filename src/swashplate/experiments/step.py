@@ -16,7 +16,7 @@ from ..solve import SimulationResult, SolverOptions, simulate
 from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
 from ..systems.signals import Signal
 
-__all__ = ["PumpLoad", "StepRun", "run_step", "friction_comparison", "excess_variation", "TRACE_COLUMNS"]
+__all__ = ["PumpLoad", "StepRun", "check_angle", "check_step_request", "run_step", "friction_comparison", "excess_variation", "TRACE_COLUMNS"]
 
 #: Columns written first to trace.csv (then every other signal).
 TRACE_COLUMNS = [
@@ -41,7 +41,17 @@ class StepRun:
     metrics: dict
 
 
-def _check_angle(name: str, value_deg: float, params) -> None:
+def check_step_request(params, target_deg: float, from_deg: float, duration_s: float) -> None:
+    """A step needs two different angles within the plate's range and a duration in (0, 100] s."""
+    check_angle("--target-deg", target_deg, params)
+    check_angle("--from-deg", from_deg, params)
+    if target_deg == from_deg:
+        raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a step needs two different angles")
+    if not (0 < duration_s <= 100):
+        raise ConfigError(f"--duration-s = {duration_s}: must be in (0, 100] s")
+
+
+def check_angle(name: str, value_deg: float, params) -> None:
     gmax = math.degrees(params.swash_plate.max_angle_rad)
     if not math.isfinite(value_deg) or abs(value_deg) > gmax + 1e-9:
         raise ConfigError(f"{name} = {value_deg}: must be within +-{gmax:.4g} deg (swash_plate.max_angle_rad)")
@@ -75,12 +85,7 @@ def run_step(
 
     With ``pump``, the mechanism drives the per-chamber pump model and carries its moment (one simulation).
     """
-    _check_angle("--target-deg", target_deg, params)
-    _check_angle("--from-deg", from_deg, params)
-    if target_deg == from_deg:
-        raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a step needs two different angles")
-    if not (0 < duration_s <= 100):
-        raise ConfigError(f"--duration-s = {duration_s}: must be in (0, 100] s")
+    check_step_request(params, target_deg, from_deg, duration_s)
     pre = 0.0 if pump is None else float(pump.pre_roll_s)
     if pre < 0:
         raise ConfigError(f"--pre-roll-s = {pre}: must be >= 0")

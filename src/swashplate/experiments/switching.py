@@ -12,7 +12,7 @@ from ..systems.compensated import build_compensated
 from ..systems.electromechanical import MechanismInputs, load_moment_signal
 from ..systems.pump import SwashInput, pump_model
 from ..systems.signals import Signal
-from .step import StepRun, _check_angle, excess_variation
+from .step import StepRun, check_angle, excess_variation
 
 __all__ = ["run_switching", "switching_comparison"]
 
@@ -32,8 +32,8 @@ def run_switching(
 ) -> StepRun:
     """Switch the swash angle from ``from_deg`` to ``target_deg`` at t = 0 while the pump runs (it runs
     ``pre_roll_s`` before at ``from_deg``), with the piezo stiffness compensation on or off."""
-    _check_angle("--from-deg", from_deg, params)
-    _check_angle("--target-deg", target_deg, params)
+    check_angle("--from-deg", from_deg, params)
+    check_angle("--target-deg", target_deg, params)
     cmd = Signal.steps([-pre_roll_s, 0.0], [math.radians(from_deg), math.radians(target_deg)])
     inputs = MechanismInputs(cmd, load_moment_signal(params), Signal.constant(0.0))
     model = pump_model(

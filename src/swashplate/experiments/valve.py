@@ -7,12 +7,11 @@ import math
 import numpy as np
 
 from ..analysis.step_metrics import step_metrics
-from ..errors import ConfigError
 from ..solve import SolverOptions, simulate
 from ..systems.electromechanical import load_moment_signal
 from ..systems.signals import Signal
 from ..systems.valve_controlled import ValveInputs, build_valve_controlled
-from .step import StepRun
+from .step import StepRun, check_step_request
 
 __all__ = ["run_valve_step", "VALVE_TRACE_COLUMNS"]
 
@@ -31,12 +30,6 @@ VALVE_TRACE_COLUMNS = [
 ]
 
 
-def _check_angle(name: str, value_deg: float, params) -> None:
-    gmax = math.degrees(params.swash_plate.max_angle_rad)
-    if not math.isfinite(value_deg) or abs(value_deg) > gmax + 1e-9:
-        raise ConfigError(f"{name} = {value_deg}: must be within +-{gmax:.4g} deg (swash_plate.max_angle_rad)")
-
-
 def run_valve_step(
     params,
     target_deg: float = 18.0,
@@ -50,12 +43,7 @@ def run_valve_step(
     plus peak spool opening, peak chamber pressure and peak plate rate. ``StepRun.friction`` is True (the cradle
     friction of [swash_plate] is always on).
     """
-    _check_angle("--target-deg", target_deg, params)
-    _check_angle("--from-deg", from_deg, params)
-    if target_deg == from_deg:
-        raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a step needs two different angles")
-    if not (0 < duration_s <= 100):
-        raise ConfigError(f"--duration-s = {duration_s}: must be in (0, 100] s")
+    check_step_request(params, target_deg, from_deg, duration_s)
     inputs = ValveInputs(Signal.constant(math.radians(target_deg)), load_moment_signal(params))
     system = build_valve_controlled(params, inputs, initial_angle_rad=math.radians(from_deg))
     res = simulate(system, duration_s, options, description=f"valve step {from_deg:g} -> {target_deg:g} deg")

@@ -159,15 +159,10 @@ def load_parameters(path: str | os.PathLike | None = None) -> Parameters:
     """Load and validate a parameter file; ``None`` gives the paper's example."""
     if path is None:
         return default_parameters()
+    from ..io import read_toml
+
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: parameter file not found (write a template with 'swashplate params --dump {path}')")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    data = read_toml(path, "parameter file", f" (write a template with 'swashplate params --dump {path}')")
     return parse_parameters(data, source=str(path), base_dir=path.parent)
 
 

@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from ..io import atomic_write  # noqa: E402
 
-__all__ = ["save_figure", "render_figure", "step_figure", "friction_figure", "switching_figure"]
+__all__ = ["save_figure", "render_figure", "angle_panel", "step_figure", "friction_figure", "switching_figure"]
 
 
 def render_figure(fig, fmt: str = "png") -> bytes:
@@ -37,15 +37,13 @@ def save_figure(fig, path: str | os.PathLike, formats: tuple[str, ...] = ("png",
     return written
 
 
-def step_figure(run, title: str | None = None):
-    """Swash angle vs command, motor speed and current, drive/friction force and chain stiffness."""
+def angle_panel(a, run, color: str | None = None) -> None:
+    """Swash angle vs command with the step metrics in the title (shared by every step figure)."""
     r = run.result
     t_ms = r.time_s * 1e3
-    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    a = ax[0, 0]
-    a.plot(t_ms, r["command_deg"], "k--", lw=1, label="command")
-    a.plot(t_ms, r["swash_angle_deg"], lw=1.6, label="swash angle")
     m = run.metrics
+    a.plot(t_ms, r["command_deg"], "k--", lw=1, label="command")
+    a.plot(t_ms, r["swash_angle_deg"], lw=1.6, color=color, label="swash angle")
     a.set_ylabel("angle (deg)")
     a.set_title(
         f"rise {m['rise_time_s'] * 1e3:.1f} ms, settling {m['settling_time_s'] * 1e3:.1f} ms, "
@@ -53,6 +51,14 @@ def step_figure(run, title: str | None = None):
         fontsize=9,
     )
     a.legend(loc="lower right")
+
+
+def step_figure(run, title: str | None = None):
+    """Swash angle vs command, motor speed and current, drive/friction force and chain stiffness."""
+    r = run.result
+    t_ms = r.time_s * 1e3
+    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    angle_panel(ax[0, 0], run)
     a = ax[0, 1]
     a.plot(t_ms, r["motor_speed_rad_s"], label="motor speed (rad/s)")
     a.plot(t_ms, r["speed_command_rad_s"], ":", label="speed command (rad/s)")

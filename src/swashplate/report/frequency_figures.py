@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .figures import plt
+from .figures import angle_panel, plt
 
 __all__ = ["bode_figure", "valve_step_figure"]
 
@@ -51,18 +51,8 @@ def valve_step_figure(run, title: str | None = None):
     """Swash angle vs command, spool command and position, chamber pressures, forces."""
     r = run.result
     t_ms = r.time_s * 1e3
-    m = run.metrics
     fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    a = ax[0, 0]
-    a.plot(t_ms, r["command_deg"], "k--", lw=1, label="command")
-    a.plot(t_ms, r["swash_angle_deg"], lw=1.6, color="tab:red", label="swash angle")
-    a.set_ylabel("angle (deg)")
-    a.set_title(
-        f"rise {m['rise_time_s'] * 1e3:.1f} ms, settling {m['settling_time_s'] * 1e3:.1f} ms, "
-        f"overshoot {m['overshoot_pct']:.2f} %",
-        fontsize=9,
-    )
-    a.legend(loc="lower right")
+    angle_panel(ax[0, 0], run, color="tab:red")
     a = ax[0, 1]
     a.plot(t_ms, r["spool_command"], ":", label="spool command")
     a.plot(t_ms, r["spool_position"], label="spool position")

@@ -43,7 +43,6 @@ import itertools
 import json
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -120,15 +119,10 @@ def case_key(base_hash: str, experiment: str, options: dict, solver: dict, input
 
 def load_spec(path: str | os.PathLike) -> StudySpec:
     """Read and validate a study spec TOML file."""
+    from ..io import read_toml
+
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: study spec not found")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    data = read_toml(path, "study spec")
     return parse_spec(data, source=str(path), base_dir=path.parent)
 
 
