@@ -68,6 +68,9 @@ def pack_piezo(params, compensation: bool, model_scale: np.ndarray | None = None
 
 @njit(cache=True)
 def _compensated(t, y, p, cmd, load, q, P, tab_ang, tab_a, tab_b, wt, wv, dy, out, pout, zout):
+    """Mechanism + pump (coupled_core) with the preload F_pre,0 + r max(y, 0), y = k1 u^3 + k2 u^2 + d_p u - h
+    (Eq 17), and the piezo loop of control/stiffness_compensation.py: u' = clamp((u_cmd - u)/tau, +-I_max/C),
+    h' = alpha u' - beta |u'| h - lambda u' |h| (plant and model), PI integrator, first-order load filter."""
     o = N_STATES + 3 + int(P[Z])
     u = y[o]
     h = y[o + 1]

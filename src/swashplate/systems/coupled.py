@@ -59,6 +59,7 @@ _OUT_LOAD_FORCE = OUTPUT_NAMES.index("load_force_n")
 
 @njit(cache=True)
 def _coupled(t, y, p, cmd, load, pzt, P, tab_ang, tab_a, tab_b, wt, wv, dy, out, pout):
+    """The coupled model with its input signals evaluated at t (see coupled_core)."""
     gamma_cmd = eval_signal(cmd[0], cmd[1], cmd[2], cmd[3], t)
     m_ext = eval_signal(load[0], load[1], load[2], load[3], t)
     f_pzt = eval_signal(pzt[0], pzt[1], pzt[2], pzt[3], t)
