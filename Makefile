@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 OUT ?= out
 SEED ?= 0
 
-.PHONY: demo test lint bench install browser clean
+.PHONY: demo test lint bench install browser clean clean-cache
 
 $(BIN)/swashplate: pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -34,5 +34,11 @@ bench: install
 	$(BIN)/python benchmarks/bench_pump.py
 	$(BIN)/python benchmarks/bench_pso.py
 
-clean:
+# numba's on-disk cache does not notice a change in a *called* function of another module (e.g. editing
+# control/cascade.py leaves systems/electromechanical.py's compiled kernel stale): clear it after editing kernels.
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+	rm -rf $${SWASHPLATE_CACHE_DIR:-$$HOME/.cache/swashplate}/rosenbrock
+
+clean: clean-cache
 	rm -rf $(OUT) .pytest_cache
