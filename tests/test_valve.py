@@ -89,7 +89,7 @@ def test_static_equilibrium_against_spring_and_moment(paper_params, moment_nm):
     f_expected = cy.spring_stiffness_n_per_m * x + cy.spring_preload_n * math.tanh(x / cy.spring_smoothing_m) - g1 * moment_nm
     assert piston_area(p) * (y[2] - y[3]) == pytest.approx(f_expected, rel=1e-9)
     pv = sysm.metadata["parameter_vector"]
-    dy = valve_controlled_rhs(0.0, y, pv, Signal.constant(gamma).args(), Signal.constant(moment_nm).args())
+    dy = valve_controlled_rhs(0.0, y, *sysm.kernel_args)
     assert np.all(np.abs(dy[[0, 1, 4, 5]]) < 1e-6)
     assert abs(dy[2]) < 1.0 and abs(dy[3]) < 1.0  # Pa/s
     # P only: angle short of the command by the leakage make-up opening / K_p (tiny)

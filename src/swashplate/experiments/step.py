@@ -16,7 +16,7 @@ from ..solve import SimulationResult, SolverOptions, simulate
 from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
 from ..systems.signals import Signal
 
-__all__ = ["PumpLoad", "StepRun", "check_angle", "check_step_request", "run_step", "friction_comparison", "excess_variation", "TRACE_COLUMNS"]
+__all__ = ["PumpLoad", "StepRun", "fit_lumped_pump", "check_angle", "check_step_request", "run_step", "friction_comparison", "excess_variation", "TRACE_COLUMNS"]
 
 #: Columns written first to trace.csv (then every other signal).
 TRACE_COLUMNS = [
@@ -104,7 +104,7 @@ def run_step(
     if pump is None:
         system = build_electromechanical(params, inputs, initial_angle_rad=math.radians(from_deg), friction=friction)
     elif pump.model == "lumped":
-        lumped, omega = _fit_lumped(params, pump, target_deg if target_deg != 0 else from_deg)
+        lumped, omega = fit_lumped_pump(params, pump, target_deg if target_deg != 0 else from_deg)
         system = build_electromechanical(params, inputs, initial_angle_rad=math.radians(from_deg), friction=friction,
                                          t0=-pre, lumped_pump=lumped, pump_speed_rad_s=omega)
     else:
@@ -131,7 +131,7 @@ def run_step(
     return StepRun(from_deg, target_deg, friction, res, metrics)
 
 
-def _fit_lumped(params, pump: PumpLoad, angle_deg: float):
+def fit_lumped_pump(params, pump: PumpLoad, angle_deg: float):
     """LumpedMoment fitted to a 0.2 s per-chamber run at ``angle_deg`` (whole revolutions after start-up)."""
     from ..systems.pump import lumped_moment_from_result
     from .pump import run_pump

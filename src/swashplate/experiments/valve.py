@@ -7,11 +7,12 @@ import math
 import numpy as np
 
 from ..analysis.step_metrics import step_metrics
+from ..errors import ConfigError
 from ..solve import SolverOptions, simulate
 from ..systems.electromechanical import load_moment_signal
 from ..systems.signals import Signal
 from ..systems.valve_controlled import ValveInputs, build_valve_controlled
-from .step import StepRun, check_step_request
+from .step import PumpLoad, StepRun, check_step_request, fit_lumped_pump
 
 __all__ = ["run_valve_step", "VALVE_TRACE_COLUMNS"]
 
@@ -36,8 +37,12 @@ def run_valve_step(
     from_deg: float = 0.0,
     duration_s: float = 0.5,
     options: SolverOptions | None = None,
+    pump: PumpLoad | None = None,
 ) -> StepRun:
     """Simulate a swash-angle step of the valve-controlled mechanism from rest at ``from_deg`` (step at t = 0).
+
+    ``pump``: the pump's moment as its lumped model (``PumpLoad.model`` must be "lumped": mean + ripple fitted to a
+    per-chamber run at the target angle, sign over centre), in addition to the [load] input.
 
     Metrics as :func:`swashplate.experiments.step.run_step` (rise 10-90 %, settling 2 %, overshoot % of the step)
     plus peak spool opening, peak chamber pressure and peak plate rate. ``StepRun.friction`` is True (the cradle
@@ -45,7 +50,13 @@ def run_valve_step(
     """
     check_step_request(params, target_deg, from_deg, duration_s)
     inputs = ValveInputs(Signal.constant(math.radians(target_deg)), load_moment_signal(params))
-    system = build_valve_controlled(params, inputs, initial_angle_rad=math.radians(from_deg))
+    lumped, omega = (None, 0.0)
+    if pump is not None:
+        if pump.model != "lumped":
+            raise ConfigError("the valve-controlled mechanism carries the pump as its lumped moment: use model='lumped'")
+        lumped, omega = fit_lumped_pump(params, pump, target_deg if target_deg != 0 else from_deg)
+    system = build_valve_controlled(params, inputs, initial_angle_rad=math.radians(from_deg), lumped_pump=lumped,
+                                    pump_speed_rad_s=omega)
     res = simulate(system, duration_s, options, description=f"valve step {from_deg:g} -> {target_deg:g} deg")
     metrics = step_metrics(res.time_s, res["swash_angle_deg"], from_deg, target_deg)
     rate = np.gradient(res["swash_angle_deg"], res.time_s)

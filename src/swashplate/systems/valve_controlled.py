@@ -51,6 +51,7 @@ from ..physics.valve import (
     spool_opening,
 )
 from ..solve.system import OdeSystem
+from .electromechanical import lumped_args, lumped_pump_moment
 from .signals import Signal, eval_signal
 
 __all__ = [
@@ -179,7 +180,7 @@ def pack_valve_parameters(params) -> np.ndarray:
 
 
 @njit(cache=True)
-def _evaluate(t, y, p, cmd, load, dy, out):
+def _evaluate(t, y, p, cmd, load, lump, dy, out):
     """The model: fills dy (state derivatives) and out (named outputs, OUTPUT_NAMES order) at (t, y)."""
     cmd_k, cmd_c, cmd_t, cmd_v = cmd
     ld_k, ld_c, ld_t, ld_v = load
@@ -196,6 +197,8 @@ def _evaluate(t, y, p, cmd, load, dy, out):
 
     # --- swash plate kinematics (shared with the electromechanical mechanism)
     gamma = angle_from_nut(x, p[P_LEVER], p[P_KIN])
+    if lump[0][0] != 0.0:  # the pump's lumped moment (mean + ripple, sign over centre)
+        m_ext += lumped_pump_moment(gamma, t, lump)
     g1, g2 = angle_derivatives(x, p[P_LEVER], p[P_KIN])
     gamma_dot = g1 * v
 
@@ -249,23 +252,23 @@ def _evaluate(t, y, p, cmd, load, dy, out):
 
 
 @njit(cache=True)
-def valve_controlled_rhs(t, y, p, cmd, load):
+def valve_controlled_rhs(t, y, p, cmd, load, lump):
     """dy/dt of the valve-controlled mechanism (compiled)."""
     dy = np.empty(N_STATES)
     out = np.empty(N_OUT)
-    _evaluate(t, y, p, cmd, load, dy, out)
+    _evaluate(t, y, p, cmd, load, lump, dy, out)
     return dy
 
 
 @njit(cache=True)
-def valve_controlled_outputs(ts, ys, p, cmd, load):
+def valve_controlled_outputs(ts, ys, p, cmd, load, lump):
     """Named outputs at sampled times: array (N_OUT, n_t)."""
     n = ts.shape[0]
     res = np.empty((N_OUT, n))
     dy = np.empty(N_STATES)
     out = np.empty(N_OUT)
     for k in range(n):
-        _evaluate(ts[k], ys[:, k].copy(), p, cmd, load, dy, out)
+        _evaluate(ts[k], ys[:, k].copy(), p, cmd, load, lump, dy, out)
         res[:, k] = out
     return res
 
@@ -348,8 +351,13 @@ def build_valve_controlled(
     t0: float = 0.0,
     name: str = "valve_controlled",
     parameter_vector: np.ndarray | None = None,
+    lumped_pump=None,
+    pump_speed_rad_s: float = 0.0,
 ) -> OdeSystem:
     """Assemble the valve-controlled mechanism with its inputs into an :class:`OdeSystem`.
+
+    ``lumped_pump``: an optional ``systems.pump.LumpedMoment`` (the pump's moment, mean + ripple at shaft speed
+    ``pump_speed_rad_s``, sign over centre) added to the moment input, as in ``build_electromechanical``.
 
     It starts at rest where a constant command ``initial_angle_rad`` and the moment at ``t0`` leave it (with P
     only, a few thousandths of a degree short of the command). ``parameter_vector`` overrides the packed
@@ -362,8 +370,10 @@ def build_valve_controlled(
             "(swash_plate.max_angle_rad)"
         )
     p = pack_valve_parameters(params) if parameter_vector is None else np.asarray(parameter_vector, float)
-    args = (inputs.command_rad.args(), inputs.load_moment_nm.args())
-    y0 = _equilibrium(p, initial_angle_rad, float(inputs.load_moment_nm(t0)[0]))
+    lump = lumped_args(lumped_pump, pump_speed_rad_s)
+    args = (inputs.command_rad.args(), inputs.load_moment_nm.args(), lump)
+    m0 = float(inputs.load_moment_nm(t0)[0]) + lumped_pump_moment(initial_angle_rad, t0, lump)
+    y0 = _equilibrium(p, initial_angle_rad, m0)
 
     def rhs(t, y):
         return valve_controlled_rhs(t, y, p, *args)
@@ -399,6 +409,8 @@ def build_valve_controlled(
         breakpoints=breakpoints,
         check=check,
         metadata={"parameter_vector": p, "gains": valve_gains(params)},
+        kernel=valve_controlled_rhs,
+        kernel_args=(p, *args),
     )
 
 
@@ -449,6 +461,7 @@ def linearize_valve_controlled(
         x0b = x0
         c_ref_b = c_ref
     load_args = load.args()
+    lump = lumped_args()
     steps = STATE_ATOL * step_scale
     # the critical-centre kink: the spool column is a secant across the null, +-10 |x_v0| about the leakage
     # make-up bias x_v0, so that it gives the mean flow gain of the two edges, K_v (sqrt(p_S - p_A) +
@@ -457,16 +470,16 @@ def linearize_valve_controlled(
     steps[4] = max(steps[4], 10.0 * abs(x0[4]))
 
     def f_x(x):
-        return valve_controlled_rhs(0.0, x, p_a, Signal.constant(c_ref).args(), load_args)
+        return valve_controlled_rhs(0.0, x, p_a, Signal.constant(c_ref).args(), load_args, lump)
 
     def f_u(u):
-        return valve_controlled_rhs(0.0, x0b, p_b, Signal.constant(c_ref_b + u[0]).args(), load_args)
+        return valve_controlled_rhs(0.0, x0b, p_b, Signal.constant(c_ref_b + u[0]).args(), load_args, lump)
 
     k_out = OUTPUT_NAMES.index("swash_angle_rad")
 
     def h_x(x):
         return valve_controlled_outputs(np.zeros(1), x.reshape(-1, 1).copy(), p_a, Signal.constant(c_ref).args(),
-                                        load_args)[k_out]
+                                        load_args, lump)[k_out]
 
     a = numerical_jacobian(f_x, x0, steps)
     b = numerical_jacobian(f_u, np.zeros(1), np.array([math.radians(1e-3)] if not open_loop else [1e-5]))
