@@ -241,11 +241,13 @@ def step_comparison_figure(runs: dict):
     """Fig. 9: swash angle of each mechanism's 0 -> 18 deg step."""
     import matplotlib.pyplot as plt
 
+    from ..report.figures import ms
+
     fig, ax = plt.subplots(figsize=(9, 4.8))
     for label, run in runs.items():
         m = run.metrics
         ax.plot(run.result.time_s * 1e3, run.result["swash_angle_deg"],
-                label=f"{label}: rise {m['rise_time_s'] * 1e3:.0f} ms, settling {m['settling_time_s'] * 1e3:.0f} ms")
+                label=f"{label}: rise {ms(m['rise_time_s'])}, settling {ms(m['settling_time_s'])}")
     ax.axhline(18.0, color="k", ls="--", lw=1, label="command")
     ax.set_xlabel("time (ms)")
     ax.set_ylabel("swash angle (deg)")
@@ -269,21 +271,25 @@ def exp_step_comparison(params, settings: ReproSettings) -> ExperimentOutput:
     em_pump = run_step(params, target_deg=18.0, duration_s=0.15, pump=PumpLoad(speed_rpm=1500, pressure_mpa=35),
                        options=_quiet())
     em_const = run_step(loaded, target_deg=18.0, duration_s=0.15, options=_quiet())
-    valve = run_valve_step(loaded, target_deg=18.0, duration_s=0.6, options=_quiet())
+    valve_const = run_valve_step(loaded, target_deg=18.0, duration_s=0.6, options=_quiet())
+    valve = run_valve_step(params, target_deg=18.0, duration_s=0.6, options=_quiet(),
+                           pump=PumpLoad(speed_rpm=1500, pressure_mpa=35, model="lumped"))
     runs = {"electromechanical, driving the pump": em_pump, "electromechanical, pump's mean moment": em_const,
-            "valve-controlled, pump's mean moment": valve}
+            "valve-controlled, pump's lumped moment": valve, "valve-controlled, pump's mean moment": valve_const}
     out = ExperimentOutput("step_comparison", "0 -> 18 deg step: electromechanical vs valve-controlled (Fig. 9)")
     out.figures["step_comparison"] = _render(step_comparison_figure(runs))
     out.figures["em_step"] = _render(step_figure(em_pump, title="electromechanical 0 -> 18 deg, driving the pump"))
     out.figures["valve_step"] = _render(valve_step_figure(valve, title="valve-controlled 0 -> 18 deg"))
-    for stem, run in (("em_step_pump", em_pump), ("em_step_mean_moment", em_const), ("valve_step", valve)):
+    for stem, run in (("em_step_pump", em_pump), ("em_step_mean_moment", em_const), ("valve_step_lumped_pump", valve),
+                      ("valve_step_mean_moment", valve_const)):
         r = run.result
         out.tables[stem] = {"time_s": r.time_s, "command_deg": r["command_deg"], "swash_angle_deg": r["swash_angle_deg"]}
     out.numbers.update(
         em_response_time_s=em_pump.metrics["rise_time_s"], em_settling_time_s=em_pump.metrics["settling_time_s"],
         valve_response_time_s=valve.metrics["rise_time_s"], valve_settling_time_s=valve.metrics["settling_time_s"],
         pump_mean_moment_nm=m_pump,
-        step_metrics={"em_pump": em_pump.metrics, "em_mean_moment": em_const.metrics, "valve": valve.metrics},
+        step_metrics={"em_pump": em_pump.metrics, "em_mean_moment": em_const.metrics, "valve_lumped_pump": valve.metrics,
+                      "valve_mean_moment": valve_const.metrics},
     )
     how = f"10-90 % rise time; the pump at 1500 rpm, 35 MPa (mean moment {m_pump:.0f} N*m at 18 deg)"
     out.rows += [
@@ -292,8 +298,13 @@ def exp_step_comparison(params, settings: ReproSettings) -> ExperimentOutput:
                    f"2 % settling time {em_pump.metrics['settling_time_s']:.3f} s"),
         Comparison("electromechanical response time (pump's mean moment)", "about 0.06",
                    em_const.metrics["rise_time_s"], "s", how),
-        Comparison("valve-controlled response time (pump's mean moment)", "slower", valve.metrics["rise_time_s"], "s",
-                   how + "; valve flow-limited", f"2 % settling time {valve.metrics['settling_time_s']:.3f} s"),
+        Comparison("valve-controlled response time (pump's lumped moment)", "slower", valve.metrics["rise_time_s"], "s",
+                   "10-90 % rise time; the pump's mean + ripple moment fitted to a per-chamber run, sign over centre",
+                   f"steady-state error {valve.metrics['steady_state_error_deg']:.2f} deg: the 5 MPa cylinder is near "
+                   "its force limit against the pump at 35 MPa"),
+        Comparison("valve-controlled response time (pump's mean moment)", "slower", valve_const.metrics["rise_time_s"],
+                   "s", how + "; valve flow-limited",
+                   f"2 % settling time {valve_const.metrics['settling_time_s']:.3f} s"),
         Comparison("peak motor current / limit", "-",
                    f"{em_pump.metrics['peak_current_a']:.1f} / {params.motor.peak_current_a:.1f}", "A",
                    "the drive's current clamp"),

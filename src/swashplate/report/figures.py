@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from ..io import atomic_write  # noqa: E402
 
-__all__ = ["save_figure", "render_figure", "angle_panel", "step_figure", "friction_figure", "switching_figure"]
+__all__ = ["save_figure", "render_figure", "ms", "angle_panel", "step_figure", "friction_figure", "switching_figure"]
 
 
 def render_figure(fig, fmt: str = "png") -> bytes:
@@ -37,6 +37,11 @@ def save_figure(fig, path: str | os.PathLike, formats: tuple[str, ...] = ("png",
     return written
 
 
+def ms(seconds) -> str:
+    """A duration for a label: '42 ms', or 'not reached' for NaN (the trace never got there)."""
+    return "not reached" if seconds != seconds else f"{seconds * 1e3:.0f} ms"
+
+
 def angle_panel(a, run, color: str | None = None) -> None:
     """Swash angle vs command with the step metrics in the title (shared by every step figure)."""
     r = run.result
@@ -46,8 +51,7 @@ def angle_panel(a, run, color: str | None = None) -> None:
     a.plot(t_ms, r["swash_angle_deg"], lw=1.6, color=color, label="swash angle")
     a.set_ylabel("angle (deg)")
     a.set_title(
-        f"rise {m['rise_time_s'] * 1e3:.1f} ms, settling {m['settling_time_s'] * 1e3:.1f} ms, "
-        f"overshoot {m['overshoot_pct']:.2f} %",
+        f"rise {ms(m['rise_time_s'])}, settling {ms(m['settling_time_s'])}, overshoot {m['overshoot_pct']:.2f} %",
         fontsize=9,
     )
     a.legend(loc="lower right")

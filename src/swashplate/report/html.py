@@ -18,7 +18,8 @@ SUMMARY_ROWS = {
     "em_response_time_s": ("electromechanical response time, 0 -> 18 deg", "about 0.06", "s",
                            "10-90 % rise time of the step, mechanism driving the per-chamber pump"),
     "valve_response_time_s": ("valve-controlled response time, 0 -> 18 deg", "slower than 0.06", "s",
-                              "10-90 % rise time of the valve-controlled mechanism's step"),
+                              "10-90 % rise time of the valve-controlled mechanism's step against the pump's lumped "
+                              "moment"),
     "em_cutoff_hz": ("electromechanical -3 dB cutoff", "5.9", "Hz", "see the frequency-response section"),
     "valve_cutoff_hz": ("valve-controlled -3 dB cutoff", "2.65", "Hz", "see the frequency-response section"),
     "em_phase_margin_deg": ("electromechanical phase margin", "larger than the valve's", "deg",
