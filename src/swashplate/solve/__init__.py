@@ -1,9 +1,9 @@
 """One solver layer: options, a registry of stiff backends, a result object with named signals and stats."""
 
+from ..systems.ode_system import OdeSystem
 from .backends import BACKENDS, BackendResult
 from .options import SolverOptions
 from .result import SimulationResult, SolverStats
 from .simulate import simulate
-from .system import OdeSystem
 
 __all__ = ["BACKENDS", "BackendResult", "OdeSystem", "SimulationResult", "SolverOptions", "SolverStats", "simulate"]

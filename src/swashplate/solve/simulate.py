@@ -1,6 +1,6 @@
 """The one solver entry point: :func:`simulate`.
 
-It integrates an :class:`~swashplate.solve.system.OdeSystem` with a backend from the registry, restarting at
+It integrates an :class:`~swashplate.systems.ode_system.OdeSystem` with a backend from the registry, restarting at
 the system's input discontinuities, samples the dense output at the requested rate, computes the named output
 signals, and checks the answer. A failed or diverging solve raises :class:`~swashplate.errors.SolverError`.
 """
@@ -13,11 +13,11 @@ import time
 import numpy as np
 
 from ..errors import SolverError
+from ..systems.ode_system import OdeSystem
 from ._constants import PROGRESS_CHUNKS, PROGRESS_DELAY_S
 from .backends import BACKENDS
 from .options import SolverOptions
 from .result import SimulationResult, SolverStats
-from .system import OdeSystem
 
 __all__ = ["simulate"]
 

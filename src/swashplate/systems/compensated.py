@@ -25,9 +25,9 @@ from ..control.stiffness_compensation import (
     stack_force_limit,
 )
 from ..physics.piezo import hysteresis_rate, polynomial
-from ..solve.system import OdeSystem
 from .coupled import N_PUMP_OUT, PUMP_OUTPUTS, build_coupled, coupled_core
 from .electromechanical import N_OUT, N_STATES, OUTPUT_NAMES, P_PRE0, MechanismInputs
+from .ode_system import OdeSystem
 from .pump import PumpModel, Z
 from .signals import eval_signal
 

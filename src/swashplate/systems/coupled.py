@@ -16,7 +16,6 @@ import numpy as np
 from numba import njit
 
 from ..physics.swash_plate import angle_derivatives, angle_from_nut
-from ..solve.system import OdeSystem
 from .electromechanical import (
     N_OUT,
     N_STATES,
@@ -33,6 +32,7 @@ from .electromechanical import (
     mechanism_core,
     pack_parameters,
 )
+from .ode_system import OdeSystem
 from .pump import PumpModel, Z, pump_chambers, pump_lines, speed_input, state_atol
 from .pump import initial_state as pump_initial_state
 from .signals import eval_signal

@@ -46,7 +46,7 @@ from ..physics.drivetrain import preload_drag_coefficient, screw_friction_torque
 from ..physics.friction import lugre_force, lugre_state_rate
 from ..physics.motor import armature_current_rate
 from ..physics.swash_plate import SMALL_ANGLE, TANGENT, angle_derivatives, angle_from_nut, nut_from_angle
-from ..solve.system import OdeSystem
+from .ode_system import OdeSystem
 from .signals import Signal, eval_signal
 
 __all__ = [

@@ -58,7 +58,7 @@ from ..physics.pump import (
     port_areas_table,
     torque_arm,
 )
-from ..solve import OdeSystem
+from .ode_system import OdeSystem
 
 __all__ = [
     "SwashInput",

@@ -50,8 +50,8 @@ from ..physics.valve import (
     spool_acceleration,
     spool_opening,
 )
-from ..solve.system import OdeSystem
 from .electromechanical import lumped_args, lumped_pump_moment
+from .ode_system import OdeSystem
 from .signals import Signal, eval_signal
 
 __all__ = [

@@ -1,4 +1,5 @@
-"""What the solver layer needs from a system: the contract every assembled model fulfils."""
+"""What the solver layer needs from a system: the contract every assembled model fulfils (it lives with the
+systems, which do not import the solver layer; ``swashplate.solve`` re-exports it)."""
 
 from __future__ import annotations
 
