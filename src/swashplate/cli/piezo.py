@@ -11,8 +11,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, app
-from .errors import ConfigError
+from ..errors import ConfigError
+from .app import ConfigOpt, app
 
 OutDirOpt = Annotated[Path, typer.Option("--out", help="Output folder (created if missing).")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed (PSO / noise).")]
@@ -38,7 +38,7 @@ def _check_budget(particles, iterations):
 
 
 def _check_measure(measure):
-    from .identify.bouc_wen_fit import fitness_definition
+    from ..identify.bouc_wen_fit import fitness_definition
 
     if measure is not None:
         fitness_definition(measure)
@@ -54,9 +54,9 @@ def piezo_experiment_cmd(
     config: ConfigOpt = None,
 ) -> None:
     """Simulate the paper's identification test (1 Hz, 30 V amplitude, 30 V offset) from the Table 2 model."""
-    from .experiments.piezo import simulate_experiment
-    from .io import write_csv
-    from .params import load_parameters
+    from ..experiments.piezo import simulate_experiment
+    from ..io import write_csv
+    from ..params import load_parameters
 
     if out.exists() and out.is_dir():
         raise ConfigError(f"--out {out}: is a folder; give a CSV file name such as piezo.csv")
@@ -86,12 +86,12 @@ def identify_cmd(
     config: ConfigOpt = None,
 ) -> None:
     """Identify the asymmetric Bouc-Wen model (Eq 17) by PSO; certify it with the exact reference fit."""
-    from .experiments.piezo import identify
-    from .identify.data import read_measurement
-    from .identify.pso import VARIANTS
-    from .io import write_json
-    from .params import load_parameters
-    from .report.piezo_figures import convergence_figure, loop_figure, save_figure
+    from ..experiments.piezo import identify
+    from ..identify.data import read_measurement
+    from ..identify.pso import VARIANTS
+    from ..io import write_json
+    from ..params import load_parameters
+    from ..report.piezo_figures import convergence_figure, loop_figure, save_figure
 
     if algorithm not in VARIANTS:
         raise ConfigError(f"--algorithm {algorithm!r}: allowed {', '.join(VARIANTS)}")
@@ -134,11 +134,11 @@ def pso_compare_cmd(
     import numpy as np
     from tqdm import tqdm
 
-    from .experiments.piezo import pso_compare
-    from .identify.data import read_measurement
-    from .io import write_csv, write_json
-    from .params import load_parameters
-    from .report.piezo_figures import comparison_figure, save_figure
+    from ..experiments.piezo import pso_compare
+    from ..identify.data import read_measurement
+    from ..io import write_csv, write_json
+    from ..params import load_parameters
+    from ..report.piezo_figures import comparison_figure, save_figure
 
     if seeds < 2:
         raise ConfigError(f"--seeds {seeds}: need at least 2 for a spread")
@@ -175,10 +175,10 @@ def pso_compare_cmd(
 @app.command("piezo-control")
 def piezo_control_cmd(out: OutDirOpt, config: ConfigOpt = None) -> None:
     """Composite force control (Fig. 6): open loop / FF / PID / FF+PID, sine and step, nominal and mismatch."""
-    from .experiments.piezo import control_comparison
-    from .io import write_json
-    from .params import load_parameters
-    from .report.piezo_figures import control_figure, save_figure
+    from ..experiments.piezo import control_comparison
+    from ..io import write_json
+    from ..params import load_parameters
+    from ..report.piezo_figures import control_figure, save_figure
 
     out = _out_dir(out)
     p = load_parameters(config)

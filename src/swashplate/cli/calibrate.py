@@ -7,8 +7,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, app
-from .errors import ConfigError
+from ..errors import ConfigError
+from .app import ConfigOpt, app
 
 
 @app.command("calibrate")
@@ -30,11 +30,11 @@ def calibrate_cmd(
     import numpy as np
     from tqdm import tqdm
 
-    from .experiments.calibrate import CALIBRATED, STIFFNESS_BOX, TARGETS, apply, calibrate, overshoot_reach
-    from .experiments.registry import _pump_mean_moment
-    from .io import atomic_write, write_json
-    from .params import load_parameters, template_with_values
-    from .report.figures import render_figure
+    from ..experiments.calibrate import CALIBRATED, STIFFNESS_BOX, TARGETS, apply, calibrate, overshoot_reach
+    from ..experiments.registry import _pump_mean_moment
+    from ..io import atomic_write, write_json
+    from ..params import load_parameters, template_with_values
+    from ..report.figures import render_figure
 
     if particles < 2 or iterations < 1:
         raise ConfigError(f"--particles {particles} / --iterations {iterations}: need at least 2 particles, 1 iteration")

@@ -8,8 +8,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, solver_options
-from .errors import ConfigError
+from ..errors import ConfigError
+from .app import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, solver_options
 
 
 @app.command("params")
@@ -20,7 +20,7 @@ def params_cmd(
     config: ConfigOpt = None,
 ) -> None:
     """Write the parameter template (--dump FILE), or validate a file (--config FILE) and print derived values."""
-    from .params import dump_template, load_parameters
+    from ..params import dump_template, load_parameters
 
     if dump is not None:
         if dump.exists() and dump.is_dir():
@@ -29,7 +29,7 @@ def params_cmd(
         typer.echo(f"wrote {dump} (the paper's example; every value tagged with its source)")
         return
     p = load_parameters(config)
-    from .physics.ball_screw import (
+    from ..physics.ball_screw import (
         axial_shaft_stiffness,
         catalogue_nut_stiffness,
         disengagement_load,
@@ -89,10 +89,10 @@ def step_cmd(
     step_info: rise time 10-90 %, settling time to 2 % of the step, overshoot as a percentage of the step.
     Without --pump the load is the [load] section's moment; with --pump it is the pump's own moment.
     """
-    from .experiments.step import TRACE_COLUMNS, PumpLoad, run_step
-    from .io import write_json
-    from .params import load_parameters
-    from .report.figures import render_figure, step_figure
+    from ..experiments.step import TRACE_COLUMNS, PumpLoad, run_step
+    from ..io import write_json
+    from ..params import load_parameters
+    from ..report.figures import render_figure, step_figure
 
     params = load_parameters(config)
     opts = solver_options(method, rtol, sample_rate_hz)
@@ -123,7 +123,7 @@ def step_cmd(
     res.to_csv(out / "trace.csv", columns)
     res.to_mat(out / "trace.mat", columns)
     write_json(out / "metrics.json", metrics)
-    from .io import atomic_write
+    from ..io import atomic_write
 
     with atomic_write(out / "step.png", "wb") as fh:
         fh.write(png)
@@ -152,10 +152,10 @@ def friction_cmd(
     sample_rate_hz: RateOpt = 10_000.0,
 ) -> None:
     """The paper's Fig. 11: the same step with the LuGre nut friction on and off, and their metrics."""
-    from .experiments.step import friction_comparison
-    from .io import atomic_write, write_csv, write_json
-    from .params import load_parameters
-    from .report.figures import friction_figure, render_figure
+    from ..experiments.step import friction_comparison
+    from ..io import atomic_write, write_csv, write_json
+    from ..params import load_parameters
+    from ..report.figures import friction_figure, render_figure
 
     params = load_parameters(config)
     runs = friction_comparison(
@@ -202,10 +202,10 @@ def switching_cmd(
 ) -> None:
     """Paper Figs 12-13: full positive -> negative displacement switching against the pump's moment, without and
     with the piezo stiffness compensation (the piezo raising the double nut's preload in real time)."""
-    from .experiments.switching import switching_comparison
-    from .io import write_csv, write_json
-    from .params import load_parameters
-    from .report.figures import render_figure, switching_figure
+    from ..experiments.switching import switching_comparison
+    from ..io import write_csv, write_json
+    from ..params import load_parameters
+    from ..report.figures import render_figure, switching_figure
 
     params = load_parameters(config)
     runs = switching_comparison(
@@ -223,7 +223,7 @@ def switching_cmd(
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "switching.csv", cols)
     write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()})
-    from .io import atomic_write
+    from ..io import atomic_write
 
     for fmt, data in blobs.items():
         with atomic_write(out / f"switching.{fmt}", "wb") as fh:

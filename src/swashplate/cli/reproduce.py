@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, app
-from .errors import ConfigError
+from ..errors import ConfigError
+from .app import ConfigOpt, app
 
 
 @app.command("reproduce")
@@ -30,11 +30,11 @@ def reproduce_cmd(
     """
     from tqdm import tqdm
 
-    from .experiments.registry import EXPERIMENTS, ReproSettings
-    from .experiments.reproduce import differences, run_reproduction
-    from .io import write_csv, write_json
-    from .params import load_parameters
-    from .report.html import build_report
+    from ..experiments.registry import EXPERIMENTS, ReproSettings
+    from ..experiments.reproduce import differences, run_reproduction
+    from ..io import write_csv, write_json
+    from ..params import load_parameters
+    from ..report.html import build_report
 
     params = load_parameters(config)
     if pso_seeds < 2:

@@ -7,8 +7,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, app
-from .errors import ConfigError
+from ..errors import ConfigError
+from .app import ConfigOpt, app
 
 SchedulerOpt = Annotated[
     str | None,
@@ -40,9 +40,9 @@ def study_cmd(
     against each swept parameter, percentiles (and histograms for sampled studies) and standardised regression
     coefficients as the sensitivity measure.
     """
-    from .io import write_json
-    from .study import load_spec, run_study
-    from .study.analysis import write_report
+    from ..io import write_json
+    from ..study import load_spec, run_study
+    from ..study.analysis import write_report
 
     study = load_spec(spec)  # validated before anything is written
     _check_out(out)
@@ -87,8 +87,8 @@ def tune_cmd(
     a failed simulation counts as infinite. Writes DIR/tuned.toml (the complete parameter file, the tuned lines
     tagged [T]), DIR/tune.json (before/after metrics and cost, the PSO history) and DIR/evaluations.jsonl.
     """
-    from .params import load_parameters
-    from .study.tune import TuneSettings, parse_gain, tune
+    from ..params import load_parameters
+    from ..study.tune import TuneSettings, parse_gain, tune
 
     _check_out(out)
     params = load_parameters(config)

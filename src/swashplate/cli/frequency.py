@@ -8,9 +8,9 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, MethodOpt, RtolOpt, app
-from .cli import solver_options as _options
-from .errors import ConfigError
+from ..errors import ConfigError
+from .app import ConfigOpt, MethodOpt, RtolOpt, app
+from .app import solver_options as _options
 
 
 @app.command("valve-step")
@@ -29,11 +29,11 @@ def valve_step_cmd(
     Rise time 10-90 %, settling time to 2 % of the step, overshoot as a percentage of the step (python-control's
     step_info), as for 'swashplate step'.
     """
-    from .experiments.valve import VALVE_TRACE_COLUMNS, run_valve_step
-    from .io import write_json
-    from .params import load_parameters
-    from .report.figures import save_figure
-    from .report.frequency_figures import valve_step_figure
+    from ..experiments.valve import VALVE_TRACE_COLUMNS, run_valve_step
+    from ..io import write_json
+    from ..params import load_parameters
+    from ..report.figures import save_figure
+    from ..report.frequency_figures import valve_step_figure
 
     params = load_parameters(config)
     run = run_valve_step(
@@ -105,11 +105,11 @@ def bode_cmd(
     gain and phase of the fitted fundamental after the transient; cutoff interpolated at -3 dB. The large-signal
     cutoff is rate-limited, so every measured number carries its amplitude.
     """
-    from .experiments.frequency import bode_columns, bode_metrics, default_grid, run_bode
-    from .io import write_csv, write_json
-    from .params import load_parameters
-    from .report.figures import save_figure
-    from .report.frequency_figures import bode_figure
+    from ..experiments.frequency import bode_columns, bode_metrics, default_grid, run_bode
+    from ..io import write_csv, write_json
+    from ..params import load_parameters
+    from ..report.figures import save_figure
+    from ..report.frequency_figures import bode_figure
 
     if mechanism == "both":
         mechs = ("electromechanical", "valve")

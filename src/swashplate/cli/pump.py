@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, app
+from .app import ConfigOpt, app
 
 #: Trace columns written first (then every chamber pressure, then the other signals).
 TRACE_HEAD = [
@@ -37,11 +37,11 @@ def pump_cmd(
     Statistics are over whole revolutions after 2 settling revolutions. Moments: positive tends to increase
     the swash angle. Flow out of port A is positive; over centre (negative angle) line B delivers.
     """
-    from .experiments.pump import run_pump
-    from .io import write_csv, write_json
-    from .params import load_parameters
-    from .report.pump_figures import render_pump_figures
-    from .solve import SolverOptions
+    from ..experiments.pump import run_pump
+    from ..io import write_csv, write_json
+    from ..params import load_parameters
+    from ..report.pump_figures import render_pump_figures
+    from ..solve import SolverOptions
 
     params = load_parameters(config)
     opts = SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
@@ -57,7 +57,7 @@ def pump_cmd(
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "trace.csv", columns)
     write_json(out / "summary.json", summary)
-    from .io import atomic_write
+    from ..io import atomic_write
 
     for fname, data in pngs.items():
         with atomic_write(out / fname, "wb") as fh:

@@ -1,0 +1,57 @@
+"""Command-line interface: thin over the library. Parses, calls, prints, exits.
+
+Every user-facing error (:class:`~swashplate.errors.SwashplateError`) becomes one line on stderr and exit
+code 2, with no traceback and no output file written. One module per family of commands; each adds its
+commands to :data:`~swashplate.cli.app.app`.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from ..errors import SwashplateError
+from .app import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, solver_options
+
+__all__ = ["ConfigOpt", "MethodOpt", "RateOpt", "RtolOpt", "app", "main", "solver_options"]
+
+#: Command modules of this package, imported on first use of :func:`main`.
+COMMAND_MODULES = ("mechanism", "piezo", "pump", "reproduce", "frequency", "calibrate", "study")
+
+
+def _register_subcommands() -> None:
+    """Import the command modules, each of which adds its commands to :data:`app`."""
+    import importlib
+
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__package__}.{name}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the CLI and turn library errors into one-line messages with exit code 2."""
+    _register_subcommands()
+    try:
+        app(args=argv, standalone_mode=False)
+    except SwashplateError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        return 2
+    except KeyboardInterrupt:
+        typer.echo("interrupted: no partial output was written", err=True)
+        return 130
+    except typer.Exit as exc:
+        return exc.exit_code
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    except Exception as exc:  # the CLI framework's usage errors (typer vendors click: no import of it here)
+        if hasattr(exc, "show") and isinstance(getattr(exc, "exit_code", None), int):
+            exc.show()
+            return exc.exit_code
+        if type(exc).__name__ == "Abort":
+            return 1
+        raise
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

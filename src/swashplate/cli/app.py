@@ -1,0 +1,40 @@
+"""The typer application and the options every command shares (config, solver)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help=(
+        "swashplate: simulate, identify and control the electronically controlled variable displacement "
+        "mechanism of a swash plate axial piston pump (servo motor, ball screw, piezo-preloaded double nut, "
+        "9-piston pump), with the paper of Zhang, Ma & Lin (Materials 2025, 18, 520) as the worked example. "
+        "Every command takes --config FILE (a TOML parameter file; 'swashplate params --dump FILE' writes "
+        "the template) and writes its results into --out DIR."
+    ),
+)
+
+ConfigOpt = Annotated[
+    Path | None,
+    typer.Option("--config", help="TOML parameter file (default: the paper's example, paper.toml)."),
+]
+MethodOpt = Annotated[
+    str,
+    typer.Option("--method", help="Integrator: LSODA (default), BDF, Radau, or Rodas4 (compiled; compiles once per "
+                                   "model, then cached)."),
+]
+RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
+RateOpt = Annotated[float, typer.Option("--sample-rate-hz", help="Rate at which the trace is sampled (Hz).")]
+
+
+def solver_options(method: str, rtol: float, sample_rate_hz: float = 10_000.0):
+    """The solver options the commands' --method/--rtol/--sample-rate-hz describe (validated)."""
+    from ..solve import SolverOptions
+
+    return SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
