@@ -20,6 +20,9 @@ from .errors import DataError
 
 __all__ = [
     "atomic_write",
+    "current_umask",
+    "public_mode",
+    "make_temp_dir",
     "write_csv",
     "read_csv_columns",
     "write_mat",
@@ -28,15 +31,51 @@ __all__ = [
 ]
 
 
+def current_umask() -> int:
+    """The process's umask, read without changing it where Linux allows (``/proc/self/status``)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)  # no /proc: read it by setting it, and put it back at once
+    os.umask(mask)
+    return mask
+
+
+def public_mode(directory: bool = False) -> int:
+    """The mode a plain ``open``/``mkdir`` would give: 0666 (files) or 0777 (folders) less the umask."""
+    return (0o777 if directory else 0o666) & ~current_umask()
+
+
+def make_temp_dir(parent: str | os.PathLike, prefix: str) -> Path:
+    """A fresh temporary folder in ``parent`` (created if needed) with the umask's mode, not mkdtemp's 0700.
+
+    Meant to be filled and renamed into place, so the final folder is readable as any other the user makes.
+    """
+    parent = Path(parent)
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
+    os.chmod(tmp, public_mode(directory=True))
+    return tmp
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator:
-    """Open a temporary file beside ``path``; on success rename it to ``path``, on failure delete it."""
+    """Open a temporary file beside ``path``; on success rename it to ``path``, on failure delete it.
+
+    The file gets the mode a plain ``open`` would give under the umask (0644 under umask 022), not
+    ``mkstemp``'s private 0600: results are meant to be shared.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, mode) as fh:
             yield fh
+        os.chmod(tmp, public_mode())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..io import public_mode  # noqa: E402
+
 __all__ = ["save_figure", "convergence_figure", "loop_figure", "comparison_figure", "control_figure"]
 
 
@@ -23,6 +25,7 @@ def save_figure(fig, path: str | os.PathLike) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        os.chmod(tmp, public_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
