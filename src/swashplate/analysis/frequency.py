@@ -113,7 +113,7 @@ def _controller_tf(kp: float, ti: float, td: float = 0.0, tf: float = 1.0):
 def _linearize_em(params, angle_rad: float, step_scale: float = 100.0):
     """Closed loop and plant (loop broken at the speed command) of the electromechanical mechanism."""
 
-    from ..systems import electromechanical as em
+    from ..systems import legacy_mechanism as em
     from .linearize import lti_from_functions
 
     load = em.load_moment_signal(params)

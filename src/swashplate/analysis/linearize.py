@@ -47,7 +47,7 @@ def linearize_mechanism(params, angle_rad: float = 0.0, friction: bool = True, s
     """LTI model of the electromechanical mechanism at rest at ``angle_rad``: input command (rad),
     output swash angle (rad). Returns ``(sys, x0)`` with ``sys`` a ``control.StateSpace`` over the states that
     move (a loop configured without integral action contributes a constant state, which is removed)."""
-    from ..systems.electromechanical import (
+    from ..systems.legacy_mechanism import (
         OUTPUT_NAMES,
         STATE_ATOL,
         MechanismInputs,

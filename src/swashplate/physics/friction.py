@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["stribeck", "lugre_state_rate", "lugre_force", "lugre_steady_force"]
+__all__ = ["stribeck", "lugre_state_rate", "lugre_force", "lugre_steady_force", "dahl_state_rate"]
 
 
 @njit(cache=True)
@@ -37,6 +37,13 @@ def lugre_state_rate(v, z, sigma0, coulomb_n, static_n, stribeck_velocity_m_s):
 def lugre_force(v, z, zdot, sigma0, sigma1, sigma2):
     """F_f = sigma0 z + sigma1 dz/dt + sigma2 v  (Eq 14)."""
     return sigma0 * z + sigma1 * zdot + sigma2 * v
+
+
+@njit(cache=True)
+def dahl_state_rate(v, z, sigma0, coulomb_n):
+    """Dahl model (Dahl 1968; Olsson et al., Eur. J. Control 4, 1998, §3.2): dz/dt = v - sigma0 |v| z / F_c,
+    F = sigma0 z (+ sigma2 v). Steady sliding: F = F_c sgn(v); no Stribeck effect, no stiction peak."""
+    return v - sigma0 * abs(v) * z / coulomb_n
 
 
 def lugre_steady_force(v, coulomb_n, static_n, stribeck_velocity_m_s, sigma2):

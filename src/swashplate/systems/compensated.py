@@ -26,7 +26,7 @@ from ..control.stiffness_compensation import (
 )
 from ..physics.piezo import hysteresis_rate, polynomial
 from .coupled import N_PUMP_OUT, PUMP_OUTPUTS, build_coupled, coupled_core
-from .electromechanical import N_OUT, N_STATES, OUTPUT_NAMES, P_PRE0, MechanismInputs
+from .legacy_mechanism import N_OUT, N_STATES, OUTPUT_NAMES, P_PRE0, MechanismInputs
 from .ode_system import OdeSystem
 from .pump import PumpModel, Z
 from .signals import eval_signal

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from ..physics.swash_plate import angle_derivatives, angle_from_nut
-from .electromechanical import (
+from .legacy_mechanism import (
     N_OUT,
     N_STATES,
     OUTPUT_NAMES,

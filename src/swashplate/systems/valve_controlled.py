@@ -50,7 +50,7 @@ from ..physics.valve import (
     spool_acceleration,
     spool_opening,
 )
-from .electromechanical import lumped_args, lumped_pump_moment
+from .legacy_mechanism import lumped_args, lumped_pump_moment
 from .ode_system import OdeSystem
 from .signals import Signal, eval_signal
 

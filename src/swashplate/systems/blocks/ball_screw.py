@@ -1,0 +1,82 @@
+"""Ball screw stiffness chain + preloaded double nut (paper Eqs 5-8, model-spec §2).
+
+    F_d = F_el(u; K_lin(x), F_pre) + C_T (K_1 w1 - v),     du/dt = K_1 w1 - v,     F_pre = F_pre,0 + max(F_pzt, 0)
+
+``u = K_1 th1 - x`` is the elastic deflection of the whole feed chain; ``K_lin(x)`` is torsion and axial shaft
+stiffness in series with B = B_0 + x (Eqs 6-8), and the double nut two preloaded Hertzian contacts whose constant
+comes from the catalogue rigidity (physics/ball_screw.py, ``chain_force`` solves the series law). The piezo stack
+between the nuts adds its delivered force to the preload.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from ...physics.ball_screw import (
+    axial_shaft_stiffness,
+    chain_force,
+    hertz_constant,
+    linear_chain_stiffness,
+    torsional_stiffness,
+)
+from ...physics.drivetrain import screw_conversion_factor
+from ..block import Block, Layout, Param, Var
+
+__all__ = ["BALL_SCREW", "ball_screw", "linear_chain"]
+
+LAYOUT = Layout(
+    "ball_screw",
+    states=(Var("chain_deflection", "m", atol=1e-10),),
+    inputs=(Var("screw_speed", "rad/s"), Var("nut_position", "m"), Var("nut_velocity", "m/s"),
+            Var("piezo_force", "N")),
+    outputs=(Var("drive_force", "N"), Var("nut_deflection", "m"), Var("stiffness", "N/m"), Var("preload", "N"),
+             Var("piezo_force", "N"), Var("chain_deflection", "m")),
+    params=(
+        Param("k1", "m/rad", lambda pr: screw_conversion_factor(pr.ball_screw.lead_m)),
+        Param("shear_modulus", "Pa", "ball_screw.shear_modulus_pa"),
+        Param("youngs_modulus", "Pa", "ball_screw.youngs_modulus_pa"),
+        Param("nominal_diameter", "m", "ball_screw.nominal_diameter_m"),
+        Param("root_diameter", "m", "ball_screw.root_diameter_m"),
+        Param("bearing_to_nut", "m", "ball_screw.bearing_to_nut_at_centre_m"),
+        Param("axial_damping", "N*s/m", "ball_screw.axial_damping_n_s_per_m"),
+        Param("hertz", "N/m^1.5", lambda pr: hertz_constant(pr.double_nut.catalogue_rigidity_n_per_m,
+                                                           pr.double_nut.dynamic_load_rating_n)),
+        Param("base_preload", "N", "double_nut.base_preload_n"),
+    ),
+)
+X, U, Y, P = LAYOUT.indices()
+
+
+@njit(cache=True)
+def linear_chain(p, x):
+    """K_lin at nut position x (B = B_0 + x): Eqs 6-8 without the nut."""
+    b = p[P.bearing_to_nut] + x
+    k_theta = torsional_stiffness(p[P.shear_modulus], p[P.nominal_diameter], b)
+    k_s = axial_shaft_stiffness(p[P.youngs_modulus], p[P.root_diameter], b)
+    return linear_chain_stiffness(p[P.k1], k_theta, k_s)
+
+
+@njit(cache=True)
+def ball_screw_out(t, x, u, p, y):
+    f_pzt = max(u[U.piezo_force], 0.0)
+    preload = p[P.base_preload] + f_pzt
+    k_lin = linear_chain(p, u[U.nut_position])
+    f_el, s_nut, k_t = chain_force(x[X.chain_deflection], k_lin, preload, p[P.hertz])
+    y[Y.drive_force] = f_el + p[P.axial_damping] * (p[P.k1] * u[U.screw_speed] - u[U.nut_velocity])
+    y[Y.nut_deflection] = s_nut
+    y[Y.stiffness] = k_t
+    y[Y.preload] = preload
+    y[Y.piezo_force] = f_pzt
+    y[Y.chain_deflection] = x[X.chain_deflection]
+
+
+@njit(cache=True)
+def ball_screw_rhs(t, x, u, p, y, dx):
+    dx[X.chain_deflection] = p[P.k1] * u[U.screw_speed] - u[U.nut_velocity]
+
+
+BALL_SCREW = LAYOUT.spec(ball_screw_out, ball_screw_rhs, doc=__doc__)
+
+
+def ball_screw(params, name: str = "screw", **values) -> Block:
+    return Block(name, BALL_SCREW, LAYOUT.pack(params, **values))

@@ -1,0 +1,122 @@
+"""The servo drive's cascade as three blocks: swash-angle PID -> speed PI -> current PI (control/cascade.py).
+
+Gains are designed from the bandwidths of ``[controller]`` (:func:`~swashplate.control.cascade.gains_from_bandwidths`)
+or given. Each loop clamps its output (speed, current, voltage limits) with back-calculation anti-windup
+(:func:`~swashplate.control.cascade.pi_loop`); the position loop's derivative acts on the filtered measurement.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from ...control.cascade import gains_from_bandwidths, pi_loop
+from ..block import Block, Layout, Param, Var
+
+__all__ = ["POSITION_PID", "SPEED_PI", "CURRENT_PI", "position_pid", "speed_pi", "current_pi"]
+
+
+def _gain(name):
+    return lambda params: getattr(gains_from_bandwidths(params), name)
+
+
+# ---------------------------------------------------------------------------------------------- position PID
+POSITION_PID_LAYOUT = Layout(
+    kind="position_pid",
+    states=(Var("integral", "rad/s", atol=1e-3), Var("filtered_angle", "rad", atol=1e-8)),
+    inputs=(Var("angle_cmd", "rad"), Var("angle", "rad")),
+    outputs=(Var("speed_cmd", "rad/s"),),
+    params=(Param("kp", "rad/s/rad", _gain("position_kp")), Param("ti", "s", _gain("position_ti_s")),
+            Param("td", "s", _gain("position_td_s")), Param("tf", "s", _gain("derivative_filter_s")),
+            Param("limit", "rad/s", "motor.max_speed_rad_s")),
+)
+XP, UP, YP, PP = POSITION_PID_LAYOUT.indices()
+
+
+@njit(cache=True)
+def _position_law(x, u, p):
+    gamma = u[UP.angle]
+    if p[PP.td] > 0.0:
+        d_term = -p[PP.kp] * p[PP.td] * (gamma - x[XP.filtered_angle]) / p[PP.tf]
+    else:
+        d_term = 0.0
+    return pi_loop(u[UP.angle_cmd] - gamma, x[XP.integral], p[PP.kp], p[PP.ti], p[PP.limit], d_term)
+
+
+@njit(cache=True)
+def position_out(t, x, u, p, y):
+    y[YP.speed_cmd] = _position_law(x, u, p)[0]
+
+
+@njit(cache=True)
+def position_rhs(t, x, u, p, y, dx):
+    dx[XP.integral] = _position_law(x, u, p)[1]
+    dx[XP.filtered_angle] = (u[UP.angle] - x[XP.filtered_angle]) / p[PP.tf]
+
+
+POSITION_PID = POSITION_PID_LAYOUT.spec(position_out, position_rhs, doc="w_cmd = clamp(kp e + I - kp td (gamma - q)/tf, +-w_max); q' = (gamma - q)/tf (derivative on measurement).")
+
+# ---------------------------------------------------------------------------------------------- speed PI
+SPEED_PI_LAYOUT = Layout(
+    kind="speed_pi",
+    states=(Var("integral", "A", atol=1e-4),),
+    inputs=(Var("speed_cmd", "rad/s"), Var("speed", "rad/s")),
+    outputs=(Var("current_cmd", "A"),),
+    params=(Param("kp", "A*s/rad", _gain("speed_kp")), Param("ti", "s", _gain("speed_ti_s")),
+            Param("limit", "A", "motor.peak_current_a")),
+)
+XS, US, YS, PS = SPEED_PI_LAYOUT.indices()
+
+
+@njit(cache=True)
+def speed_out(t, x, u, p, y):
+    y[YS.current_cmd] = pi_loop(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0)[0]
+
+
+@njit(cache=True)
+def speed_rhs(t, x, u, p, y, dx):
+    dx[XS.integral] = pi_loop(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0)[1]
+
+
+SPEED_PI = SPEED_PI_LAYOUT.spec(speed_out, speed_rhs, doc="i_cmd = clamp(kp (w_cmd - w) + I, +-i_max): the drive's current-command clamp.")
+
+# ---------------------------------------------------------------------------------------------- current PI
+CURRENT_PI_LAYOUT = Layout(
+    kind="current_pi",
+    states=(Var("integral", "V", atol=1e-3),),
+    inputs=(Var("current_cmd", "A"), Var("current", "A"), Var("speed", "rad/s")),
+    outputs=(Var("voltage", "V"),),
+    params=(Param("kp", "V/A", _gain("current_kp")), Param("ti", "s", _gain("current_ti_s")),
+            Param("limit", "V", "motor.max_voltage_v"), Param("back_emf", "V*s/rad", "motor.back_emf_v_s_per_rad")),
+)
+XC, UC, YC, PC = CURRENT_PI_LAYOUT.indices()
+
+
+@njit(cache=True)
+def _current_law(x, u, p):
+    return pi_loop(u[UC.current_cmd] - u[UC.current], x[XC.integral], p[PC.kp], p[PC.ti], p[PC.limit],
+                   p[PC.back_emf] * u[UC.speed])
+
+
+@njit(cache=True)
+def current_out(t, x, u, p, y):
+    y[YC.voltage] = _current_law(x, u, p)[0]
+
+
+@njit(cache=True)
+def current_rhs(t, x, u, p, y, dx):
+    dx[XC.integral] = _current_law(x, u, p)[1]
+
+
+CURRENT_PI = CURRENT_PI_LAYOUT.spec(current_out, current_rhs, doc="V = clamp(kp (i_cmd - i) + I + C_e w, +-V_max): back-EMF feedforward, DC-bus clamp.")
+
+
+def position_pid(params, name: str = "position", **values) -> Block:
+    return Block(name, POSITION_PID, POSITION_PID.pack(params, **values))
+
+
+def speed_pi(params, name: str = "speed", **values) -> Block:
+    return Block(name, SPEED_PI, SPEED_PI.pack(params, **values))
+
+
+def current_pi(params, name: str = "current", **values) -> Block:
+    return Block(name, CURRENT_PI, CURRENT_PI.pack(params, **values))

@@ -1,0 +1,84 @@
+"""Servo motor + coupling + screw inertia: the two-inertia drive (paper Eqs 1-4, 11-13).
+
+    L di/dt = V - R i - C_e w0                                   (Eqs 11-13, back-EMF on the motor shaft)
+    J1 dw0/dt = K_2 i - C_0 w0 - T_in - T_f(w0, F_pre)             T_in = K_c (th0 - th1) + C_c (w0 - w1)
+    J2 dw1/dt = T_in - C_1 w1 - K_1 F_d                          K_1 = P_h / 2 pi (lead to rad)
+    d(th0 - th1)/dt = w0 - w1
+
+T_f: bearing/seal torque plus the HIWIN preload drag, sign smoothed (physics/drivetrain.py). The twist is a state
+so that micro-radian twists are not the difference of two large angles.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from ...physics.drivetrain import preload_drag_coefficient, screw_conversion_factor, screw_friction_torque
+from ...physics.motor import armature_current_rate
+from ..block import Block, Layout, Param, Var
+
+__all__ = ["MOTOR_DRIVE", "motor_drive"]
+
+
+def _drag(params):
+    bs = params.ball_screw
+    return bs.preload_drag_coefficient or preload_drag_coefficient(bs.nominal_diameter_m, bs.lead_m)
+
+
+LAYOUT = Layout(
+    "motor_drive",
+    states=(Var("current", "A", atol=1e-4), Var("motor_speed", "rad/s", atol=1e-3),
+            Var("coupling_twist", "rad", atol=1e-7), Var("screw_speed", "rad/s", atol=1e-3)),
+    inputs=(Var("voltage", "V"), Var("axial_force", "N"), Var("preload", "N")),
+    outputs=(Var("current", "A"), Var("motor_speed", "rad/s"), Var("screw_speed", "rad/s"),
+             Var("motor_torque", "N*m"), Var("coupling_torque", "N*m")),
+    params=(
+        Param("rotor_inertia", "kg*m^2", "motor.rotor_inertia_kg_m2"),
+        Param("torque_constant", "N*m/A", "motor.torque_constant_nm_per_a"),
+        Param("back_emf", "V*s/rad", "motor.back_emf_v_s_per_rad"),
+        Param("resistance", "ohm", "motor.resistance_ohm"),
+        Param("inductance", "H", "motor.inductance_h"),
+        Param("motor_damping", "N*m*s/rad", "motor.viscous_damping_nm_s_per_rad"),
+        Param("coupling_stiffness", "N*m/rad", "coupling.torsional_stiffness_nm_per_rad"),
+        Param("coupling_damping", "N*m*s/rad", "coupling.damping_nm_s_per_rad"),
+        Param("k1", "m/rad", lambda pr: screw_conversion_factor(pr.ball_screw.lead_m)),
+        Param("lead", "m", "ball_screw.lead_m"),
+        Param("screw_inertia", "kg*m^2", "ball_screw.screw_inertia_kg_m2"),
+        Param("screw_damping", "N*m*s/rad", "ball_screw.viscous_damping_nm_s_per_rad"),
+        Param("coulomb_torque", "N*m", "ball_screw.coulomb_torque_nm"),
+        Param("preload_drag", "1", _drag),
+        Param("coulomb_smoothing", "rad/s", "ball_screw.coulomb_smoothing_rad_s"),
+    ),
+)
+X, U, Y, P = LAYOUT.indices()
+
+
+@njit(cache=True)
+def drive_out(t, x, u, p, y):
+    y[Y.current] = x[X.current]
+    y[Y.motor_speed] = x[X.motor_speed]
+    y[Y.screw_speed] = x[X.screw_speed]
+    y[Y.motor_torque] = p[P.torque_constant] * x[X.current]
+    y[Y.coupling_torque] = p[P.coupling_stiffness] * x[X.coupling_twist] + p[P.coupling_damping] * (
+        x[X.motor_speed] - x[X.screw_speed])
+
+
+@njit(cache=True)
+def drive_rhs(t, x, u, p, y, dx):
+    w0 = x[X.motor_speed]
+    w1 = x[X.screw_speed]
+    t_in = y[Y.coupling_torque]
+    t_f = screw_friction_torque(w0, p[P.coulomb_torque], p[P.preload_drag], u[U.preload], p[P.lead],
+                                p[P.coulomb_smoothing])
+    dx[X.current] = armature_current_rate(u[U.voltage], x[X.current], w0, p[P.resistance], p[P.inductance],
+                                          p[P.back_emf])
+    dx[X.motor_speed] = (y[Y.motor_torque] - p[P.motor_damping] * w0 - t_in - t_f) / p[P.rotor_inertia]
+    dx[X.coupling_twist] = w0 - w1
+    dx[X.screw_speed] = (t_in - p[P.screw_damping] * w1 - p[P.k1] * u[U.axial_force]) / p[P.screw_inertia]
+
+
+MOTOR_DRIVE = LAYOUT.spec(drive_out, drive_rhs, feedthrough=False, doc=__doc__)
+
+
+def motor_drive(params, name: str = "drive", **values) -> Block:
+    return Block(name, MOTOR_DRIVE, LAYOUT.pack(params, **values))

@@ -1,0 +1,94 @@
+"""Friction laws on the nut's guideway, as interchangeable blocks (input: nut velocity; output: force).
+
+* :data:`LUGRE_NUT` — LuGre (paper Eqs 14-16, sigma_0 restored in Eq 15, physics/friction.py):
+  ``z' = v - sigma_0 |v| z / g(v)``, ``F = sigma_0 z + sigma_1 z' + sigma_2 v``; ``enabled = 0`` turns it off
+  (the bristle then relaxes, ``z' = -1000 z``, and the force is zero).
+* :data:`DAHL_NUT` — Dahl (Dahl 1968; Olsson et al. 1998 §3.2), the LuGre model without Stribeck or damping:
+  ``z' = v - sigma_0 |v| z / F_c``, ``F = sigma_0 z + sigma_2 v``.
+
+Swapping one for the other is one line in a composition (same inputs, outputs and state name).
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from ...physics.friction import dahl_state_rate, lugre_force, lugre_state_rate
+from ..block import Block, Layout, Param, Var
+
+__all__ = ["LUGRE_NUT", "DAHL_NUT", "lugre_nut", "dahl_nut"]
+
+_IO = dict(
+    states=(Var("bristle", "m", atol=1e-11),),
+    inputs=(Var("velocity", "m/s"),),
+    outputs=(Var("force", "N"),),
+)
+LAYOUT = Layout(
+    "lugre_nut",
+    **_IO,
+    params=(
+        Param("sigma0", "N/m", "friction.bristle_stiffness_n_per_m"),
+        Param("sigma1", "N*s/m", "friction.bristle_damping_n_s_per_m"),
+        Param("sigma2", "N*s/m", "friction.viscous_n_s_per_m"),
+        Param("coulomb", "N", "friction.coulomb_n"),
+        Param("static", "N", "friction.static_n"),
+        Param("stribeck_velocity", "m/s", "friction.stribeck_velocity_m_s"),
+        Param("enabled", "1", lambda pr: 1.0),
+    ),
+)
+X, U, Y, P = LAYOUT.indices()
+
+
+@njit(cache=True)
+def _lugre(x, u, p):
+    v = u[U.velocity]
+    z = x[X.bristle]
+    if p[P.enabled] > 0.0:
+        dz = lugre_state_rate(v, z, p[P.sigma0], p[P.coulomb], p[P.static], p[P.stribeck_velocity])
+        return dz, lugre_force(v, z, dz, p[P.sigma0], p[P.sigma1], p[P.sigma2])
+    return -z * 1e3, 0.0
+
+
+@njit(cache=True)
+def lugre_out(t, x, u, p, y):
+    y[Y.force] = _lugre(x, u, p)[1]
+
+
+@njit(cache=True)
+def lugre_rhs(t, x, u, p, y, dx):
+    dx[X.bristle] = _lugre(x, u, p)[0]
+
+
+LUGRE_NUT = LAYOUT.spec(lugre_out, lugre_rhs, doc="LuGre friction on the nut (Eqs 14-16).")
+
+DAHL_LAYOUT = Layout(
+    "dahl_nut",
+    **_IO,
+    params=(
+        Param("sigma0", "N/m", "friction.bristle_stiffness_n_per_m"),
+        Param("sigma2", "N*s/m", "friction.viscous_n_s_per_m"),
+        Param("coulomb", "N", "friction.coulomb_n"),
+    ),
+)
+XD, UD, YD, PD = DAHL_LAYOUT.indices()
+
+
+@njit(cache=True)
+def dahl_out(t, x, u, p, y):
+    y[YD.force] = p[PD.sigma0] * x[XD.bristle] + p[PD.sigma2] * u[UD.velocity]
+
+
+@njit(cache=True)
+def dahl_rhs(t, x, u, p, y, dx):
+    dx[XD.bristle] = dahl_state_rate(u[UD.velocity], x[XD.bristle], p[PD.sigma0], p[PD.coulomb])
+
+
+DAHL_NUT = DAHL_LAYOUT.spec(dahl_out, dahl_rhs, doc="Dahl friction on the nut.")
+
+
+def lugre_nut(params, name: str = "nut", enabled: bool = True, **values) -> Block:
+    return Block(name, LUGRE_NUT, LAYOUT.pack(params, enabled=1.0 if enabled else 0.0, **values))
+
+
+def dahl_nut(params, name: str = "nut", **values) -> Block:
+    return Block(name, DAHL_NUT, DAHL_LAYOUT.pack(params, **values))

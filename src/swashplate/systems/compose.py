@@ -1,0 +1,507 @@
+"""Composition: blocks plus connections by name -> one system with one generated, compiled kernel.
+
+    system = compose([command, position, speed, current, drive, chain, nut, plate],
+                     [("position.speed_cmd", "speed.speed_cmd"), ("plate.angle", "position.angle"), ...])
+    system.connection_table()        # who feeds whom, as text
+    system.opened(["plate.angle -> position.angle"])   # the same system with a connection cut (loop breaking)
+
+What comes out of the composition (never counted by hand): the state vector (the blocks' states in block order,
+named ``"block.state"``), its units and absolute tolerances, the external inputs (every block input left
+unconnected, named ``"block.input"``, with its declared default), every block output (``"block.output"``), the
+parameter vector (the blocks' vectors end to end, with their offsets ``po`` passed at run time, so a new parameter
+set or table length never recompiles), the structural sparsity of the Jacobian, and the kernels
+
+    rhs(t, x, u, p, po) -> dx             the composed right-hand side (what the solver layer integrates)
+    evaluate(t, x, u, p, po, w, dx)       in place: all outputs and inputs into ``w``, derivatives into ``dx``
+    sample(ts, X, u, p, po) -> Y          every output at sampled states, shape (n_outputs, n_t)
+
+Kernel source is generated from the composition (one straight-line function calling each block's compiled
+kernels on slices), written to ``$SWASHPLATE_CACHE_DIR/systems`` (default ``~/.cache/swashplate/systems``) under
+a name that hashes the layout and the package's kernel sources, and cached by numba: the same composition in a
+new process loads instead of compiling. Evaluation order: blocks without feedthrough give their outputs first
+(from their states alone), then the feedthrough blocks in dependency order; a loop of feedthrough blocks is an
+algebraic loop and is refused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from .block import Block
+
+__all__ = ["compose", "System", "parse_connections", "to_ode_system"]
+
+#: Environment variable naming the cache directory of generated kernels (shared with the Rodas4 entry points).
+CACHE_ENV = "SWASHPLATE_CACHE_DIR"
+
+
+def parse_connections(connections) -> list[tuple[str, str]]:
+    """``[(source output, destination input)]`` from pairs, ``"a.y -> b.u"`` strings or a mapping
+    ``{source: destination or [destinations]}``."""
+    out: list[tuple[str, str]] = []
+    if isinstance(connections, Mapping):
+        for src, dst in connections.items():
+            for d in [dst] if isinstance(dst, str) else dst:
+                out.append((src, d))
+        return out
+    for c in connections:
+        if isinstance(c, str):
+            if "->" not in c:
+                raise ConfigError(f"connection {c!r}: write 'block.output -> block.input'")
+            a, b = (s.strip() for s in c.split("->", 1))
+            out.append((a, b))
+        else:
+            a, b = c
+            out.append((str(a), str(b)))
+    return out
+
+
+def _kernel_ref(fn, what: str) -> tuple[str, str]:
+    py = getattr(fn, "py_func", fn)  # a plain function under NUMBA_DISABLE_JIT
+    mod, name = py.__module__, py.__qualname__
+    m = sys.modules.get(mod)
+    if m is None or getattr(m, name, None) is not fn:
+        raise TypeError(f"{what}: {mod}.{name} must be a module-level @njit function")
+    return mod, name
+
+
+_SOURCES_DIGEST: str | None = None
+
+
+def _package_digest() -> str:
+    """Hash of the package's kernel sources: a generated kernel inlines the block kernels it calls, so numba's
+    cache of it must not outlive an edit of any of them."""
+    global _SOURCES_DIGEST
+    if _SOURCES_DIGEST is None:
+        root = Path(__file__).resolve().parents[1]
+        h = hashlib.sha256()
+        for sub in ("physics", "control", "systems"):
+            for f in sorted((root / sub).rglob("*.py")):
+                h.update(f.name.encode())
+                h.update(f.read_bytes())
+        _SOURCES_DIGEST = h.hexdigest()[:12]
+    return _SOURCES_DIGEST
+
+
+def _cache_dir() -> Path:
+    d = os.environ.get(CACHE_ENV)
+    base = Path(d) if d else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "swashplate"
+    return base / "systems"
+
+
+@dataclass(frozen=True)
+class _Slot:
+    block: int
+    index: int
+
+
+class System:
+    """Blocks plus connections (see the module docstring). Build with :func:`compose`."""
+
+    def __init__(self, blocks: list[Block], connections: list[tuple[str, str]], name: str = "system"):
+        self.name = name
+        self.blocks = tuple(blocks)
+        self.connections = tuple(connections)
+        names = [b.name for b in blocks]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"system {name}: duplicate block names {sorted({n for n in names if names.count(n) > 1})}")
+        self._by_name = {b.name: k for k, b in enumerate(blocks)}
+        # --- offsets
+        xo, yo, io = [0], [0], [0]
+        for b in blocks:
+            xo.append(xo[-1] + len(b.spec.states))
+            yo.append(yo[-1] + len(b.spec.outputs))
+            io.append(io[-1] + len(b.spec.inputs))
+        self._xo, self._yo, self._io = xo, yo, io
+        self.n_states, self.n_outputs, self.n_block_inputs = xo[-1], yo[-1], io[-1]
+        # --- connections: destination input -> source output
+        self._source: dict[tuple[int, int], tuple[int, int]] = {}
+        for src, dst in connections:
+            s = self._find(src, "outputs")
+            d = self._find(dst, "inputs")
+            if d in self._source:
+                raise ConfigError(f"system {name}: input {dst} connected twice")
+            self._source[d] = s
+        self.external_inputs = tuple(
+            (k, j) for k, b in enumerate(blocks) for j in range(len(b.spec.inputs)) if (k, j) not in self._source
+        )
+        self._order = self._output_order()
+
+    # ---------------------------------------------------------------------------------------------- naming
+    def _find(self, qname: str, what: str) -> tuple[int, int]:
+        blk, _, var = qname.partition(".")
+        if blk not in self._by_name:
+            raise ConfigError(f"{qname}: no block {blk!r} in system {self.name} (blocks: {', '.join(self._by_name)})")
+        k = self._by_name[blk]
+        names = [v.name for v in getattr(self.blocks[k].spec, what)]
+        if var not in names:
+            raise ConfigError(f"{qname}: block {blk} ({self.blocks[k].spec.kind}) has no {what[:-1]} {var!r} "
+                              f"({what}: {', '.join(names) or 'none'})")
+        return k, names.index(var)
+
+    def block(self, name: str) -> Block:
+        return self.blocks[self._by_name[name]]
+
+    @cached_property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(f"{b.name}.{v.name}" for b in self.blocks for v in b.spec.states)
+
+    @cached_property
+    def state_units(self) -> tuple[str, ...]:
+        return tuple(v.unit for b in self.blocks for v in b.spec.states)
+
+    @cached_property
+    def atol(self) -> np.ndarray:
+        return np.array([v.atol for b in self.blocks for v in b.spec.states], dtype=float)
+
+    @cached_property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(f"{b.name}.{v.name}" for b in self.blocks for v in b.spec.outputs)
+
+    @cached_property
+    def output_units(self) -> dict[str, str]:
+        return {f"{b.name}.{v.name}": v.unit for b in self.blocks for v in b.spec.outputs}
+
+    @cached_property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(f"{self.blocks[k].name}.{self.blocks[k].spec.inputs[j].name}" for k, j in self.external_inputs)
+
+    @property
+    def u0(self) -> np.ndarray:
+        """The external inputs' declared defaults."""
+        return np.array([self.blocks[k].spec.inputs[j].default for k, j in self.external_inputs], dtype=float)
+
+    @property
+    def x0(self) -> np.ndarray:
+        return np.concatenate([b.x0 for b in self.blocks]) if self.blocks else np.zeros(0)
+
+    @property
+    def p(self) -> np.ndarray:
+        return np.concatenate([b.p for b in self.blocks])
+
+    @property
+    def po(self) -> np.ndarray:
+        return np.cumsum([0] + [b.p.size for b in self.blocks]).astype(np.int64)
+
+    @property
+    def args(self) -> tuple:
+        """The kernels' arguments after ``(t, x)``: ``(u, p, po)`` with the inputs at their defaults."""
+        return (self.u0, self.p, self.po)
+
+    def state_index(self, qname: str) -> int:
+        k, j = self._find(qname, "states")
+        return self._xo[k] + j
+
+    def output_index(self, qname: str) -> int:
+        k, j = self._find(qname, "outputs")
+        return self._yo[k] + j
+
+    def input_index(self, qname: str) -> int:
+        """Index of an external (unconnected) input in ``u``."""
+        slot = self._find(qname, "inputs")
+        if slot in self._source:
+            raise ConfigError(f"{qname}: connected inside the system; open its connection to drive it from outside")
+        return self.external_inputs.index(slot)
+
+    def connection_table(self) -> str:
+        """Who feeds whom, one line per block input (unconnected inputs say ``<external>``)."""
+        rows = []
+        for k, b in enumerate(self.blocks):
+            for j, v in enumerate(b.spec.inputs):
+                src = self._source.get((k, j))
+                s = "<external>" if src is None else f"{self.blocks[src[0]].name}.{self.blocks[src[0]].spec.outputs[src[1]].name}"
+                rows.append(f"{s:>34} -> {b.name}.{v.name} [{v.unit}]")
+        return "\n".join(rows)
+
+    # ---------------------------------------------------------------------------------------------- variants
+    def opened(self, cut: Iterable[str]) -> System:
+        """The same blocks with the named connections removed (``"a.y -> b.u"`` or just the input ``"b.u"``): the
+        cut inputs become external inputs (loop breaking for margins, or driving an input from outside)."""
+        cut = list(cut)
+        drop = set()
+        for c in cut:
+            dst = c.split("->", 1)[1].strip() if "->" in c else c.strip()
+            slot = self._find(dst, "inputs")
+            if slot not in self._source:
+                raise ConfigError(f"{c}: not a connection of system {self.name}")
+            if "->" in c:
+                src = self._find(c.split("->", 1)[0].strip(), "outputs")
+                if self._source[slot] != src:
+                    raise ConfigError(f"{c}: {dst} is fed by another output")
+            drop.add(slot)
+        keep = [(s, d) for s, d in self.connections if self._find(d, "inputs") not in drop]
+        return System(list(self.blocks), keep, self.name)
+
+    def replaced(self, block: Block) -> System:
+        """The system with the block of the same name swapped for ``block`` (another friction law, controller)."""
+        if block.name not in self._by_name:
+            raise ConfigError(f"block {block.name}: not in system {self.name}")
+        blocks = list(self.blocks)
+        blocks[self._by_name[block.name]] = block
+        return System(blocks, list(self.connections), self.name)
+
+    def with_params(self, values: Mapping[str, float]) -> System:
+        """The system with some parameters replaced by name, ``{"block.param": value}`` (no recompilation)."""
+        blocks = list(self.blocks)
+        for q, v in values.items():
+            blk, _, par = q.partition(".")
+            if blk not in self._by_name:
+                raise ConfigError(f"{q}: no block {blk!r} in system {self.name}")
+            k = self._by_name[blk]
+            blocks[k] = blocks[k].with_params(**{par: v})
+        return System(blocks, list(self.connections), self.name)
+
+    def with_x0(self, values: Mapping[str, float]) -> System:
+        blocks = list(self.blocks)
+        for q, v in values.items():
+            blk, _, st = q.partition(".")
+            k = self._by_name[blk]
+            blocks[k] = blocks[k].with_x0(**{st: v})
+        return System(blocks, list(self.connections), self.name)
+
+    # ---------------------------------------------------------------------------------------------- structure
+    def _output_order(self) -> list[int]:
+        order: list[int] = [k for k, b in enumerate(self.blocks) if not b.spec.feedthrough]
+        state = {k: 2 for k in order}  # 0 new, 1 visiting, 2 done
+
+        def visit(k, path):
+            if state.get(k) == 2:
+                return
+            if state.get(k) == 1:
+                loop = " -> ".join(self.blocks[i].name for i in path[path.index(k):] + [k])
+                raise ConfigError(f"system {self.name}: algebraic loop through feedthrough blocks {loop}")
+            state[k] = 1
+            for j in range(len(self.blocks[k].spec.inputs)):
+                src = self._source.get((k, j))
+                if src is not None:
+                    visit(src[0], path + [k])
+            state[k] = 2
+            order.append(k)
+
+        for k in range(len(self.blocks)):
+            visit(k, [])
+        return order
+
+    def jacobian_sparsity(self) -> np.ndarray:
+        """Structural pattern of ``∂f/∂x`` (bool, n x n): a block's derivatives depend on its own states and on
+        the states reaching its inputs (through feedthrough blocks' inputs, transitively)."""
+        reach: dict[int, set[int]] = {}
+
+        def states_of(k) -> set[int]:
+            if k in reach:
+                return reach[k]
+            s = set(range(self._xo[k], self._xo[k + 1]))
+            if self.blocks[k].spec.feedthrough:
+                for j in range(len(self.blocks[k].spec.inputs)):
+                    src = self._source.get((k, j))
+                    if src is not None:
+                        s |= states_of(src[0])
+            reach[k] = s
+            return s
+
+        pat = np.zeros((self.n_states, self.n_states), dtype=bool)
+        for k, b in enumerate(self.blocks):
+            if not b.spec.states:
+                continue
+            cols = set(range(self._xo[k], self._xo[k + 1]))
+            for j in range(len(b.spec.inputs)):
+                src = self._source.get((k, j))
+                if src is not None:
+                    cols |= states_of(src[0])
+            pat[self._xo[k]:self._xo[k + 1], sorted(cols)] = True
+        return pat
+
+    # ---------------------------------------------------------------------------------------------- kernels
+    def _source_text(self) -> str:
+        imports, calls_out, calls_rhs = [], [], []
+        ny = self.n_outputs
+        seen: dict[tuple[str, str], str] = {}
+
+        def ref(fn, what):
+            key = _kernel_ref(fn, what)
+            if key not in seen:
+                alias = f"_k{len(seen)}"
+                seen[key] = alias
+                imports.append(f"from {key[0]} import {key[1]} as {alias}")
+            return seen[key]
+
+        ext = {slot: m for m, slot in enumerate(self.external_inputs)}
+
+        def gather(k):
+            b = self.blocks[k]
+            i0 = ny + self._io[k]
+            for j in range(len(b.spec.inputs)):
+                src = self._source.get((k, j))
+                rhs_val = f"u[{ext[(k, j)]}]" if src is None else f"w[{self._yo[src[0]] + src[1]}]"
+                calls_out.append(f"    w[{i0 + j}] = {rhs_val}  # {b.name}.{b.spec.inputs[j].name}")
+
+        for k in self._order:  # blocks without feedthrough first: their output kernels do not read u
+            b = self.blocks[k]
+            i0 = ny + self._io[k]
+            if b.spec.feedthrough:
+                gather(k)
+            fo = ref(b.spec.output_kernel, f"{b.spec.kind}.output_kernel")
+            calls_out.append(f"    {fo}(t, x[{self._xo[k]}:{self._xo[k + 1]}], w[{i0}:{i0 + len(b.spec.inputs)}], "
+                             f"p[po[{k}]:po[{k + 1}]], w[{self._yo[k]}:{self._yo[k + 1]}])  # {b.name}")
+        for k in self._order:  # then the inputs of those blocks, for their rhs
+            if not self.blocks[k].spec.feedthrough:
+                gather(k)
+        for k, b in enumerate(self.blocks):
+            if b.spec.rhs_kernel is None:
+                continue
+            i0 = ny + self._io[k]
+            fr = ref(b.spec.rhs_kernel, f"{b.spec.kind}.rhs_kernel")
+            xs = f"{self._xo[k]}:{self._xo[k + 1]}"
+            calls_rhs.append(f"    {fr}(t, x[{xs}], w[{i0}:{i0 + len(b.spec.inputs)}], p[po[{k}]:po[{k + 1}]], "
+                             f"w[{self._yo[k]}:{self._yo[k + 1]}], dx[{xs}])  # {b.name}")
+        nw = ny + self.n_block_inputs
+        body_out = "\n".join(calls_out) or "    pass"
+        body_rhs = "\n".join(calls_rhs) or "    pass"
+        return f'''"""Generated by swashplate.systems.compose for system {self.name!r}: do not edit."""
+import numpy as np
+from numba import njit
+{chr(10).join(imports)}
+
+NX = {self.n_states}
+NY = {ny}
+NW = {nw}
+
+
+@njit(cache=True)
+def outputs(t, x, u, p, po, w):
+{body_out}
+
+
+@njit(cache=True)
+def evaluate(t, x, u, p, po, w, dx):
+    outputs(t, x, u, p, po, w)
+{body_rhs}
+
+
+@njit(cache=True)
+def rhs(t, x, u, p, po):
+    dx = np.empty(NX)
+    w = np.empty(NW)
+    evaluate(t, x, u, p, po, w, dx)
+    return dx
+
+
+@njit(cache=True)
+def sample(ts, xs, u, p, po):
+    n = ts.shape[0]
+    res = np.empty((NY, n))
+    w = np.empty(NW)
+    x = np.empty(NX)
+    for k in range(n):
+        for i in range(NX):
+            x[i] = xs[i, k]
+        outputs(ts[k], x, u, p, po, w)
+        for i in range(NY):
+            res[i, k] = w[i]
+    return res
+'''
+
+    @cached_property
+    def kernels(self):
+        """The generated module (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``)."""
+        src = self._source_text()
+        digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
+        modname = f"_swashplate_system_{digest}"
+        if modname in sys.modules:
+            return sys.modules[modname]
+        d = _cache_dir()
+        path = d / f"{modname}.py"
+        d.mkdir(parents=True, exist_ok=True)
+        if not path.is_file() or path.read_text() != src:
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(src)
+            os.replace(tmp, path)
+        spec = importlib.util.spec_from_file_location(modname, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[modname] = module
+        spec.loader.exec_module(module)
+        return module
+
+    # ---------------------------------------------------------------------------------------------- evaluation
+    def _u(self, u) -> np.ndarray:
+        if u is None:
+            return self.u0
+        if isinstance(u, Mapping):
+            v = self.u0.copy()
+            for q, val in u.items():
+                v[self.input_index(q)] = float(val)
+            return v
+        return np.ascontiguousarray(u, dtype=float)
+
+    def f(self, t: float, x, u=None) -> np.ndarray:
+        """dx/dt at (t, x) with external inputs ``u`` (vector, ``{"block.input": value}`` or None: defaults)."""
+        return self.kernels.rhs(float(t), np.ascontiguousarray(x, dtype=float), self._u(u), self.p, self.po)
+
+    def h(self, t: float, x, u=None) -> np.ndarray:
+        """Every output at (t, x, u), in :attr:`output_names` order."""
+        return self.sample(np.array([float(t)]), np.asarray(x, dtype=float).reshape(-1, 1), u)[:, 0]
+
+    def sample(self, ts, xs, u=None) -> np.ndarray:
+        return self.kernels.sample(np.ascontiguousarray(ts, dtype=float), np.ascontiguousarray(xs, dtype=float),
+                                   self._u(u), self.p, self.po)
+
+
+def compose(blocks: list[Block], connections=(), name: str = "system") -> System:
+    """A :class:`System` from blocks and connections (pairs, ``"a.y -> b.u"`` strings or a mapping)."""
+    return System(list(blocks), parse_connections(connections), name)
+
+
+def to_ode_system(system: System, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
+                  check=None, metadata=None):
+    """The :class:`~swashplate.systems.ode_system.OdeSystem` the solver layer integrates: the composed kernel with
+    its arguments ``(u, p, po)``; outputs by qualified name (every block output and state) and under ``aliases``
+    (``{name: (qualified output, scale)}``), with units."""
+    from .ode_system import OdeSystem
+
+    uvec = system._u(u)
+    args = (uvec, system.p, system.po)
+    k = system.kernels
+    aliases = dict(aliases or {})
+    idx = {n: i for i, n in enumerate(system.output_names)}
+    units = dict(system.output_units)
+    units.update(dict(zip(system.state_names, system.state_units, strict=True)))
+    for a, (q, scale) in aliases.items():
+        units[a] = "deg" if scale != 1.0 and units[q] == "rad" else units[q]
+
+    def rhs(t, y):
+        return k.rhs(t, y, *args)
+
+    def outputs(ts, ys):
+        ys = np.ascontiguousarray(ys)
+        res = k.sample(np.ascontiguousarray(ts, dtype=float), ys, *args)
+        d = {n: res[i] for n, i in idx.items()}
+        d.update({n: ys[i] for i, n in enumerate(system.state_names)})
+        for a, (q, scale) in aliases.items():
+            d[a] = d[q] * scale if scale != 1.0 else d[q]
+        return d
+
+    return OdeSystem(
+        name=name or system.name,
+        rhs=rhs,
+        y0=system.x0 if y0 is None else np.asarray(y0, dtype=float),
+        atol=system.atol.copy(),
+        state_names=system.state_names,
+        state_units=system.state_units,
+        outputs=outputs,
+        output_units=units,
+        breakpoints=tuple(breakpoints),
+        check=check,
+        metadata={"system": system, **(metadata or {})},
+        kernel=k.rhs,
+        kernel_args=args,
+    )

@@ -1,0 +1,151 @@
+"""The electromechanical mechanism as a composition of blocks (model-spec §1).
+
+    command -> position PID -> speed PI -> current PI -> motor + coupling + screw (drive)
+            -> ball screw chain + double nut (screw) -> nut + swash plate (plate) <- moments (load, pump, lumped)
+                                                       nut friction (nut) on the plate's nut velocity
+
+:func:`mechanism_blocks` gives the blocks and :data:`CONNECTIONS` the wiring; a variant is the same list with one
+block swapped (``friction=dahl_nut(params)``, another controller) or a connection opened
+(:meth:`~swashplate.systems.compose.System.opened`). :func:`equilibrium_state` is the static equilibrium at a swash
+angle under a moment and a piezo force.
+"""
+
+from __future__ import annotations
+
+import math
+
+from scipy.optimize import brentq
+
+from ..errors import ConfigError
+from ..physics.ball_screw import chain_force
+from ..physics.swash_plate import angle_derivatives, angle_from_nut, nut_from_angle
+from .block import Block
+from .blocks.ball_screw import ball_screw, linear_chain
+from .blocks.controllers import current_pi, position_pid, speed_pi
+from .blocks.drive import motor_drive
+from .blocks.friction import lugre_nut
+from .blocks.lumped_pump import lumped_pump
+from .blocks.sources import signal_source
+from .blocks.swash_plate import moment_sum, swash_plate
+from .compose import System, compose
+from .signals import Signal
+
+__all__ = ["CONNECTIONS", "mechanism_blocks", "mechanism_system", "equilibrium_state", "LEGACY_OUTPUTS"]
+
+CONNECTIONS = (
+    "command.value -> position.angle_cmd",
+    "plate.angle -> position.angle",
+    "position.speed_cmd -> speed.speed_cmd",
+    "drive.motor_speed -> speed.speed",
+    "speed.current_cmd -> current.current_cmd",
+    "drive.current -> current.current",
+    "drive.motor_speed -> current.speed",
+    "current.voltage -> drive.voltage",
+    "screw.drive_force -> drive.axial_force",
+    "screw.preload -> drive.preload",
+    "drive.screw_speed -> screw.screw_speed",
+    "plate.nut_position -> screw.nut_position",
+    "plate.nut_velocity -> screw.nut_velocity",
+    "piezo.value -> screw.piezo_force",
+    "plate.nut_velocity -> nut.velocity",
+    "screw.drive_force -> plate.drive_force",
+    "nut.force -> plate.friction_force",
+    "moments.moment -> plate.moment",
+    "load.value -> moments.external",
+    "plate.lever_gain -> moments.lever_gain",
+)
+LUMPED_CONNECTIONS = ("plate.angle -> lumped.angle", "lumped.moment -> moments.lumped")
+
+#: The mechanism's signals under the names the experiments, traces and reports use: name -> (output, scale).
+LEGACY_OUTPUTS = {
+    "command_deg": ("command.value", 180.0 / math.pi),
+    "swash_angle_deg": ("plate.angle_deg", 1.0),
+    "swash_angle_rad": ("plate.angle", 1.0),
+    "nut_position_m": ("plate.nut_position", 1.0),
+    "nut_velocity_m_s": ("plate.nut_velocity", 1.0),
+    "motor_speed_rad_s": ("drive.motor_speed", 1.0),
+    "screw_speed_rad_s": ("drive.screw_speed", 1.0),
+    "motor_current_a": ("drive.current", 1.0),
+    "motor_voltage_v": ("current.voltage", 1.0),
+    "motor_torque_nm": ("drive.motor_torque", 1.0),
+    "current_command_a": ("speed.current_cmd", 1.0),
+    "speed_command_rad_s": ("position.speed_cmd", 1.0),
+    "drive_force_n": ("screw.drive_force", 1.0),
+    "friction_force_n": ("nut.force", 1.0),
+    "load_moment_nm": ("moments.moment", 1.0),
+    "load_force_n": ("moments.force", 1.0),
+    "stiffness_n_per_m": ("screw.stiffness", 1.0),
+    "nut_deflection_m": ("screw.nut_deflection", 1.0),
+    "chain_deflection_m": ("screw.chain_deflection", 1.0),
+    "preload_n": ("screw.preload", 1.0),
+    "piezo_force_n": ("screw.piezo_force", 1.0),
+    "coupling_torque_nm": ("drive.coupling_torque", 1.0),
+}
+
+
+def mechanism_blocks(params, *, command: Signal, load: Signal, piezo: Signal | None = None, friction=True,
+                     lumped=None, pump_speed_rad_s: float = 0.0) -> list[Block]:
+    """The mechanism's blocks. ``friction``: True/False (LuGre on/off) or a friction block named ``nut``;
+    ``piezo=None`` leaves the screw's piezo force input open (driven by a piezo block); ``lumped``: a
+    ``LumpedMoment`` fit adding the pump's cheap moment."""
+    nut = friction if isinstance(friction, Block) else lugre_nut(params, enabled=bool(friction))
+    blocks = [
+        signal_source("command", command, "rad"),
+        signal_source("load", load, "N*m"),
+    ]
+    if piezo is not None:
+        blocks.append(signal_source("piezo", piezo, "N"))
+    blocks += [motor_drive(params), ball_screw(params), swash_plate(params), nut, position_pid(params),
+               speed_pi(params), current_pi(params), moment_sum()]
+    if lumped is not None:
+        blocks.append(lumped_pump(lumped, pump_speed_rad_s))
+    return blocks
+
+
+def mechanism_system(params, *, command: Signal, load: Signal, piezo: Signal | None = None, friction=True,
+                     lumped=None, pump_speed_rad_s: float = 0.0, extra_blocks=(), extra_connections=(),
+                     name: str = "electromechanical") -> System:
+    blocks = mechanism_blocks(params, command=command, load=load, piezo=piezo, friction=friction, lumped=lumped,
+                              pump_speed_rad_s=pump_speed_rad_s)
+    conns = [c for c in CONNECTIONS if piezo is not None or not c.startswith("piezo.")]
+    if lumped is not None:
+        conns += list(LUMPED_CONNECTIONS)
+    return compose(blocks + list(extra_blocks), conns + list(extra_connections), name=name)
+
+
+def equilibrium_state(system: System, gamma0: float, m0: float, f_pzt0: float) -> dict[str, float]:
+    """Static equilibrium at swash angle ``gamma0`` under moment ``m0`` and piezo force ``f_pzt0`` (bristles
+    relaxed, loops settled): F_d = -gamma'(x0) m0, chain deflection from the series law, T_in = K1 F_d = K2 i."""
+    plate, screw, drive, speed = (system.block(n) for n in ("plate", "screw", "drive", "speed"))
+    lever, kin = plate.param("lever"), int(plate.param("kinematics"))
+    x0 = nut_from_angle(gamma0, lever, kin)
+    g1, _ = angle_derivatives(x0, lever, kin)
+    preload = screw.param("base_preload") + max(f_pzt0, 0.0)
+    hertz = screw.param("hertz")
+    f_d = -g1 * m0
+    k_lin = linear_chain(screw.p, x0)
+    if f_d == 0.0:
+        u0 = 0.0
+    else:
+        bound = 10.0 * abs(f_d) / k_lin + 1e-6
+        while chain_force(math.copysign(bound, f_d), k_lin, preload, hertz)[0] * math.copysign(1, f_d) < abs(f_d):
+            bound *= 2.0
+        u0 = brentq(lambda uu: chain_force(uu, k_lin, preload, hertz)[0] - f_d, 0.0, math.copysign(bound, f_d),
+                    xtol=1e-16, rtol=1e-12)
+    t_in = drive.param("k1") * f_d
+    i0 = t_in / drive.param("torque_constant")
+    i_max = system.block("speed").param("limit")
+    if abs(i0) > i_max:
+        raise ConfigError(
+            f"load.moment_nm = {m0:g}: holding it needs {abs(i0):.3g} A, above motor.peak_current_a = {i_max:g}; "
+            "reduce the load or use a stronger motor / longer lever"
+        )
+    return {
+        "drive.current": i0,
+        "drive.coupling_twist": t_in / drive.param("coupling_stiffness"),
+        "screw.chain_deflection": u0,
+        "plate.nut_position": x0,
+        "position.filtered_angle": angle_from_nut(x0, lever, kin),
+        "speed.integral": i0 if speed.param("ti") > 0 else 0.0,
+        "current.integral": system.block("drive").param("resistance") * i0,
+    }
