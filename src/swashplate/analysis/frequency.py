@@ -111,54 +111,23 @@ def _controller_tf(kp: float, ti: float, td: float = 0.0, tf: float = 1.0):
 
 
 def _linearize_em(params, angle_rad: float, step_scale: float = 100.0):
-    """Closed loop and plant (loop broken at the speed command) of the electromechanical mechanism."""
+    """Closed loop and plant (loop opened at the speed command) of the electromechanical mechanism, by name."""
+    from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+    from .linearize import LINEARIZATION_OFF, linearize
 
-    from ..systems import legacy_mechanism as em
-    from .linearize import lti_from_functions
-
-    load = em.load_moment_signal(params)
-    pz = Signal.constant(params.piezo_preload.force_n)
-    system = em.build_electromechanical(
-        params, em.MechanismInputs(Signal.constant(angle_rad), load, pz), initial_angle_rad=angle_rad, friction=False
+    ode = build_electromechanical(
+        params,
+        MechanismInputs(Signal.constant(angle_rad), load_moment_signal(params),
+                        Signal.constant(params.piezo_preload.force_n)),
+        initial_angle_rad=angle_rad, friction=False,
     )
-    p = np.array(system.metadata["parameter_vector"], dtype=float)
     # Coulomb terms out of the Jacobian (module docstring): cradle friction, screw bearing/seal and preload drag
-    p[em.P_MC] = 0.0
-    p[em.P_TF0] = 0.0
-    p[em.P_KP_DRAG] = 0.0
-    x0 = np.asarray(system.y0, dtype=float)
-    steps = em.STATE_ATOL * step_scale
-    la, pa, lump = load.args(), pz.args(), em.lumped_args()
-    k_out = em.OUTPUT_NAMES.index("swash_angle_rad")
-
-    def lin(p_a, p_b, x_a, x_b, c_ref, c_ref_b):
-        def f_x(x):
-            return em.electromechanical_rhs(0.0, x, p_a, Signal.constant(c_ref).args(), la, pa, lump)
-
-        def f_u(u):
-            return em.electromechanical_rhs(0.0, x_b, p_b, Signal.constant(c_ref_b + u[0]).args(), la, pa, lump)
-
-        def h_x(x):
-            return em.electromechanical_outputs(
-                np.zeros(1), x.reshape(-1, 1).copy(), p_a, Signal.constant(c_ref).args(), la, pa, lump
-            )[k_out]
-
-        return lti_from_functions(f_x, f_u, h_x, x_a, steps, math.radians(1e-3))[0]
-
-    closed = lin(p, p, x0, x0, angle_rad, angle_rad)
-    # open loop: K_pos = 0 in A (the speed command is the constant integrator state), K_pos = 1 without I/D in B
-    gamma0 = float(em.electromechanical_outputs(np.zeros(1), x0.reshape(-1, 1).copy(), p,
-                                                Signal.constant(angle_rad).args(), la, pa, lump)[k_out][0])
-    w0 = p[em.P_KP_POS] * (angle_rad - gamma0) + x0[8]
-    p_a, p_b = p.copy(), p.copy()
-    p_a[em.P_KP_POS] = 0.0
-    p_b[em.P_KP_POS], p_b[em.P_TI_POS], p_b[em.P_TD_POS] = 1.0, 0.0, 0.0
-    x_a = x0.copy()
-    x_a[8] = w0
-    x_b = x0.copy()
-    x_b[8] = 0.0
-    plant = lin(p_a, p_b, x_a, x_b, angle_rad, gamma0 + w0)
-    ctrl = _controller_tf(p[em.P_KP_POS], p[em.P_TI_POS], p[em.P_TD_POS], p[em.P_TF_POS])
+    system = ode.metadata["system"].with_params(LINEARIZATION_OFF)
+    closed = linearize(system, ode.y0, inputs=["position.angle_cmd"], outputs=["plate.angle"], step_scale=step_scale)
+    plant = linearize(system, ode.y0, inputs=["speed.speed_cmd"], outputs=["plate.angle"],
+                      open=["position.speed_cmd -> speed.speed_cmd"], step_scale=step_scale)
+    pos = system.block("position")
+    ctrl = _controller_tf(pos.param("kp"), pos.param("ti"), pos.param("td"), pos.param("tf"))
     return closed, plant, ctrl
 
 

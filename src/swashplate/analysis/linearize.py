@@ -1,18 +1,35 @@
-"""Linearisation of a right-hand side at an operating point: numerical Jacobian -> LTI state space.
+"""Linearisation of a composed system by name: numerical Jacobians -> a python-control ``StateSpace``.
 
-    dx/dt = f(x, u) ~ A dx + B du,   y = h(x) ~ C dx,   A = df/dx, B = df/du, C = dh/dx
+    dx/dt = f(t, x, u) ~ A dx + B du,   y = h(t, x, u) ~ C dx + D du,
+    A = df/dx, B = df/du, C = dh/dx, D = dh/du   at the operating point (x0, u0)
 
-by central differences with a per-state step scaled by the state's absolute tolerance (so a nanometre state
-gets a nanometre-scale step). The LTI model is a python-control ``StateSpace``.
+by central differences with a per-state step scaled by the state's absolute tolerance (a nanometre state gets a
+nanometre-scale step). Inputs and outputs are named (``"speed.speed_cmd"``, ``"plate.angle"``); an input that is
+connected inside the system is driven from outside by opening its connection (at the value its source has at
+the operating point), and ``open=[...]`` cuts further connections: a loop transfer for margins is the response
+of a connection's source to its opened destination (``L = -y/u`` for negative feedback), with no parameter slot
+edited. In the returned ``StateSpace`` the names read ``"plate:angle"`` (python-control reserves the dot).
+States that never move (zero rows of A and B, e.g. the integrator of a loop configured without integral
+action) are removed.
 """
 
 from __future__ import annotations
 
-import math
+from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["numerical_jacobian", "lti_from_functions", "linearize_mechanism"]
+__all__ = ["numerical_jacobian", "linearize", "lti_name", "operating_inputs", "linearize_mechanism", "LINEARIZATION_OFF"]
+
+#: Coulomb terms left out of a linearisation at rest, by name: at zero speed their smoothed sign has a slope of
+#: (magnitude / smoothing width) - a stiction artefact that would read as a huge viscous damper - while in any
+#: motion the model makes (sine tests included) they are bounded forces. Viscous parts stay.
+LINEARIZATION_OFF = {
+    "plate.coulomb_moment": 0.0,
+    "drive.coulomb_torque": 0.0,
+    "drive.preload_drag": 0.0,
+    "nut.enabled": 0.0,
+}
 
 
 def numerical_jacobian(f, x0: np.ndarray, steps: np.ndarray) -> np.ndarray:
@@ -30,56 +47,86 @@ def numerical_jacobian(f, x0: np.ndarray, steps: np.ndarray) -> np.ndarray:
     return jac
 
 
-def lti_from_functions(f_x, f_u, h_x, x0: np.ndarray, steps: np.ndarray, du: float, x_u: np.ndarray | None = None):
-    """``control.StateSpace`` from dx/dt = f(x, u), y = h(x): A = df_x/dx at x0, B = df_u/du (at ``x_u``, default
-    x0, with step ``du``), C = dh/dx; states that never move (zero rows of A and B, e.g. the integrator of a loop
-    configured without integral action) are removed. Returns ``(sys, keep)`` with ``keep`` the kept-state mask."""
+def operating_inputs(system, x0, t: float = 0.0, u0=None) -> dict[str, float]:
+    """The value every block input has at (t, x0): what an opened connection is held at."""
+    w = np.empty(system.n_outputs + system.n_block_inputs)
+    dx = np.empty(system.n_states)
+    system.kernels.evaluate(float(t), np.ascontiguousarray(x0, dtype=float), system._u(u0), system.p, system.po, w, dx)
+    out = {}
+    for k, b in enumerate(system.blocks):
+        for j, v in enumerate(b.spec.inputs):
+            out[f"{b.name}.{v.name}"] = float(w[system.n_outputs + system._io[k] + j])
+    return out
+
+
+def linearize(system, x0=None, u0=None, *, inputs: Sequence[str], outputs: Sequence[str], open: Sequence[str] = (),
+              t: float = 0.0, step_scale: float = 100.0, input_step: float = 1.745e-5, remove_constant: bool = True):
+    """``control.StateSpace`` of ``system`` at (t, x0, u0) from the named ``inputs`` (block inputs) to the named
+    ``outputs`` (block outputs or states), with the connections in ``open`` cut (see the module docstring).
+    ``input_step``: the central-difference step on every input, in its own unit."""
     import control
 
+    x0 = system.x0 if x0 is None else np.asarray(x0, dtype=float)
+    held = operating_inputs(system, x0, t, u0)
+    connected = {d for _s, d in system.connections}
+    cut = list(open) + [q for q in inputs if q in connected and not any(q == c.split("->")[-1].strip() for c in open)]
+    sub = system.opened(cut) if cut else system
+    u_base = np.array([held[q] for q in sub.input_names], dtype=float)
+    i_in = [sub.input_index(q) for q in inputs]
+    steps = sub.atol * step_scale
+
+    def f_x(x):
+        return sub.f(t, x, u_base)
+
+    def f_u(du):
+        uu = u_base.copy()
+        uu[i_in] += du
+        return sub.f(t, x0, uu)
+
+    state_names = set(sub.state_names)
+    i_out = [("x", sub.state_index(q)) if q in state_names else ("y", sub.output_index(q)) for q in outputs]
+
+    def h(x, uu):
+        y = sub.h(t, x, uu)
+        return np.array([x[i] if kind == "x" else y[i] for kind, i in i_out])
+
+    def h_u(du):
+        uu = u_base.copy()
+        uu[i_in] += du
+        return h(x0, uu)
+
+    n_in = len(inputs)
+    du = np.full(n_in, input_step)
     a = numerical_jacobian(f_x, x0, steps)
-    b = numerical_jacobian(f_u, np.zeros(1), np.array([du]))
-    c = numerical_jacobian(h_x, x0, steps)
-    keep = ~((np.abs(a).max(axis=1) == 0.0) & (np.abs(b).max(axis=1) == 0.0))
-    return control.ss(a[np.ix_(keep, keep)], b[keep], c[:, keep], np.zeros((1, 1))), keep
+    b = numerical_jacobian(f_u, np.zeros(n_in), du)
+    c = numerical_jacobian(lambda x: h(x, u_base), x0, steps)
+    d = numerical_jacobian(h_u, np.zeros(n_in), du)
+    keep = np.ones(sub.n_states, dtype=bool)
+    if remove_constant:
+        keep = ~((np.abs(a).max(axis=1) == 0.0) & (np.abs(b).max(axis=1) == 0.0))
+    names = [n for n, k in zip(sub.state_names, keep, strict=True) if k]
+    return control.ss(a[np.ix_(keep, keep)], b[keep], c[:, keep], d, states=[lti_name(q) for q in names],
+                      inputs=[lti_name(q) for q in inputs], outputs=[lti_name(q) for q in outputs],
+                      name=lti_name(system.name))
+
+
+def lti_name(qname: str) -> str:
+    """python-control reserves '.' in signal names (subsystem paths): ``"plate.angle"`` -> ``"plate:angle"``."""
+    return qname.replace(".", ":")
 
 
 def linearize_mechanism(params, angle_rad: float = 0.0, friction: bool = True, step_scale: float = 100.0):
-    """LTI model of the electromechanical mechanism at rest at ``angle_rad``: input command (rad),
-    output swash angle (rad). Returns ``(sys, x0)`` with ``sys`` a ``control.StateSpace`` over the states that
-    move (a loop configured without integral action contributes a constant state, which is removed)."""
-    from ..systems.legacy_mechanism import (
-        OUTPUT_NAMES,
-        STATE_ATOL,
-        MechanismInputs,
-        build_electromechanical,
-        electromechanical_outputs,
-        electromechanical_rhs,
-        load_moment_signal,
-        lumped_args,
-    )
+    """LTI model of the electromechanical mechanism at rest at ``angle_rad``: input the angle command (rad),
+    output the swash angle (rad). Returns ``(sys, x0)``."""
+    from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
     from ..systems.signals import Signal
 
-    load = load_moment_signal(params)
-    pz = Signal.constant(params.piezo_preload.force_n)
-    system = build_electromechanical(
-        params, MechanismInputs(Signal.constant(angle_rad), load, pz), initial_angle_rad=angle_rad, friction=friction
+    ode = build_electromechanical(
+        params,
+        MechanismInputs(Signal.constant(angle_rad), load_moment_signal(params),
+                        Signal.constant(params.piezo_preload.force_n)),
+        initial_angle_rad=angle_rad, friction=friction,
     )
-    p = system.metadata["parameter_vector"]
-    x0 = np.asarray(system.y0, dtype=float)
-    steps = STATE_ATOL * step_scale
-    k_out = OUTPUT_NAMES.index("swash_angle_rad")
-    lump = lumped_args()
-
-    def f_x(x):
-        return electromechanical_rhs(0.0, x, p, Signal.constant(angle_rad).args(), load.args(), pz.args(), lump)
-
-    def f_u(u):
-        return electromechanical_rhs(0.0, x0, p, Signal.constant(angle_rad + u[0]).args(), load.args(), pz.args(),
-                                    lump)
-
-    def h_x(x):
-        return electromechanical_outputs(np.zeros(1), x.reshape(-1, 1).copy(), p, Signal.constant(angle_rad).args(),
-                                         load.args(), pz.args(), lump)[k_out]
-
-    sys_, keep = lti_from_functions(f_x, f_u, h_x, x0, steps, math.radians(1e-3))
-    return sys_, x0[keep]
+    system = ode.metadata["system"]
+    lin = linearize(system, ode.y0, inputs=["position.angle_cmd"], outputs=["plate.angle"], step_scale=step_scale)
+    return lin, np.asarray(ode.y0, dtype=float)
