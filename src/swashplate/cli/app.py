@@ -38,3 +38,19 @@ def solver_options(method: str, rtol: float, sample_rate_hz: float = 10_000.0):
     from ..solve import SolverOptions
 
     return SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
+
+
+def registry_option(experiment: str, name: str, prefix: str = ""):
+    """A command option declared by the experiment registry: its type, flag, and help (with unit and default)."""
+    from ..experiments.registry import EXPERIMENTS
+
+    o = EXPERIMENTS[experiment].option[name]
+    kind = o.kind if o.default is not None else o.kind | None
+    return Annotated[kind, typer.Option(o.flag, help=f"{prefix}{o.doc}." if prefix else o.help)]
+
+
+def registry_defaults(experiment: str) -> dict:
+    """The registry's default of every option of ``experiment``, by name."""
+    from ..experiments.registry import EXPERIMENTS
+
+    return {o.name: o.default for o in EXPERIMENTS[experiment].options}

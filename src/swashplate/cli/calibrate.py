@@ -31,7 +31,7 @@ def calibrate_cmd(
     from tqdm import tqdm
 
     from ..experiments.calibrate import CALIBRATED, STIFFNESS_BOX, TARGETS, apply, calibrate, overshoot_reach
-    from ..experiments.registry import _pump_mean_moment
+    from ..experiments.paper import pump_mean_moment
     from ..io import atomic_write, write_json
     from ..params import load_parameters, template_with_values
     from ..report.figures import render_figure
@@ -39,7 +39,7 @@ def calibrate_cmd(
     if particles < 2 or iterations < 1:
         raise ConfigError(f"--particles {particles} / --iterations {iterations}: need at least 2 particles, 1 iteration")
     params = load_parameters(config)
-    moment = _pump_mean_moment(params)
+    moment = pump_mean_moment(params)
     with tqdm(total=iterations + 1, desc="calibrate (PSO iterations)", unit="it") as bar:
         fit = calibrate(params, moment_nm=moment, n_particles=particles, n_iterations=iterations, seed=seed,
                         workers=workers, progress=bar.update)

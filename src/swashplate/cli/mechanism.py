@@ -9,7 +9,22 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, solver_options
+from .app import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, registry_defaults, registry_option, solver_options
+
+# options declared once, in the experiment registry (swashplate.experiments.registry)
+StepTarget = registry_option("step", "target_deg")
+StepFrom = registry_option("step", "from_deg")
+StepDuration = registry_option("step", "duration_s")
+StepSpeed = registry_option("step", "speed_rpm", "With --pump: ")
+StepPressure = registry_option("step", "pressure_mpa", "With --pump: ")
+StepPreRoll = registry_option("step", "pre_roll_s", "With --pump: ")
+SwFrom = registry_option("switching", "from_deg")
+SwTarget = registry_option("switching", "target_deg")
+SwDuration = registry_option("switching", "duration_s")
+SwSpeed = registry_option("switching", "speed_rpm")
+SwPressure = registry_option("switching", "pressure_mpa")
+STEP_DEFAULT = registry_defaults("step")
+SWITCHING_DEFAULT = registry_defaults("switching")
 
 
 @app.command("params")
@@ -58,22 +73,16 @@ def params_cmd(
 @app.command("step")
 def step_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder (trace.csv, trace.mat, metrics.json, step.png).")],
-    target_deg: Annotated[float, typer.Option("--target-deg", help="Target swash angle (deg).")] = 18.0,
-    from_deg: Annotated[float, typer.Option("--from-deg", help="Initial swash angle, at rest (deg).")] = 0.0,
-    duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
+    target_deg: StepTarget = STEP_DEFAULT["target_deg"],
+    from_deg: StepFrom = STEP_DEFAULT["from_deg"],
+    duration_s: StepDuration = STEP_DEFAULT["duration_s"],
     no_friction: Annotated[bool, typer.Option("--no-friction", help="Switch the LuGre nut friction off.")] = False,
     pump: Annotated[
         bool, typer.Option("--pump", help="Drive the per-chamber 9-piston pump: its moment is the load (one simulation).")
     ] = False,
-    speed_rpm: Annotated[
-        float | None, typer.Option("--speed-rpm", help="With --pump: shaft speed (default: circuit section).")
-    ] = None,
-    pressure_mpa: Annotated[
-        float | None, typer.Option("--pressure-mpa", help="With --pump: working pressure (default: circuit section).")
-    ] = None,
-    pre_roll_s: Annotated[
-        float, typer.Option("--pre-roll-s", help="With --pump: time the pump runs before the step (t < 0).")
-    ] = 0.04,
+    speed_rpm: StepSpeed = None,
+    pressure_mpa: StepPressure = None,
+    pre_roll_s: StepPreRoll = STEP_DEFAULT["pre_roll_s"],
     pump_model: Annotated[
         str, typer.Option("--pump-model", help="With --pump: 'chambers' (per-chamber, in the same simulation) or "
                                                "'lumped' (mean moment + ripple fitted to a per-chamber run).")
@@ -89,15 +98,20 @@ def step_cmd(
     step_info: rise time 10-90 %, settling time to 2 % of the step, overshoot as a percentage of the step.
     Without --pump the load is the [load] section's moment; with --pump it is the pump's own moment.
     """
-    from ..experiments.step import TRACE_COLUMNS, PumpLoad, run_step
+    from ..experiments.registry import EXPERIMENTS
+    from ..experiments.step import TRACE_COLUMNS, PumpLoad, check_step_request, run_step
     from ..io import write_json
     from ..params import load_parameters
-    from ..report.figures import render_figure, step_figure
+    from ..report.figures import render_figure
 
     params = load_parameters(config)
     opts = solver_options(method, rtol, sample_rate_hz)
     if not pump and (speed_rpm is not None or pressure_mpa is not None):
         raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
+    exp = EXPERIMENTS["step"]
+    exp.check_cli(params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s, speed_rpm=speed_rpm,
+                  pressure_mpa=pressure_mpa, pre_roll_s=pre_roll_s)
+    check_step_request(params, target_deg, from_deg, duration_s)
     run = run_step(
         params,
         target_deg=target_deg,
@@ -108,7 +122,7 @@ def step_cmd(
         pump=PumpLoad(speed_rpm, pressure_mpa, pre_roll_s, pump_model) if pump else None,
     )
     res = run.result
-    png = render_figure(step_figure(run))
+    png = render_figure(exp.figure_of(run))
     columns = TRACE_COLUMNS + [n for n in res.signals if n not in TRACE_COLUMNS]
     metrics = dict(run.metrics)
     metrics.update(
@@ -127,7 +141,7 @@ def step_cmd(
 
     with atomic_write(out / "step.png", "wb") as fh:
         fh.write(png)
-    m = run.metrics
+    m = exp.metrics_of(run)
     typer.echo(
         f"step {from_deg:g} -> {target_deg:g} deg: rise {m['rise_time_s'] * 1e3:.1f} ms, settling "
         f"{m['settling_time_s'] * 1e3:.1f} ms, overshoot {m['overshoot_pct']:.2f} %, steady-state error "
@@ -188,13 +202,11 @@ def friction_cmd(
 @app.command("switching")
 def switching_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder (switching.png/svg, switching.csv, metrics.json).")],
-    from_deg: Annotated[float, typer.Option("--from-deg", help="Initial swash angle (deg).")] = 18.0,
-    target_deg: Annotated[float, typer.Option("--target-deg", help="Target swash angle (deg).")] = -18.0,
-    duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time after the command (s).")] = 0.15,
-    speed_rpm: Annotated[float | None, typer.Option("--speed-rpm", help="Pump shaft speed (default: circuit).")] = None,
-    pressure_mpa: Annotated[
-        float | None, typer.Option("--pressure-mpa", help="Pump working pressure (default: circuit).")
-    ] = None,
+    from_deg: SwFrom = SWITCHING_DEFAULT["from_deg"],
+    target_deg: SwTarget = SWITCHING_DEFAULT["target_deg"],
+    duration_s: SwDuration = SWITCHING_DEFAULT["duration_s"],
+    speed_rpm: SwSpeed = None,
+    pressure_mpa: SwPressure = None,
     config: ConfigOpt = None,
     method: MethodOpt = "LSODA",
     rtol: RtolOpt = 1e-6,
@@ -202,12 +214,18 @@ def switching_cmd(
 ) -> None:
     """Paper Figs 12-13: full positive -> negative displacement switching against the pump's moment, without and
     with the piezo stiffness compensation (the piezo raising the double nut's preload in real time)."""
+    from ..experiments.registry import EXPERIMENTS
     from ..experiments.switching import switching_comparison
     from ..io import write_csv, write_json
     from ..params import load_parameters
     from ..report.figures import render_figure, switching_figure
 
     params = load_parameters(config)
+    exp = EXPERIMENTS["switching"]
+    exp.check_cli(params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
+                  pressure_mpa=pressure_mpa)
+    if from_deg == target_deg:
+        raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a switching needs two different angles")
     runs = switching_comparison(
         params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
         pressure_mpa=pressure_mpa, options=solver_options(method, rtol, sample_rate_hz),
@@ -229,7 +247,7 @@ def switching_cmd(
         with atomic_write(out / f"switching.{fmt}", "wb") as fh:
             fh.write(data)
     for key, run in runs.items():
-        m = run.metrics
+        m = exp.metrics_of(run)
         typer.echo(
             f"{key:21s}: overshoot {m['overshoot_pct']:.2f} %, settling {m['settling_time_s'] * 1e3:.1f} ms, "
             f"peak nut deflection {m['peak_nut_deflection_m'] * 1e6:.1f} um, min stiffness "

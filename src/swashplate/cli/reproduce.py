@@ -30,7 +30,8 @@ def reproduce_cmd(
     """
     from tqdm import tqdm
 
-    from ..experiments.registry import EXPERIMENTS, ReproSettings
+    from ..experiments.registry import PAPER as EXPERIMENTS
+    from ..experiments.registry import ReproSettings
     from ..experiments.reproduce import differences, run_reproduction
     from ..io import write_csv, write_json
     from ..params import load_parameters

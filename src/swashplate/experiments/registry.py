@@ -1,383 +1,368 @@
-"""The paper's experiments as a registry: each a plain function ``(params, seed) -> ExperimentOutput``.
+"""The one experiment registry: every experiment declared once.
 
-The reproduction (``swashplate reproduce``) and its report iterate over :data:`EXPERIMENTS`; each function renders
-its own figures (PNG and SVG bytes) and tables in memory, so outputs are written only once everything ran.
-Every number comes from a simulation or identification run inside the function.
+Two tables, read by every consumer (the CLI commands, ``reproduce``, ``study``, ``tune``):
+
+* :data:`EXPERIMENTS`: experiments a user runs with options: ``step``, ``switching``, ``frequency``, ``pump``.
+  Each declares its options (:class:`Option`: name, type, SI unit, default, validation, help), its run
+  function ``run(params, options, solver) -> data``, its metrics (:class:`Metric`: name, unit, meaning) and its
+  figure function (in :mod:`swashplate.report`). :meth:`Experiment.metrics_of` takes the declared metrics out of
+  the data and raises when the run no longer produces one (a renamed metric is an error, never a NaN column).
+* :data:`PAPER`: the paper's figures as ``swashplate reproduce`` runs them: a run function in
+  :mod:`swashplate.experiments.paper` (data, tables, numbers, comparison rows), a figure function in
+  :mod:`swashplate.report.paper_figures` and the summary numbers it declares.
+
+Functions are named ``"module:function"`` and imported on use, so the registry imports neither the solver
+nor matplotlib (study workers and the CLI's ``--help`` stay light).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import importlib
+import math
 from dataclasses import dataclass, field
+from typing import Any
 
-import numpy as np
+from ..errors import ConfigError, SwashplateError
 
-__all__ = ["ExperimentOutput", "Comparison", "ReproSettings", "EXPERIMENTS", "run_experiment"]
+__all__ = ["Option", "Metric", "Experiment", "PaperExperiment", "EXPERIMENTS", "PAPER", "ReproSettings",
+           "MetricMissingError", "metric_names", "check_option", "check_options", "check_metrics", "run_case"]
+
+
+class MetricMissingError(SwashplateError):
+    """A run did not produce a metric its experiment declares (a renamed or removed metric)."""
+
+
+def _resolve(ref: str):
+    mod, _, fn = ref.partition(":")
+    return getattr(importlib.import_module(mod, __package__), fn)
 
 
 @dataclass(frozen=True)
-class Comparison:
-    """One row of the report's table: the paper's result beside ours."""
+class Option:
+    """One option of an experiment: type (float, bool, str or list of float), SI unit, default (None: from the
+    parameter file), allowed range or choices, and a one-line description. ``flag`` is its CLI spelling."""
 
-    quantity: str
-    paper: str
-    ours: float | str | None
+    name: str
+    kind: type
+    default: Any
+    doc: str
+    unit: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    choices: tuple[str, ...] | None = None
+    angle: bool = False  # a swash angle in deg: checked against swash_plate.max_angle_rad
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.name.replace("_", "-")
+
+    @property
+    def help(self) -> str:
+        """The CLI help line: the description, its unit and where the default comes from."""
+        return self.doc[0].upper() + self.doc[1:] + "."
+
+    def check(self, value, where: str, max_angle_deg: float | None = None):
+        """Validate ``value``; return it normalised (float for numbers). Raises a one-line ConfigError."""
+        if self.kind is bool:
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where} = {value!r}: must be true or false ({self.doc})")
+            return value
+        if self.kind is str:
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise ConfigError(f"{where} = {value!r}: allowed {', '.join(map(repr, self.choices or ()))}")
+            return value
+        if self.kind is list:
+            if not isinstance(value, list):
+                raise ConfigError(f"{where} = {value!r}: must be a list of numbers ({self.doc})")
+            return [self._number(f"{where}[{i}]", v, max_angle_deg) for i, v in enumerate(value)]
+        return self._number(where, value, max_angle_deg)
+
+    def _number(self, where: str, value, max_angle_deg: float | None) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise ConfigError(f"{where} = {value!r}: must be a finite number ({self.doc})")
+        value = float(value)
+        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
+            raise ConfigError(f"{where} = {value!r}: must be {'>' if self.lo_open else '>='} {self.lo:g} ({self.doc})")
+        if self.hi is not None and value > self.hi:
+            raise ConfigError(f"{where} = {value!r}: must be <= {self.hi:g} ({self.doc})")
+        if self.angle and max_angle_deg is not None and abs(value) > max_angle_deg + 1e-9:
+            raise ConfigError(f"{where} = {value!r}: must be within +-{max_angle_deg:.4g} deg "
+                              "(swash_plate.max_angle_rad)")
+        return value
+
+
+@dataclass(frozen=True)
+class Metric:
+    name: str
     unit: str
-    how: str
-    differs: str = ""
+    doc: str
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """An experiment: options, ``run(params, options, solver) -> data``, metrics and a figure function."""
+
+    name: str
+    doc: str
+    options: tuple[Option, ...]
+    metrics: tuple[Metric, ...]
+    run: str  # "module:function"
+    source: str  # "module:function" of the data's metric dict: data -> dict
+    figure: str | None = None  # "module:function" in swashplate.report: data -> matplotlib figure
+    extra_metrics: str | None = None  # "module:function": options -> extra metric names (e.g. per sine frequency)
+
+    @property
+    def option(self) -> dict[str, Option]:
+        return {o.name: o for o in self.options}
+
+    def default(self, name: str):
+        return self.option[name].default
+
+    def metric_names(self, options: dict | None = None) -> tuple[str, ...]:
+        extra = _resolve(self.extra_metrics)(options or {}) if self.extra_metrics else ()
+        return tuple(m.name for m in self.metrics) + tuple(extra)
+
+    def metrics_of(self, data, options: dict | None = None) -> dict:
+        """The declared metrics of a run's data; a declared metric the run did not produce is an error."""
+        produced = _resolve(self.source)(data)
+        names = self.metric_names(options)
+        missing = [n for n in names if n not in produced]
+        if missing:
+            raise MetricMissingError(
+                f"experiment {self.name!r} produced no metric {missing[0]!r} (declared in "
+                f"swashplate.experiments.registry; produced: {', '.join(produced)}): rename it in the registry too")
+        return {n: produced[n] for n in names}
+
+    def figure_of(self, data):
+        if self.figure is None:
+            raise ConfigError(f"experiment {self.name!r} has no figure")
+        return _resolve(self.figure)(data)
+
+    def check_cli(self, params=None, **values) -> dict:
+        """Validate CLI values by option name (errors name the flag); returns them normalised."""
+        gmax = math.degrees(params.swash_plate.max_angle_rad) if params is not None else None
+        opts = self.option
+        return {k: (v if v is None else opts[k].check(v, opts[k].flag, gmax)) for k, v in values.items()}
 
 
 @dataclass(frozen=True)
 class ReproSettings:
-    """Settings shared by the experiments: the random seed and the PSO comparison's number of seeds."""
+    """Settings shared by the paper's experiments: the random seed and the PSO comparison's number of seeds."""
 
     seed: int = 0
     pso_seeds: int = 10
 
 
-@dataclass
-class ExperimentOutput:
+@dataclass(frozen=True)
+class PaperExperiment:
+    """One part of ``swashplate reproduce``: run (data, tables, numbers, rows), figures (in report/), and the
+    summary numbers it declares (each must be produced)."""
+
     name: str
     title: str
-    figures: dict[str, dict[str, bytes]] = field(default_factory=dict)  # stem -> {"png": ..., "svg": ...}
-    tables: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # csv stem -> columns
-    numbers: dict[str, object] = field(default_factory=dict)  # into summary.json
-    rows: list[Comparison] = field(default_factory=list)
-    notes: str = ""
-    wall_time_s: float = 0.0
+    run: str  # "module:function": (params, ReproSettings) -> ExperimentOutput
+    figures: str  # "module:function": ExperimentOutput.data -> {stem: figure}
+    numbers: tuple[str, ...] = field(default=())
 
 
-def _quiet():
-    """Solver options of the reproduction's runs: no nested progress bars (the experiments run in parallel)."""
-    from ..solve import SolverOptions
-
-    return SolverOptions(progress=False)
+def _m(*rows) -> tuple[Metric, ...]:
+    return tuple(Metric(*r) for r in rows)
 
 
-def _render(fig) -> dict[str, bytes]:
-    import matplotlib.pyplot as plt
+_STEP_METRICS = _m(
+    ("rise_time_s", "s", "10-90 % rise time"),
+    ("settling_time_s", "s", "time to stay within 2 % of the step"),
+    ("overshoot_pct", "%", "overshoot as a percentage of the step"),
+    ("steady_state_error_deg", "deg", "target minus the mean of the last 5 % of the trace"),
+    ("peak_time_s", "s", "time of the peak"),
+    ("peak_current_a", "A", "peak motor current"),
+    ("settled_within_trace", "", "the response settles within the trace"),
+    ("peak_speed_rad_s", "rad/s", "peak motor speed"),
+)
+_STEP_ONLY = _m(("peak_voltage_v", "V", "peak motor voltage"))
+_OSCILLATION = _m(
+    ("excess_variation_deg", "deg", "total variation beyond the net change (0 for a monotone response)"),
+    ("peak_nut_deflection_m", "m", "peak contact deflection of the double nut"),
+)
+_SWITCHING_ONLY = _m(
+    ("peak_chain_deflection_m", "m", "peak deflection of the feed chain"),
+    ("min_stiffness_n_per_m", "N/m", "minimum tangent stiffness of the feed chain"),
+    ("peak_piezo_force_n", "N", "peak stack force"),
+    ("peak_delivered_piezo_force_n", "N", "peak piezo force delivered into the nut"),
+    ("peak_piezo_voltage_v", "V", "peak |piezo voltage|"),
+    ("min_piezo_voltage_v", "V", "lowest piezo voltage"),
+    ("max_piezo_voltage_v", "V", "highest piezo voltage"),
+    ("peak_piezo_current_a", "A", "peak |piezo current|"),
+    ("time_with_one_nut_half_unloaded_s", "s", "time a nut half is unloaded (drive force > 2^1.5 preload)"),
+)
+_FREQUENCY_METRICS = _m(
+    ("cutoff_hz", "Hz", "closed-loop -3 dB frequency (re DC), linearised"),
+    ("phase_margin_deg", "deg", "phase margin of the loop broken at the position controller"),
+    ("gain_margin_db", "dB", "gain margin of the same loop"),
+    ("crossover_hz", "Hz", "gain crossover frequency"),
+    ("phase_crossover_hz", "Hz", "phase crossover frequency"),
+)
+_PUMP_METRICS = _m(
+    ("displacement_at_angle_cm3_per_rev", "cm^3/rev", "displacement at the swash angle"),
+    ("shaft_speed_rpm", "rpm", "mean shaft speed"),
+    ("mean_flow_l_min", "L/min", "mean delivery flow"),
+    ("theoretical_flow_l_min", "L/min", "z A 2R tan(gamma) n"),
+    ("flow_ripple_pct", "%", "flow ripple re the mean"),
+    ("flow_ripple_peak_to_peak_l_min", "L/min", "flow ripple peak to peak"),
+    ("flow_ripple_fundamental_hz", "Hz", "fundamental of the flow ripple"),
+    ("mean_delivery_pressure_mpa", "MPa", "mean delivery pressure"),
+    ("pressure_ripple_mpa", "MPa", "pressure ripple peak to peak"),
+    ("mean_swash_moment_nm", "N*m", "mean swash moment (positive increases the angle)"),
+    ("swash_moment_ripple_nm", "N*m", "swash moment peak to peak"),
+    ("swash_moment_min_nm", "N*m", "lowest swash moment"),
+    ("swash_moment_max_nm", "N*m", "highest swash moment"),
+    ("mean_shaft_torque_nm", "N*m", "mean shaft torque"),
+    ("shaft_torque_ripple_nm", "N*m", "shaft torque peak to peak"),
+    ("volumetric_efficiency", "", "delivered / theoretical flow"),
+)
 
-    from ..report.figures import render_figure
+_SPEED = Option("speed_rpm", float, None, "pump shaft speed, rpm (default: circuit.shaft_speed_rad_s)", "rpm",
+                lo=0, lo_open=True)
+_PRESSURE = Option("pressure_mpa", float, None, "working pressure, MPa (default: circuit.delivery_pressure_pa)",
+                   "MPa", lo=0, lo_open=True)
+_PRE_ROLL = Option("pre_roll_s", float, 0.04, "time the pump runs before the step (s)", "s", lo=0, hi=10)
+_DURATION = dict(kind=float, unit="s", lo=0, hi=100, lo_open=True)
 
-    out = {fmt: render_figure(fig, fmt) for fmt in ("png", "svg")}
-    plt.close(fig)
+_RUNNERS = ".runners"
+EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
+    Experiment(
+        "step", "swash-angle step of the electromechanical mechanism (paper Fig. 9)",
+        (
+            Option("target_deg", float, 18.0, "target swash angle (deg)", "deg", angle=True),
+            Option("from_deg", float, 0.0, "initial swash angle, at rest (deg)", "deg", angle=True),
+            Option(name="duration_s", default=0.2, doc="simulated time after the step (s)", **_DURATION),
+            Option("friction", bool, True, "LuGre nut friction on"),
+            Option("pump", bool, False, "drive the per-chamber pump (its moment is the load)"),
+            _SPEED, _PRESSURE, _PRE_ROLL,
+        ),
+        _STEP_METRICS + _STEP_ONLY + _OSCILLATION,
+        f"{_RUNNERS}:run_step_case", f"{_RUNNERS}:run_metrics", "..report.figures:step_figure",
+    ),
+    Experiment(
+        "switching",
+        "full-displacement switching against the pump, with or without stiffness compensation (Figs 12-13)",
+        (
+            Option("compensation", bool, True, "piezo stiffness compensation on"),
+            Option("from_deg", float, 18.0, "initial swash angle (deg)", "deg", angle=True),
+            Option("target_deg", float, -18.0, "target swash angle (deg)", "deg", angle=True),
+            Option(name="duration_s", default=0.15, doc="simulated time after the switch (s)", **_DURATION),
+            _SPEED, _PRESSURE, _PRE_ROLL,
+        ),
+        _STEP_METRICS + _OSCILLATION + _SWITCHING_ONLY,
+        f"{_RUNNERS}:run_switching_case", f"{_RUNNERS}:run_metrics", "..report.figures:step_figure",
+    ),
+    Experiment(
+        "frequency",
+        "linearised cutoff and loop margins, optionally a few sine tests of the nonlinear model (Fig. 10)",
+        (
+            Option("mechanism", str, "electromechanical", "mechanism", choices=("electromechanical", "valve")),
+            Option("offset_deg", float, 9.0, "operating swash angle (deg)", "deg", angle=True),
+            Option("sine_frequencies_hz", list, [], "frequencies of the sine tests (Hz; empty: linear only)", "Hz",
+                   lo=0, hi=1000, lo_open=True),
+            Option("amplitude_deg", float, 1.0, "sine-test amplitude (deg)", "deg", lo=0, hi=40, lo_open=True),
+        ),
+        _FREQUENCY_METRICS,
+        f"{_RUNNERS}:run_frequency_case", f"{_RUNNERS}:dict_metrics", None, f"{_RUNNERS}:frequency_extra",
+    ),
+    Experiment(
+        "pump", "the per-chamber pump at a fixed swash angle, speed and pressure (summary over whole revolutions)",
+        (
+            _SPEED, _PRESSURE,
+            Option("angle_deg", float, 18.0, "swash angle (deg)", "deg", angle=True),
+            Option(name="duration_s", default=0.2, doc="simulated time (s)", **_DURATION),
+        ),
+        _PUMP_METRICS,
+        f"{_RUNNERS}:run_pump_case", f"{_RUNNERS}:pump_metrics", "..report.pump_figures:flow_figure",
+    ),
+)}
+
+_PAPER = ".paper"
+_FIGS = "..report.paper_figures"
+#: In the order the pool runs them: longest first, so it finishes early.
+PAPER: dict[str, PaperExperiment] = {e.name: e for e in (
+    PaperExperiment("bode_large", "Frequency response, full +-18 deg swing (Fig. 10)", f"{_PAPER}:exp_bode_large",
+                    f"{_FIGS}:bode_figures", ("em_cutoff_hz", "valve_cutoff_hz")),
+    PaperExperiment("bode_small", "Frequency response, small signal (1 deg about 9 deg)", f"{_PAPER}:exp_bode_small",
+                    f"{_FIGS}:bode_figures", ("em_phase_margin_deg", "valve_phase_margin_deg")),
+    PaperExperiment("hysteresis", "Piezo hysteresis identification (Figs 3-5, Table 2)", f"{_PAPER}:exp_hysteresis",
+                    f"{_FIGS}:hysteresis_figures",
+                    ("pso_fitness_improved", "pso_fitness_standard", "pso_fitness_reference", "pso_seeds")),
+    PaperExperiment("switching", "Full-displacement switching without / with stiffness compensation (Figs 12-13)",
+                    f"{_PAPER}:exp_switching", f"{_FIGS}:switching_figures",
+                    ("switching_overshoot_pct", "switching_overshoot_compensated_pct", "switching_settling_time_s",
+                     "switching_settling_time_compensated_s")),
+    PaperExperiment("step_comparison", "0 -> 18 deg step: electromechanical vs valve-controlled (Fig. 9)",
+                    f"{_PAPER}:exp_step_comparison", f"{_FIGS}:step_comparison_figures",
+                    ("em_response_time_s", "em_settling_time_s", "valve_response_time_s", "valve_settling_time_s",
+                     "pump_mean_moment_nm")),
+    PaperExperiment("pump", "The 9-piston pump: flow, pressure, swash moment (paper section 5)", f"{_PAPER}:exp_pump",
+                    f"{_FIGS}:pump_figures"),
+    PaperExperiment("friction", "Step with and without friction (Fig. 11)", f"{_PAPER}:exp_friction",
+                    f"{_FIGS}:friction_figures",
+                    ("friction_overshoot_pct", "no_friction_overshoot_pct", "friction_excess_variation_deg",
+                     "no_friction_excess_variation_deg")),
+    PaperExperiment("piezo_control", "Composite piezo force control (Fig. 6)", f"{_PAPER}:exp_piezo_control",
+                    f"{_FIGS}:piezo_control_figures"),
+)}
+
+
+def experiment(name: str, where: str = "experiment") -> Experiment:
+    if name not in EXPERIMENTS:
+        raise ConfigError(f"{where} = {name!r}: allowed {', '.join(map(repr, EXPERIMENTS))}")
+    return EXPERIMENTS[name]
+
+
+def metric_names(name: str, options: dict) -> tuple[str, ...]:
+    """Every metric the experiment records with these options."""
+    return EXPERIMENTS[name].metric_names(options)
+
+
+def check_metrics(name: str, metrics, options: dict, where: str = "study.metrics") -> tuple[str, ...]:
+    """A requested list of metric names, checked against the registry before anything runs."""
+    allowed = metric_names(name, options)
+    if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
+        raise ConfigError(f"{where} = {metrics!r}: must be a non-empty list of metric names")
+    for m in metrics:
+        if m not in allowed:
+            raise ConfigError(f"{where}: {m!r} is not a metric of {name!r}; allowed: {', '.join(allowed)}")
+    if len(set(metrics)) != len(metrics):
+        raise ConfigError(f"{where}: {metrics!r} names a metric twice")
+    return tuple(metrics)
+
+
+def check_option(name: str, option: str, value, where: str, max_angle_deg: float | None = None):
+    """Validate one option value of experiment ``name``; returns it normalised."""
+    e = EXPERIMENTS[name]
+    if option not in e.option:
+        raise ConfigError(f"{where}: unknown option of experiment {name!r}; allowed: {', '.join(e.option)}")
+    return e.option[option].check(value, where, max_angle_deg)
+
+
+def check_options(name: str, table: dict, max_angle_deg: float | None = None) -> dict:
+    """The complete option dict of experiment ``name``: defaults overridden by ``table`` (each validated)."""
+    e = experiment(name, "study.experiment")
+    out = {o.name: (list(o.default) if isinstance(o.default, list) else o.default) for o in e.options}
+    for k, v in table.items():
+        out[k] = check_option(name, k, v, f"experiment.{k}", max_angle_deg)
     return out
 
 
-def exp_hysteresis(params, settings: ReproSettings) -> ExperimentOutput:
-    """Figs 3-5, Table 2: simulated identification test, standard vs improved PSO, reference fit."""
-    from ..experiments import piezo as ex
-    from ..report import piezo_figures as pf
-
-    seed = settings.seed
-    cols = ex.simulate_experiment(params, seed=seed)
-    meas = ex.measurement_from_columns(cols)
-    improved = ex.identify(meas, params, "improved", seed=seed)
-    n_seeds = settings.pso_seeds
-    cmp_ = ex.pso_compare(meas, params, seeds=n_seeds)
-    out = ExperimentOutput("hysteresis", "Piezo hysteresis identification (Figs 3-5, Table 2)")
-    ref = improved["reference_fit"]
-    out.figures["loop"] = _render(pf.loop_figure(meas.voltage_v, meas.force_n, improved["_arrays"]["model_force_n"],
-                                                 improved["_arrays"]["reference_force_n"],
-                                                 title="measured (simulated rig) vs identified (improved PSO)"))
-    out.figures["pso_comparison"] = _render(pf.comparison_figure(cmp_["_curves"], cmp_["reference_fitness"],
-                                                                 cmp_["threshold"], cmp_["fitness_definition"]))
-    out.tables["hysteresis_data"] = {"time_s": meas.time_s, "voltage_v": meas.voltage_v, "force_n": meas.force_n,
-                                     "force_improved_pso_n": improved["_arrays"]["model_force_n"],
-                                     "force_reference_fit_n": improved["_arrays"]["reference_force_n"]}
-    curves = {"iteration": np.arange(cmp_["_curves"]["improved"].shape[1])}
-    for v, c in cmp_["_curves"].items():
-        curves[f"{v}_median_fitness"] = np.median(c, axis=0)
-    out.tables["pso_convergence"] = curves
-    v = cmp_["variants"]
-    f_imp = v["improved"]["final_fitness"]["median"]
-    f_std = v["standard"]["final_fitness"]["median"]
-    out.numbers.update(pso_fitness_improved=f_imp, pso_fitness_standard=f_std,
-                       pso_fitness_reference=cmp_["reference_fitness"], pso_seeds=n_seeds,
-                       pso_fitness_definition=cmp_["fitness_definition"], pso_verdict=cmp_["verdict"],
-                       identified_params_improved=improved["params"], identified_params_reference=ref["params"])
-    how = (f"median final fitness over {n_seeds} seeds, same budget and bounds; fitness = "
-           f"{cmp_['fitness_definition']}; data: the Table 2 model through a simulated charge amplifier")
-    out.rows += [
-        Comparison("PSO fitness, standard", "0.0454", f_std, "-", how,
-                   "the paper does not define its fitness; ours is normalised differently, so compare the ratio"),
-        Comparison("PSO fitness, improved", "0.0215", f_imp, "-", how),
-        Comparison("fitness ratio improved / standard", f"{0.0215 / 0.0454:.3f}", f_imp / f_std, "-", how),
-        Comparison("reference (certified) fitness", "-", cmp_["reference_fitness"], "-",
-                   "(beta, lambda) grid + linear least squares: the global least-squares optimum"),
-    ]
-    for k in ("k1", "k2", "dp", "alpha", "beta", "lambda"):
-        paper_v = {"k1": 0.0001, "k2": 0.0423, "dp": 8.2510, "alpha": 6.3808, "beta": 0.1381, "lambda": 0.0904}[k]
-        out.rows.append(Comparison(f"Table 2 {k} (reference fit / improved PSO)", f"{paper_v}",
-                                   f"{ref['params'][k]:.4g} / {improved['params'][k]:.4g}", "-",
-                                   "identified from the simulated record made with Table 2 + noise"))
-    out.notes = cmp_["verdict"]
-    return out
+def _num(v) -> float | bool:
+    if isinstance(v, bool):
+        return v
+    if v is None:
+        return math.nan
+    return float(v)
 
 
-def exp_piezo_control(params, settings: ReproSettings) -> ExperimentOutput:
-    """Fig. 6: composite control of the stack force."""
-    from ..experiments.piezo import control_comparison
-    from ..report.piezo_figures import control_figure
-
-    res = control_comparison(params, seed=settings.seed)
-    out = ExperimentOutput("piezo_control", "Composite piezo force control (Fig. 6)")
-    out.figures["piezo_control"] = _render(control_figure(res))
-    out.tables["piezo_control"] = {k.replace("/", "_").replace("+", "_plus_"): v for k, v in res["traces"].items()}
-    m = res["metrics"]
-    out.numbers["piezo_control"] = m
-    for plant in ("nominal", "mismatch"):
-        for mode in ("open_loop", "ff", "pid", "ff+pid"):
-            out.rows.append(Comparison(f"sine force tracking RMS error, {mode}, plant {plant}", "qualitative",
-                                       m[plant]["sine"][mode]["rms_error_second_half_n"], "N",
-                                       "second half of the run; Bouc-Wen plant, sampled controller"))
-    return out
-
-
-def exp_friction(params, settings: ReproSettings) -> ExperimentOutput:
-    """Fig. 11: step with and without LuGre friction."""
-    from ..report.figures import friction_figure
-    from .step import friction_comparison
-
-    runs = friction_comparison(params, target_deg=18.0, duration_s=0.2, options=_quiet())
-    out = ExperimentOutput("friction", "Step with and without friction (Fig. 11)")
-    out.figures["friction"] = _render(friction_figure(runs))
-    cols = {"time_s": runs["with_friction"].result.time_s}
-    for k, r in runs.items():
-        cols[f"swash_angle_deg_{k}"] = r.result["swash_angle_deg"]
-        cols[f"drive_force_n_{k}"] = r.result["drive_force_n"]
-    out.tables["friction"] = cols
-    on, off = runs["with_friction"].metrics, runs["without_friction"].metrics
-    out.numbers.update(friction_overshoot_pct=on["overshoot_pct"], no_friction_overshoot_pct=off["overshoot_pct"],
-                       friction_excess_variation_deg=on["excess_variation_deg"],
-                       no_friction_excess_variation_deg=off["excess_variation_deg"])
-    out.rows += [
-        Comparison("overshoot with / without friction", "less oscillation with friction",
-                   f"{on['overshoot_pct']:.3f} / {off['overshoot_pct']:.3f}", "%", "0 -> 18 deg step, no pump",
-                   "the cascade's speed loop damps the step far more than the nut friction can"),
-        Comparison("oscillation (excess total variation) with / without", "less with friction",
-                   f"{on['excess_variation_deg']:.4f} / {off['excess_variation_deg']:.4f}", "deg",
-                   "sum |d gamma| - |net change|, 0 for a monotone response"),
-    ]
-    return out
-
-
-def exp_switching(params, settings: ReproSettings) -> ExperimentOutput:
-    """Figs 12-13: positive -> negative full-displacement switching, without and with compensation."""
-    from ..report.figures import switching_figure
-    from .switching import switching_comparison
-
-    runs = switching_comparison(params, duration_s=0.15, options=_quiet())
-    out = ExperimentOutput("switching", "Full-displacement switching without / with stiffness compensation (Figs 12-13)")
-    out.figures["switching"] = _render(switching_figure(runs))
-    cols = {"time_s": runs["with_compensation"].result.time_s}
-    for k, r in runs.items():
-        for s in ("swash_angle_deg", "nut_deflection_m", "stiffness_n_per_m", "preload_n", "piezo_voltage_v"):
-            cols[f"{s}_{k}"] = r.result[s]
-    out.tables["switching"] = cols
-    off, on = runs["without_compensation"].metrics, runs["with_compensation"].metrics
-    out.numbers.update(
-        switching_overshoot_pct=off["overshoot_pct"], switching_overshoot_compensated_pct=on["overshoot_pct"],
-        switching_settling_time_s=off["settling_time_s"], switching_settling_time_compensated_s=on["settling_time_s"],
-        switching_metrics={"without_compensation": off, "with_compensation": on},
-    )
-    why = ("the position loop measures the swash angle; the nut's contact deflection (tens of um) is 0.01 deg at "
-           "the plate, and the drive's mechanical modes sit at hundreds of Hz to kHz: stiffness cannot make 30 %")
-    out.rows += [
-        Comparison("switching overshoot, no compensation", "31.8", off["overshoot_pct"], "% of 36 deg",
-                   "+18 -> -18 deg against the pump at 35 MPa, 1500 rpm", why),
-        Comparison("switching overshoot, compensated", "1.9", on["overshoot_pct"], "% of 36 deg", "same, law on"),
-        Comparison("switching settling time (2 %), no compensation / compensated", "shorter with compensation",
-                   f"{off['settling_time_s'] * 1e3:.1f} / {on['settling_time_s'] * 1e3:.1f}", "ms", "same runs"),
-        Comparison("peak nut contact deflection, no compensation / compensated", "-",
-                   f"{off['peak_nut_deflection_m'] * 1e6:.1f} / {on['peak_nut_deflection_m'] * 1e6:.1f}", "um",
-                   "what the piezo preload physically changes"),
-        Comparison("minimum feed-chain stiffness, no compensation / compensated", "-",
-                   f"{off['min_stiffness_n_per_m'] / 1e6:.0f} / {on['min_stiffness_n_per_m'] / 1e6:.0f}", "N/um",
-                   "tangent stiffness K_T of Eqs 6-8 with the double nut"),
-        Comparison("piezo voltage range / peak stack force used", "within the stack's range",
-                   f"{on['min_piezo_voltage_v']:.0f}..{on['max_piezo_voltage_v']:.0f} V / "
-                   f"{on['peak_piezo_force_n']:.0f} N", "", "limits -20..120 V, blocking force 3800 N"),
-    ]
-    return out
-
-
-def exp_pump(params, settings: ReproSettings) -> ExperimentOutput:
-    """The pump's flow, pressure and moment at 1500 rpm, 35 MPa, 18 deg."""
-    from ..report.pump_figures import flow_figure, moment_figure, pressure_figure, spectra_figure
-    from .pump import run_pump
-
-    run = run_pump(params, speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.2, options=_quiet())
-    out = ExperimentOutput("pump", "The 9-piston pump: flow, pressure, swash moment (paper section 5)")
-    for name, fn in (("pump_flow", flow_figure), ("pump_pressure", pressure_figure), ("pump_moment", moment_figure),
-                     ("pump_spectra", spectra_figure)):
-        out.figures[name] = _render(fn(run))
-    r = run.result
-    out.tables["pump"] = {k: r[k] for k in ("time_s", "shaft_angle_rad", "delivery_flow_m3_s", "delivery_pressure_pa",
-                                            "swash_moment_nm", "shaft_torque_nm")}
-    s = run.summary
-    out.numbers["pump"] = {k: v for k, v in s.items() if k != "solver"}
-    out.rows += [
-        Comparison("displacement per revolution", "z A 2R tan(18 deg) from Table 3", s["displacement_cm3_per_rev"],
-                   "cm^3/rev", "derived from Table 3 in code"),
-        Comparison("mean delivery flow at 1500 rpm, 35 MPa", "-", s["mean_flow_l_min"], "L/min",
-                   "per-chamber model, whole revolutions after start-up"),
-        Comparison("mean swash moment (positive increases the angle)", "-", s["mean_swash_moment_nm"], "N*m",
-                   "all piston forces about the pivot; 3 deg valve-plate carry-over (assumed)"),
-        Comparison("swash moment ripple (peak to peak)", "-", s["swash_moment_ripple_nm"], "N*m", "same run"),
-    ]
-    return out
-
-
-def _pump_mean_moment(params, angle_deg: float = 18.0) -> float:
-    """Mean swash moment of the per-chamber pump at 1500 rpm, 35 MPa (whole revolutions after start-up)."""
-    from .pump import run_pump
-
-    return float(run_pump(params, speed_rpm=1500, pressure_mpa=35, angle_deg=angle_deg, duration_s=0.12,
-                          options=_quiet()).summary["mean_swash_moment_nm"])
-
-
-def step_comparison_figure(runs: dict):
-    """Fig. 9: swash angle of each mechanism's 0 -> 18 deg step."""
-    import matplotlib.pyplot as plt
-
-    from ..report.figures import ms
-
-    fig, ax = plt.subplots(figsize=(9, 4.8))
-    for label, run in runs.items():
-        m = run.metrics
-        ax.plot(run.result.time_s * 1e3, run.result["swash_angle_deg"],
-                label=f"{label}: rise {ms(m['rise_time_s'])}, settling {ms(m['settling_time_s'])}")
-    ax.axhline(18.0, color="k", ls="--", lw=1, label="command")
-    ax.set_xlabel("time (ms)")
-    ax.set_ylabel("swash angle (deg)")
-    ax.set_xlim(0, None)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
-    ax.set_title("0 -> 18 deg step: electromechanical vs valve-controlled (paper Fig. 9)")
-    fig.tight_layout()
-    return fig
-
-
-def exp_step_comparison(params, settings: ReproSettings) -> ExperimentOutput:
-    """Fig. 9: the 0 -> 18 deg step of both mechanisms against the pump's moment."""
-    from ..report.figures import step_figure
-    from ..report.frequency_figures import valve_step_figure
-    from .step import PumpLoad, run_step
-    from .valve import run_valve_step
-
-    m_pump = _pump_mean_moment(params)
-    loaded = params.replaced(**{"load.kind": "constant", "load.moment_nm": m_pump})
-    em_pump = run_step(params, target_deg=18.0, duration_s=0.15, pump=PumpLoad(speed_rpm=1500, pressure_mpa=35),
-                       options=_quiet())
-    em_const = run_step(loaded, target_deg=18.0, duration_s=0.15, options=_quiet())
-    valve_const = run_valve_step(loaded, target_deg=18.0, duration_s=0.6, options=_quiet())
-    valve = run_valve_step(params, target_deg=18.0, duration_s=0.6, options=_quiet(),
-                           pump=PumpLoad(speed_rpm=1500, pressure_mpa=35, model="lumped"))
-    runs = {"electromechanical, driving the pump": em_pump, "electromechanical, pump's mean moment": em_const,
-            "valve-controlled, pump's lumped moment": valve, "valve-controlled, pump's mean moment": valve_const}
-    out = ExperimentOutput("step_comparison", "0 -> 18 deg step: electromechanical vs valve-controlled (Fig. 9)")
-    out.figures["step_comparison"] = _render(step_comparison_figure(runs))
-    out.figures["em_step"] = _render(step_figure(em_pump, title="electromechanical 0 -> 18 deg, driving the pump"))
-    out.figures["valve_step"] = _render(valve_step_figure(valve, title="valve-controlled 0 -> 18 deg"))
-    for stem, run in (("em_step_pump", em_pump), ("em_step_mean_moment", em_const), ("valve_step_lumped_pump", valve),
-                      ("valve_step_mean_moment", valve_const)):
-        r = run.result
-        out.tables[stem] = {"time_s": r.time_s, "command_deg": r["command_deg"], "swash_angle_deg": r["swash_angle_deg"]}
-    out.numbers.update(
-        em_response_time_s=em_pump.metrics["rise_time_s"], em_settling_time_s=em_pump.metrics["settling_time_s"],
-        valve_response_time_s=valve.metrics["rise_time_s"], valve_settling_time_s=valve.metrics["settling_time_s"],
-        pump_mean_moment_nm=m_pump,
-        step_metrics={"em_pump": em_pump.metrics, "em_mean_moment": em_const.metrics, "valve_lumped_pump": valve.metrics,
-                      "valve_mean_moment": valve_const.metrics},
-    )
-    how = f"10-90 % rise time; the pump at 1500 rpm, 35 MPa (mean moment {m_pump:.0f} N*m at 18 deg)"
-    out.rows += [
-        Comparison("electromechanical response time (driving the pump)", "about 0.06", em_pump.metrics["rise_time_s"],
-                   "s", how + "; mechanism and per-chamber pump in one simulation",
-                   f"2 % settling time {em_pump.metrics['settling_time_s']:.3f} s"),
-        Comparison("electromechanical response time (pump's mean moment)", "about 0.06",
-                   em_const.metrics["rise_time_s"], "s", how),
-        Comparison("valve-controlled response time (pump's lumped moment)", "slower", valve.metrics["rise_time_s"], "s",
-                   "10-90 % rise time; the pump's mean + ripple moment fitted to a per-chamber run, sign over centre",
-                   f"steady-state error {valve.metrics['steady_state_error_deg']:.2f} deg: the 5 MPa cylinder is near "
-                   "its force limit against the pump at 35 MPa"),
-        Comparison("valve-controlled response time (pump's mean moment)", "slower", valve_const.metrics["rise_time_s"],
-                   "s", how + "; valve flow-limited",
-                   f"2 % settling time {valve_const.metrics['settling_time_s']:.3f} s"),
-        Comparison("peak motor current / limit", "-",
-                   f"{em_pump.metrics['peak_current_a']:.1f} / {params.motor.peak_current_a:.1f}", "A",
-                   "the drive's current clamp"),
-    ]
-    return out
-
-
-def _bode(params, offset_deg: float, amplitude_deg: float, name: str, title: str) -> ExperimentOutput:
-    from ..report.frequency_figures import bode_figure
-    from .frequency import bode_columns, bode_metrics, default_grid, run_bode
-
-    run = run_bode(params, amplitudes_deg=(amplitude_deg,), offset_deg=offset_deg,
-                   freqs_hz=default_grid(0.5, 40.0, 10), options=_quiet(), workers=1, progress=False)
-    met = bode_metrics(run)
-    out = ExperimentOutput(name, title)
-    out.figures[name] = _render(bode_figure(run))
-    out.tables[name] = bode_columns(run)
-    out.numbers[name] = met
-    key = next(iter(met["mechanisms"]["electromechanical"]["sine"]))
-    for mech, paper in (("electromechanical", "5.9"), ("valve", "2.65")):
-        e = met["mechanisms"][mech]
-        sine = e["sine"][key]
-        out.rows += [
-            Comparison(f"{mech}: -3 dB cutoff, sine test +-{amplitude_deg:g} deg about {offset_deg:g} deg", paper,
-                       sine["cutoff_hz"], "Hz", "nonlinear model, fundamental of the response to a sine command",
-                       f"the rate limit alone predicts {sine['slew_limited_cutoff_hz']:.3g} Hz at this amplitude"),
-            Comparison(f"{mech}: -3 dB cutoff, linearised at {offset_deg:g} deg", paper, e["linear"]["cutoff_hz"], "Hz",
-                       "numerical Jacobian -> state space -> python-control"),
-            Comparison(f"{mech}: phase margin / gain margin (linearised loop)",
-                       "electronic larger" if mech == "electromechanical" else "smaller",
-                       f"{e['linear']['phase_margin_deg']:.1f} deg / {e['linear']['gain_margin_db']:.1f} dB", "",
-                       f"loop broken at {e['linear']['loop_broken_at']}"),
-        ]
-    return out, met, key
-
-
-def exp_bode_large(params, settings: ReproSettings) -> ExperimentOutput:
-    """Fig. 10 as the paper's cutoffs suggest: full +-18 deg sine swing about 0 (rate-limited)."""
-    out, met, key = _bode(params, 0.0, 18.0, "bode_large", "Frequency response, full +-18 deg swing (Fig. 10)")
-    em, va = met["mechanisms"]["electromechanical"], met["mechanisms"]["valve"]
-    out.numbers.update(em_cutoff_hz=em["sine"][key]["cutoff_hz"], valve_cutoff_hz=va["sine"][key]["cutoff_hz"])
-    out.notes = ("Large-signal bandwidth is set by each mechanism's rate limit (motor speed limit vs valve flow), so "
-                 "the -3 dB frequency depends on the test amplitude; the small-signal section shows the linear loops.")
-    return out
-
-
-def exp_bode_small(params, settings: ReproSettings) -> ExperimentOutput:
-    """Fig. 10 at small signal: 1 deg about 9 deg, linearised and measured."""
-    out, met, _ = _bode(params, 9.0, 1.0, "bode_small", "Frequency response, small signal (1 deg about 9 deg)")
-    out.numbers.update(em_phase_margin_deg=met["mechanisms"]["electromechanical"]["linear"]["phase_margin_deg"],
-                       valve_phase_margin_deg=met["mechanisms"]["valve"]["linear"]["phase_margin_deg"])
-    return out
-
-
-EXPERIMENTS: dict[str, Callable] = {
-    "hysteresis": exp_hysteresis,
-    "piezo_control": exp_piezo_control,
-    "step_comparison": exp_step_comparison,
-    "bode_large": exp_bode_large,
-    "bode_small": exp_bode_small,
-    "friction": exp_friction,
-    "switching": exp_switching,
-    "pump": exp_pump,
-}
-
-
-def run_experiment(name: str, params, settings: ReproSettings) -> ExperimentOutput:
-    """Run one registered experiment (a top-level function, so a process pool can call it)."""
-    import time
-
-    t0 = time.perf_counter()
-    out = EXPERIMENTS[name](params, settings)
-    out.wall_time_s = time.perf_counter() - t0
-    return out
-
-
+def run_case(name: str, params, options: dict, solver) -> dict:
+    """Run one case of experiment ``name``: its declared metrics (numbers, NaN where undefined, booleans)."""
+    e = EXPERIMENTS[name]
+    data = _resolve(e.run)(params, options, solver)
+    return {k: _num(v) for k, v in e.metrics_of(data, options).items()}

@@ -7,7 +7,8 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from .registry import EXPERIMENTS, ExperimentOutput, ReproSettings, run_experiment
+from .paper import ExperimentOutput, run_paper_experiment
+from .registry import PAPER, ReproSettings
 
 __all__ = ["run_reproduction", "SUMMARY_KEYS", "differences", "default_workers"]
 
@@ -61,19 +62,14 @@ def differences(summary: dict) -> dict[str, str]:
     return out
 
 
-#: Longest first, so the pool finishes early.
-ORDER = ("bode_large", "bode_small", "hysteresis", "switching", "step_comparison", "pump", "friction",
-         "piezo_control")
-
-
 def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
 def run_reproduction(params, settings: ReproSettings, workers: int | None = None, progress=None,
                      only: tuple[str, ...] | None = None) -> tuple[list[ExperimentOutput], dict, float]:
-    """Run the experiments; return their outputs (in ORDER), the summary dict and the wall time."""
-    names = [n for n in ORDER if n in EXPERIMENTS] + [n for n in EXPERIMENTS if n not in ORDER]
+    """Run the experiments; return their outputs (in the registry's order), the summary dict and the wall time."""
+    names = list(PAPER)  # the registry's order: longest first, so the pool finishes early
     if only:
         names = [n for n in names if n in only]
     workers = default_workers() if workers is None else workers
@@ -81,13 +77,13 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
     results: dict[str, ExperimentOutput] = {}
     if workers <= 1:
         for n in names:
-            results[n] = run_experiment(n, params, settings)
+            results[n] = run_paper_experiment(n, params, settings)
             if progress:
                 progress(n)
     else:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futs = {pool.submit(run_experiment, n, params, settings): n for n in names}
+            futs = {pool.submit(run_paper_experiment, n, params, settings): n for n in names}
             for f in as_completed(futs):
                 n = futs[f]
                 results[n] = f.result()

@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from .experiments import EXPERIMENTS, check_option, check_options, metric_names
+from .experiments import EXPERIMENTS, check_metrics, check_option, check_options, metric_names
 
 __all__ = ["StudySpec", "Case", "load_spec", "parse_spec", "METHODS", "DISTRIBUTIONS"]
 
@@ -209,16 +209,7 @@ def parse_spec(data: dict, source: str = "<dict>", base_dir: Path | None = None)
     _check_keys(solver, "solver", _SOLVER_KEYS)
     SolverOptions(progress=False, **solver)  # validates (ConfigError names solver.<field>)
 
-    allowed_metrics = metric_names(experiment, options)
-    metrics = st.get("metrics", list(allowed_metrics))
-    if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
-        raise ConfigError(f"study.metrics = {metrics!r}: must be a non-empty list of metric names")
-    for m in metrics:
-        if m not in allowed_metrics:
-            raise ConfigError(f"study.metrics: {m!r} is not a metric of {experiment!r}; allowed: "
-                              f"{', '.join(allowed_metrics)}")
-    if len(set(metrics)) != len(metrics):
-        raise ConfigError(f"study.metrics: {metrics!r} names a metric twice")
+    metrics = check_metrics(experiment, st.get("metrics", list(metric_names(experiment, options))), options)
 
     cs = _table(data, "cases", True)
     _check_keys(cs, "cases", ("method", "n", "seed", "parameters"))
@@ -242,9 +233,9 @@ def parse_spec(data: dict, source: str = "<dict>", base_dir: Path | None = None)
         where = f"cases.parameters.{pname}"
         section, _, fld = pname.partition(".")
         if section == "experiment":
-            if fld not in EXPERIMENTS[experiment].options:
+            if fld not in EXPERIMENTS[experiment].option:
                 raise ConfigError(f"{where}: experiment {experiment!r} has no option {fld!r}; allowed: "
-                                  f"{', '.join(EXPERIMENTS[experiment].options)}")
+                                  f"{', '.join(EXPERIMENTS[experiment].option)}")
             current = options[fld]
         else:
             if section not in base_values or fld not in base_values[section]:

@@ -1,0 +1,98 @@
+"""Figures of the paper's experiments (``swashplate reproduce``): one function per entry of
+:data:`swashplate.experiments.registry.PAPER`, each ``data -> {stem: figure}`` drawn from the data its run returned.
+"""
+
+from __future__ import annotations
+
+__all__ = ["render_all", "step_comparison_figure", "hysteresis_figures", "piezo_control_figures",
+           "friction_figures", "switching_figures", "pump_figures", "step_comparison_figures", "bode_figures"]
+
+
+def render_all(figures: dict) -> dict[str, dict[str, bytes]]:
+    """Each figure as PNG and SVG bytes (closed after rendering)."""
+    import matplotlib.pyplot as plt
+
+    from .figures import render_figure
+
+    out = {}
+    for stem, fig in figures.items():
+        out[stem] = {fmt: render_figure(fig, fmt) for fmt in ("png", "svg")}
+        plt.close(fig)
+    return out
+
+
+def hysteresis_figures(d: dict) -> dict:
+    from . import piezo_figures as pf
+
+    meas = d["measurement"]
+    return {
+        "loop": pf.loop_figure(meas.voltage_v, meas.force_n, d["arrays"]["model_force_n"],
+                               d["arrays"]["reference_force_n"],
+                               title="measured (simulated rig) vs identified (improved PSO)"),
+        "pso_comparison": pf.comparison_figure(d["curves"], d["reference_fitness"], d["threshold"],
+                                               d["fitness_definition"]),
+    }
+
+
+def piezo_control_figures(res: dict) -> dict:
+    from .piezo_figures import control_figure
+
+    return {"piezo_control": control_figure(res)}
+
+
+def friction_figures(runs: dict) -> dict:
+    from .figures import friction_figure
+
+    return {"friction": friction_figure(runs)}
+
+
+def switching_figures(runs: dict) -> dict:
+    from .figures import switching_figure
+
+    return {"switching": switching_figure(runs)}
+
+
+def pump_figures(run) -> dict:
+    from .pump_figures import flow_figure, moment_figure, pressure_figure, spectra_figure
+
+    return {"pump_flow": flow_figure(run), "pump_pressure": pressure_figure(run), "pump_moment": moment_figure(run),
+            "pump_spectra": spectra_figure(run)}
+
+
+def step_comparison_figure(runs: dict):
+    """Fig. 9: swash angle of each mechanism's 0 -> 18 deg step."""
+    import matplotlib.pyplot as plt
+
+    from .figures import ms
+
+    fig, ax = plt.subplots(figsize=(9, 4.8))
+    for label, run in runs.items():
+        m = run.metrics
+        ax.plot(run.result.time_s * 1e3, run.result["swash_angle_deg"],
+                label=f"{label}: rise {ms(m['rise_time_s'])}, settling {ms(m['settling_time_s'])}")
+    ax.axhline(18.0, color="k", ls="--", lw=1, label="command")
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("swash angle (deg)")
+    ax.set_xlim(0, None)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title("0 -> 18 deg step: electromechanical vs valve-controlled (paper Fig. 9)")
+    fig.tight_layout()
+    return fig
+
+
+def step_comparison_figures(d: dict) -> dict:
+    from .figures import step_figure
+    from .frequency_figures import valve_step_figure
+
+    return {
+        "step_comparison": step_comparison_figure(d["runs"]),
+        "em_step": step_figure(d["em_pump"], title="electromechanical 0 -> 18 deg, driving the pump"),
+        "valve_step": valve_step_figure(d["valve"], title="valve-controlled 0 -> 18 deg"),
+    }
+
+
+def bode_figures(d: dict) -> dict:
+    from .frequency_figures import bode_figure
+
+    return {d["name"]: bode_figure(d["run"])}
