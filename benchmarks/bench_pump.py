@@ -21,7 +21,7 @@ import time
 def measure(duration_s: float, with_jac: bool, method: str = "LSODA") -> dict:
     import math
 
-    from swashplate.experiments.pump import pump_solver_options
+    from swashplate.experiments.pump import pump_system_with_jacobian
     from swashplate.params import default_parameters
     from swashplate.solve import SolverOptions, simulate
     from swashplate.systems.pump import SwashInput, pump_model, pump_system
@@ -31,7 +31,7 @@ def measure(duration_s: float, with_jac: bool, method: str = "LSODA") -> dict:
     system = pump_system(model)
     opts = SolverOptions(method=method, progress=False)
     if with_jac and method == "LSODA":
-        opts = pump_solver_options(model, opts)
+        system = pump_system_with_jacobian(model, opts)
     simulate(system, 2e-4, opts)  # warm-up: numba compile / cache load outside the timing
     t0 = time.perf_counter()
     res = simulate(system, duration_s, opts)

@@ -179,7 +179,7 @@ def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
 
 
 def test_pump_agrees_with_lsoda():
-    from swashplate.experiments.pump import pump_solver_options, summarise_pump
+    from swashplate.experiments.pump import pump_system_with_jacobian, summarise_pump
     from swashplate.params import default_parameters
     from swashplate.systems.pump import SwashInput, pump_model, pump_system
 
@@ -187,9 +187,9 @@ def test_pump_agrees_with_lsoda():
                        speed_rad_s=1500 * math.pi / 30, delivery_pressure_pa=35e6)
     system = pump_system(model)
     assert system.kernel is not None
-    ref = simulate(system, 0.1, pump_solver_options(model, SolverOptions(progress=False)))
-    # pump_solver_options adds a Python jac= option: Rodas4 ignores it and uses its compiled Jacobian
-    res = simulate(system, 0.1, pump_solver_options(model, SolverOptions(method="Rodas4", progress=False)))
+    ref = simulate(pump_system_with_jacobian(model), 0.1, SolverOptions(progress=False))
+    # OdeSystem.jac is a Python callable: Rodas4 ignores it and computes its own Jacobian in compiled code
+    res = simulate(pump_system_with_jacobian(model), 0.1, SolverOptions(method="Rodas4", progress=False))
     a, _ = summarise_pump(model, res, settle_revs=1)
     b, _ = summarise_pump(model, ref, settle_revs=1)
     assert abs(a["mean_flow_l_min"] / b["mean_flow_l_min"] - 1) < 0.002

@@ -21,7 +21,7 @@ from ..errors import ConfigError
 from ..solve import SimulationResult, SolverOptions, simulate
 from ..systems.pump import PumpModel, SwashInput, pump_jacobian, pump_model, pump_system
 
-__all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_solver_options", "SETTLE_REVS"]
+__all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_system_with_jacobian", "SETTLE_REVS"]
 
 #: Revolutions discarded as start-up transient before ripple statistics.
 SETTLE_REVS = 2
@@ -35,18 +35,17 @@ class PumpRun:
     spectra: dict  # name -> (f_hz, amplitude)
 
 
-def pump_solver_options(model: PumpModel, options: SolverOptions | None = None, atol: np.ndarray | None = None) -> SolverOptions:
-    """Solver options with the pump's compiled Jacobian passed through to the backend (``jac=``).
+def pump_system_with_jacobian(model: PumpModel, options: SolverOptions | None = None, atol: np.ndarray | None = None):
+    """The pump's :class:`OdeSystem` with its compiled finite-difference Jacobian on ``OdeSystem.jac``.
 
-    Cuts the right-hand side calls by ~60 % and the wall time by ~25 % with LSODA (same answer).
+    Used by the scipy backends (LSODA, BDF, Radau): cuts the right-hand side calls by ~60 % and the wall time by
+    ~25 % with LSODA (same answer). The compiled backends compute their own Jacobian in compiled code.
     """
     from dataclasses import replace
 
     from ..systems.pump import state_atol
 
     options = options or SolverOptions(progress=False)
-    if "jac" in options.backend_options:
-        return options
     P = model.P
     arrs = model.arrays
     at = (state_atol(model) if atol is None else np.asarray(atol, dtype=float)) * options.atol_scale
@@ -54,7 +53,7 @@ def pump_solver_options(model: PumpModel, options: SolverOptions | None = None, 
     def jac(t, y):
         return pump_jacobian(t, y, P, *arrs, at)
 
-    return replace(options, backend_options={**options.backend_options, "jac": jac})
+    return replace(pump_system(model), jac=jac)
 
 
 def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: float = SETTLE_REVS) -> tuple[dict, dict]:
@@ -146,8 +145,7 @@ def run_pump(
         delivery_pressure_pa=pressure_mpa * 1e6,
         leakage=leakage,
     )
-    system = pump_system(model)
-    opts = pump_solver_options(model, options)
-    result = simulate(system, duration_s, opts, description="pump")
+    system = pump_system_with_jacobian(model, options)
+    result = simulate(system, duration_s, options or SolverOptions(progress=False), description="pump")
     summary, spectra = summarise_pump(model, result, settle_revs)
     return PumpRun(model=model, result=result, summary=summary, spectra=spectra)

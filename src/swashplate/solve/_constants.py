@@ -12,11 +12,12 @@ DEFAULT_METHOD = "LSODA"
 DEFAULT_SAMPLE_RATE_HZ = 10_000.0
 #: Progress display appears only for runs that take longer than this (wall seconds).
 PROGRESS_DELAY_S = 2.0
-#: Number of chunks a run is split into for the progress display (each a solver restart).
-PROGRESS_CHUNKS = 10
 #: Rodas4 (compiled Rosenbrock backend): most accepted steps per backend call (per solver segment) before it
 #: gives up with success=False. The dense output keeps ~3 n floats per step: 1e6 steps of 24 states ≈ 0.6 GB.
 ROSENBROCK_MAX_STEPS = 1_000_000
 #: Environment variable naming the directory for Rodas4's generated, numba-cached per-kernel entry points
 #: (default ``~/.cache/swashplate/rosenbrock``).
 ROSENBROCK_CACHE_ENV = "SWASHPLATE_CACHE_DIR"
+#: ROS34PW2 (compiled Rosenbrock-W backend): most accepted steps between two Jacobian evaluations (it is also
+#: refreshed after a rejected step or a non-finite stage; a W-method keeps its order with a held Jacobian).
+ROSW_JAC_MAX_AGE = 50

@@ -1,34 +1,49 @@
 """A small registry of integrators for stiff problems.
 
-Contract of a backend: ``backend(system, t0, t1, y0, rtol, atol, max_step, **options)`` integrates
+Contract of a backend: ``backend(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options)`` integrates
 ``dy/dt = system.rhs(t, y)`` (or its compiled ``system.kernel``; see :class:`~swashplate.solve.OdeSystem`) from
-``t0`` to ``t1`` and returns a :class:`BackendResult` with the accepted step
-times, a dense-output callable ``sol(t_array) -> (n_states, n_t)`` valid on ``[t0, t1]``, the number of
-right-hand side and Jacobian evaluations, a success flag and a message. It must not print.
+``t0`` to ``t1`` in **one** run and returns a :class:`BackendResult` with the accepted step times, a dense-output
+callable ``sol(t_array) -> (n_states, n_t)`` valid on ``[t0, t1]``, the number of right-hand side and Jacobian
+evaluations, of rejected steps (None where the backend does not report them), a success flag and a message.
+``progress(t)``, if given, is called from inside the run as it advances; it must not change a single step. The
+Jacobian comes from the system (``OdeSystem.jac`` for the scipy backends, ``OdeSystem.jac_kernel`` for the
+compiled ones), never from ``options``. A backend does not print, except the one line saying that a compiled
+integrator is being compiled for a model (once per model and install).
 
 Every entry is exercised by the test suite (tests are parametrised over :data:`BACKENDS`).
 
 * ``LSODA`` (default): ODEPACK's automatic Adams/BDF switching with a finite-difference Jacobian
   (Petzold 1983). Right for problems that are stiff in some phases only, such as LuGre bristles that are
-  stiff while sliding and mild while sticking. Fastest accurate choice on our plant proxy.
+  stiff while sliding and mild while sticking.
 * ``BDF``: variable-order (1-5) backward differentiation formulas, stiff, low to medium accuracy
   (Shampine & Reichelt 1997, SciPy ``solve_ivp``).
 * ``Radau``: implicit Runge-Kutta Radau IIA of order 5, stiff, L-stable, accurate; costlier per step
   (Hairer & Wanner 1996).
 * ``Rodas4``: compiled L-stable Rosenbrock method of order 4(3) with a continuous extension (Hairer & Wanner
-  1996, §IV.7, ``rodas.f``), integrating entirely in numba: needs the system's compiled ``kernel`` (see
-  :mod:`swashplate.solve.rosenbrock`). Several times faster than LSODA on the per-chamber pump.
+  1996, §IV.7, ``rodas.f``), integrating entirely in numba, a fresh Jacobian every step
+  (:mod:`swashplate.solve.rosenbrock`).
+* ``ROS34PW2``: compiled L-stable Rosenbrock-W method of order 3(2) (Rang & Angermann 2005) that reuses its
+  Jacobian and LU factors over many steps (:mod:`swashplate.solve.rosw`); needs the compiled ``kernel``.
+
+The scipy backends are stepped here (``OdeSolver.step``, exactly the loop of ``solve_ivp``) so that a progress
+display can be fed from inside the run.
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import BDF, LSODA, OdeSolution, Radau
 
-__all__ = ["BackendResult", "BACKENDS"]
+from ..errors import SolverError
+
+__all__ = ["BackendResult", "BACKENDS", "COMPILE_SECONDS"]
+
+#: Rough cold compile time of a compiled integrator's per-model entry point on a 2-core machine (seconds).
+COMPILE_SECONDS = {"Rodas4": 15, "ROS34PW2": 25}
 
 
 @dataclass(frozen=True)
@@ -39,61 +54,124 @@ class BackendResult:
     njev: int
     success: bool
     message: str
+    nrej: int | None = None
+
+
+def _no_jac_option(system, options: dict, method: str) -> dict:
+    if "jac" in options:
+        raise SolverError(
+            f"{system.name}: backend option jac= is not accepted ({method}); the Jacobian belongs to the system: "
+            "set OdeSystem.jac (Python callable, scipy backends) or OdeSystem.jac_kernel (numba, compiled backends)"
+        )
+    return options
+
+
+_SCIPY = {"LSODA": LSODA, "BDF": BDF, "Radau": Radau}
 
 
 def _scipy_backend(method: str):
-    def run(system, t0, t1, y0, rtol, atol, max_step, **options) -> BackendResult:
-        if system.jac is not None and "jac" not in options:
-            options = dict(options, jac=system.jac)
-        res = solve_ivp(
-            system.rhs,
-            (t0, t1),
-            y0,
-            method=method,
-            rtol=rtol,
-            atol=atol,
-            max_step=max_step,
-            dense_output=True,
-            **options,
-        )
-        sol = res.sol if res.sol is not None else (lambda t: np.full((len(y0), np.size(t)), np.nan))
-        return BackendResult(
-            t_steps=res.t,
-            sol=sol,
-            nfev=int(res.nfev),
-            njev=int(res.njev),
-            success=bool(res.success),
-            message=str(res.message),
-        )
+    cls = _SCIPY[method]
+
+    def run(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
+        options = _no_jac_option(system, dict(options), method)
+        if system.jac is not None:
+            options["jac"] = system.jac
+        solver = cls(system.rhs, t0, y0, t1, rtol=rtol, atol=atol, max_step=max_step, **options)
+        ts, interpolants, message = [t0], [], None
+        while solver.status == "running":
+            message = solver.step()
+            if solver.status == "failed":
+                break
+            if solver.t == ts[-1]:
+                continue
+            ts.append(solver.t)
+            interpolants.append(solver.dense_output())
+            if progress is not None:
+                progress(solver.t)
+        ok = solver.status == "finished"
+        t_steps = np.array(ts)
+        if interpolants:
+            sol = OdeSolution(t_steps, interpolants)
+        else:
+            y_first = np.asarray(y0, float)
+
+            def sol(t):
+                return np.repeat(y_first[:, None], np.size(t), axis=1)
+        msg = "the solver successfully reached the end of the integration interval" if ok else (
+            f"{method} failed at t = {solver.t:.9g} s: {message}")
+        return BackendResult(t_steps=t_steps, sol=sol, nfev=int(solver.nfev), njev=int(solver.njev), success=ok,
+                             message=msg, nrej=None)
 
     run.__name__ = f"scipy_{method}"
     return run
 
 
-def _rodas4_backend(system, t0, t1, y0, rtol, atol, max_step, **options) -> BackendResult:
-    from ..errors import SolverError
-    from .rosenbrock import solve
-
+def _need_kernel(system, method: str) -> None:
     if system.kernel is None or not hasattr(system.kernel, "py_func"):
         raise SolverError(
-            f"{system.name}: solver method Rodas4 integrates in compiled code and needs the system's compiled "
+            f"{system.name}: solver method {method} integrates in compiled code and needs the system's compiled "
             "right-hand side (OdeSystem.kernel = a numba @njit kernel(t, y, *kernel_args) -> dy), which this "
             "system does not provide; use --method LSODA (or BDF, Radau) instead"
         )
-    options = dict(options)
-    options.pop("jac", None)  # a Python Jacobian cannot be called from compiled code (jac_kernel is used instead)
-    allowed = {"max_steps", "first_step"}
-    unknown = sorted(set(options) - allowed)
+
+
+def _check_options(system, options: dict, allowed: set, method: str) -> None:
+    unknown = sorted(set(_no_jac_option(system, options, method)) - allowed)
     if unknown:
         raise SolverError(
-            f"{system.name}: solver backend option(s) {', '.join(unknown)} not understood by Rodas4; "
+            f"{system.name}: solver backend option(s) {', '.join(unknown)} not understood by {method}; "
             f"allowed: {', '.join(sorted(allowed))}"
         )
-    t_steps, sol, nfev, njev, _nrej, status, msg = solve(
+
+
+_ANNOUNCED: set = set()
+
+
+def _announce(method: str, system, run, generated: bool) -> None:
+    """One line on the terminal when the compiled integrator is about to be compiled for this model."""
+    from ._codegen import is_cached
+
+    key = (method, run)
+    if key in _ANNOUNCED:
+        return
+    _ANNOUNCED.add(key)
+    if generated and is_cached(run):
+        return
+    where = "once, then loaded from the disk cache" if generated else "once per process: kernel not importable"
+    print(f"compiling the {method} integrator for {system.name} ({where}, ~{COMPILE_SECONDS[method]} s)",
+          file=sys.stderr, flush=True)
+
+
+def _rodas4_backend(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
+    from . import rosenbrock
+
+    _need_kernel(system, "Rodas4")
+    _check_options(system, options, {"max_steps", "first_step"}, "Rodas4")
+    run = rosenbrock.runner(system.kernel, system.jac_kernel)
+    _announce("Rodas4", system, run, run.__module__.startswith("_swashplate_rodas4_"))
+    t_steps, sol, nfev, njev, nrej, status, msg = rosenbrock.solve(
         system.kernel, t0, t1, y0, rtol, atol, args=system.kernel_args, jac_kernel=system.jac_kernel,
         max_step=max_step, **options,
     )
-    return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg)
+    if progress is not None:  # Rodas4 runs in one compiled call
+        progress(float(t_steps[-1]))
+    return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
+                         nrej=nrej)
+
+
+def _rosw_backend(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
+    from . import rosw
+
+    _need_kernel(system, "ROS34PW2")
+    _check_options(system, options, {"max_steps", "first_step", "jac_max_age"}, "ROS34PW2")
+    run, generated = rosw.runner(system.kernel, system.jac_kernel)
+    _announce("ROS34PW2", system, run, generated)
+    t_steps, sol, nfev, njev, nrej, status, msg, _nlu = rosw.solve(
+        system.kernel, t0, t1, y0, rtol, atol, args=system.kernel_args, jac_kernel=system.jac_kernel,
+        max_step=max_step, progress=progress, **options,
+    )
+    return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
+                         nrej=nrej)
 
 
 BACKENDS: dict[str, Callable[..., BackendResult]] = {
@@ -101,4 +179,5 @@ BACKENDS: dict[str, Callable[..., BackendResult]] = {
     "BDF": _scipy_backend("BDF"),
     "Radau": _scipy_backend("Radau"),
     "Rodas4": _rodas4_backend,
+    "ROS34PW2": _rosw_backend,
 }

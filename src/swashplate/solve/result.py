@@ -22,6 +22,9 @@ class SolverStats:
     segments: int
     wall_time_s: float
     rtol: float
+    #: error-test (and non-finite) rejections; None where the backend does not report them (scipy's LSODA,
+    #: BDF and Radau do not expose their step failures)
+    rejected_steps: int | None = None
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)

@@ -31,6 +31,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._linalg import all_finite, grow1, grow2, lu_factor, lu_solve
+
 __all__ = ["integrate", "dense_eval", "STATUS_MESSAGES"]
 
 # ---- Rodas4 tableau (Hairer's rodas.f, ROCOE, METH = 1) -------------------------------------------------
@@ -106,86 +108,6 @@ def no_jac(t, y, *args):  # pragma: no cover - placeholder, never called
     return np.empty((0, 0))
 
 
-@njit(cache=True)
-def _lu_factor(a, piv):
-    """In-place LU with partial pivoting (Doolittle). Returns False if a pivot is zero or not finite."""
-    n = a.shape[0]
-    for k in range(n):
-        p = k
-        amax = abs(a[k, k])
-        for i in range(k + 1, n):
-            v = abs(a[i, k])
-            if v > amax:
-                amax = v
-                p = i
-        piv[k] = p
-        if not (amax > 0.0) or not math.isfinite(amax):
-            return False
-        if p != k:
-            for j in range(n):
-                tmp = a[k, j]
-                a[k, j] = a[p, j]
-                a[p, j] = tmp
-        inv = 1.0 / a[k, k]
-        for i in range(k + 1, n):
-            m = a[i, k] * inv
-            a[i, k] = m
-            if m != 0.0:
-                for j in range(k + 1, n):
-                    a[i, j] -= m * a[k, j]
-    return True
-
-
-@njit(cache=True)
-def _lu_solve(a, piv, b):
-    """Solve ``A x = b`` in place in ``b`` with the factors of :func:`_lu_factor`."""
-    n = a.shape[0]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= a[i, j] * b[j]
-        b[i] = s
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= a[i, j] * b[j]
-        b[i] = s / a[i, i]
-
-
-@njit(cache=True)
-def _all_finite(x):
-    for i in range(x.shape[0]):
-        if not math.isfinite(x[i]):
-            return False
-    return True
-
-
-@njit(cache=True)
-def _grow2(a, m):
-    if m <= a.shape[0]:
-        return a
-    cap = max(m, 2 * a.shape[0])
-    b = np.empty((cap, a.shape[1]))
-    b[: a.shape[0], :] = a
-    return b
-
-
-@njit(cache=True)
-def _grow1(a, m):
-    if m <= a.shape[0]:
-        return a
-    cap = max(m, 2 * a.shape[0])
-    b = np.empty(cap)
-    b[: a.shape[0]] = a
-    return b
-
-
 def _integrate(kernel, jac, use_jac, args, t0, t1, y0, rtol, atol, max_step, h0, max_steps, jac_every):
     """Integrate ``y' = kernel(t, y, *args)`` from ``t0`` to ``t1 > t0`` with Rodas4.
 
@@ -215,7 +137,7 @@ def _integrate(kernel, jac, use_jac, args, t0, t1, y0, rtol, atol, max_step, h0,
 
     f0 = kernel(t, y, *args).copy()
     nfev += 1
-    if not _all_finite(f0):
+    if not all_finite(f0):
         return ts, ys, q1s, q2s, m, nfev, njev, nrej, STATUS_NONFINITE, t
 
     # ---- first step (Hairer & Wanner I, §II.4): h = min(100 h_a, h_b), order 4 ----
@@ -314,8 +236,8 @@ def _integrate(kernel, jac, use_jac, args, t0, t1, y0, rtol, atol, max_step, h0,
             for j in range(n):
                 E[i, j] = -J[i, j]
             E[i, i] += fac
-        if not _lu_factor(E, piv):
-            if _all_finite(J.ravel()):
+        if not lu_factor(E, piv):
+            if all_finite(J.ravel()):
                 status = STATUS_SINGULAR
             else:
                 status = STATUS_NONFINITE
@@ -330,28 +252,28 @@ def _integrate(kernel, jac, use_jac, args, t0, t1, y0, rtol, atol, max_step, h0,
         ih = 1.0 / h
         for i in range(n):
             k1[i] = f0[i] + hd1 * ft[i]
-        _lu_solve(E, piv, k1)
+        lu_solve(E, piv, k1)
 
         for i in range(n):
             yy[i] = y[i] + A21 * k1[i]
         fs = kernel(t + C2 * h, yy, *args)
         for i in range(n):
             k2[i] = fs[i] + hd2 * ft[i] + ih * (C21 * k1[i])
-        _lu_solve(E, piv, k2)
+        lu_solve(E, piv, k2)
 
         for i in range(n):
             yy[i] = y[i] + A31 * k1[i] + A32 * k2[i]
         fs = kernel(t + C3 * h, yy, *args)
         for i in range(n):
             k3[i] = fs[i] + hd3 * ft[i] + ih * (C31 * k1[i] + C32 * k2[i])
-        _lu_solve(E, piv, k3)
+        lu_solve(E, piv, k3)
 
         for i in range(n):
             yy[i] = y[i] + A41 * k1[i] + A42 * k2[i] + A43 * k3[i]
         fs = kernel(t + C4 * h, yy, *args)
         for i in range(n):
             k4[i] = fs[i] + hd4 * ft[i] + ih * (C41 * k1[i] + C42 * k2[i] + C43 * k3[i])
-        _lu_solve(E, piv, k4)
+        lu_solve(E, piv, k4)
 
         for i in range(n):
             yy[i] = y[i] + A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]
@@ -359,14 +281,14 @@ def _integrate(kernel, jac, use_jac, args, t0, t1, y0, rtol, atol, max_step, h0,
         fs = kernel(tn, yy, *args)
         for i in range(n):
             k5[i] = fs[i] + ih * (C51 * k1[i] + C52 * k2[i] + C53 * k3[i] + C54 * k4[i])
-        _lu_solve(E, piv, k5)
+        lu_solve(E, piv, k5)
 
         for i in range(n):
             yy[i] += k5[i]
         fs = kernel(tn, yy, *args)
         for i in range(n):
             k6[i] = fs[i] + ih * (C61 * k1[i] + C62 * k2[i] + C63 * k3[i] + C64 * k4[i] + C65 * k5[i])
-        _lu_solve(E, piv, k6)
+        lu_solve(E, piv, k6)
         nfev += 5
 
         err = 0.0
@@ -381,7 +303,7 @@ def _integrate(kernel, jac, use_jac, args, t0, t1, y0, rtol, atol, max_step, h0,
             fs = kernel(tn, ynew, *args)
             nfev += 1
             fnew[:] = fs
-            ok = _all_finite(fnew)
+            ok = all_finite(fnew)
         if not ok:
             if jac_age > 0:
                 need_jac = True
@@ -405,10 +327,10 @@ def _integrate(kernel, jac, use_jac, args, t0, t1, y0, rtol, atol, max_step, h0,
             erracc = max(1e-2, err)
             m += 1
             if m + 1 > ts.shape[0]:
-                ts = _grow1(ts, m + 1)
-                ys = _grow2(ys, m + 1)
-                q1s = _grow2(q1s, m + 1)
-                q2s = _grow2(q2s, m + 1)
+                ts = grow1(ts, m + 1)
+                ys = grow2(ys, m + 1)
+                q1s = grow2(q1s, m + 1)
+                q2s = grow2(q2s, m + 1)
             for i in range(n):
                 q1s[m - 1, i] = H21 * k1[i] + H22 * k2[i] + H23 * k3[i] + H24 * k4[i] + H25 * k5[i]
                 q2s[m - 1, i] = H31 * k1[i] + H32 * k2[i] + H33 * k3[i] + H34 * k4[i] + H35 * k5[i]
@@ -473,137 +395,27 @@ def dense_eval(ts, ys, q1s, q2s, m, tq):
     return out
 
 
-# ---- per-kernel compiled entry points, cached on disk -------------------------------------------------------
-
-_ENTRY_TEMPLATE = '''\
-"""Generated by swashplate.solve.rosenbrock.runner for {kmod}.{kname} (jac: {jdesc}); do not edit.
-
-Source fingerprint {digest}: a change to the integrator or to the kernel's package gives a new file."""
-import importlib
-
-from numba import njit
-
-from swashplate.solve.rosenbrock import integrate_inline, no_jac
-
-_kernel = getattr(importlib.import_module({kmod!r}), {kname!r})
-_jac = {jexpr}
-
-
-@njit(cache=True)
-def run(args, t0, t1, y0, rtol, atol, max_step, h0, max_steps, jac_every):
-    return integrate_inline(
-        _kernel, _jac, {use_jac}, args, t0, t1, y0, rtol, atol, max_step, h0, max_steps, jac_every
-    )
-'''
+# ---- per-kernel compiled entry points, cached on disk (see :mod:`swashplate.solve._codegen`) --------------
 
 _RUNNERS: dict = {}
-
-
-def _importable_name(fn) -> tuple[str, str] | None:
-    """``(module, name)`` under which the jitted ``fn`` can be imported again, or None."""
-    import sys
-
-    py = getattr(fn, "py_func", None)
-    if py is None:
-        return None
-    mod, name = py.__module__, py.__qualname__
-    if mod in (None, "__main__") or "." in name or "<" in name:
-        return None
-    m = sys.modules.get(mod)
-    if m is None or getattr(m, name, None) is not fn:
-        return None
-    return mod, name
-
-
-def _fingerprint(mods: list[str]) -> str:
-    """Hash of this file and of (path, mtime, size) of every ``.py`` file of the kernels' top-level packages."""
-    import hashlib
-    import sys
-    from pathlib import Path
-
-    h = hashlib.sha1(Path(__file__).read_bytes())
-    for mod in sorted(set(mods)):
-        top = sys.modules.get(mod.split(".")[0])
-        f = getattr(top, "__file__", None) or getattr(sys.modules.get(mod), "__file__", None)
-        if not f:
-            continue
-        root = Path(f).parent if Path(f).name == "__init__.py" else Path(f)
-        files = sorted(root.rglob("*.py")) if root.is_dir() else [root]
-        for p in files:
-            st = p.stat()
-            h.update(f"{p}|{st.st_mtime_ns}|{st.st_size}".encode())
-    return h.hexdigest()[:16]
-
-
-def _cache_dir():
-    import os
-    from pathlib import Path
-
-    from ._constants import ROSENBROCK_CACHE_ENV
-
-    d = os.environ.get(ROSENBROCK_CACHE_ENV)
-    if d:
-        return Path(d)
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "swashplate" / "rosenbrock"
-
-
-def _generated_entry(kernel, jac_kernel):
-    """Write (once) and import the generated entry point module for this kernel; None if not possible."""
-    import importlib.util
-    import os
-    import re
-    import sys
-
-    kn = _importable_name(kernel)
-    jn = _importable_name(jac_kernel) if jac_kernel is not None else None
-    if kn is None or (jac_kernel is not None and jn is None):
-        return None
-    digest = _fingerprint([kn[0]] + ([jn[0]] if jn else []))
-    tag = re.sub(r"\W", "_", f"{kn[0]}_{kn[1]}" + (f"__{jn[0]}_{jn[1]}" if jn else ""))
-    modname = f"_swashplate_rodas4_{tag}_{digest}"
-    if modname in sys.modules:
-        return sys.modules[modname].run
-    src = _ENTRY_TEMPLATE.format(
-        kmod=kn[0],
-        kname=kn[1],
-        jdesc=f"{jn[0]}.{jn[1]}" if jn else "finite differences",
-        jexpr=f"getattr(importlib.import_module({jn[0]!r}), {jn[1]!r})" if jn else "no_jac",
-        use_jac="True" if jn else "False",
-        digest=digest,
-    )
-    d = _cache_dir()
-    path = d / f"{modname}.py"
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        if not path.is_file() or path.read_text() != src:
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(src)
-            os.replace(tmp, path)
-            for old in d.glob(f"_swashplate_rodas4_{tag}_*.py"):  # stale fingerprints of the same kernel
-                if old != path:
-                    old.unlink(missing_ok=True)
-    except OSError:
-        return None
-    spec = importlib.util.spec_from_file_location(modname, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[modname] = module
-    spec.loader.exec_module(module)
-    return module.run
+_PARAMS = "args, t0, t1, y0, rtol, atol, max_step, h0, max_steps, jac_every"
 
 
 def runner(kernel, jac_kernel=None):
-    """Compiled entry point ``run(args, t0, t1, y0, rtol, atol, max_step, h0, max_steps)`` for ``kernel``.
+    """Compiled entry point ``run(args, t0, t1, y0, rtol, atol, max_step, h0, max_steps, jac_every)``.
 
-    An importable kernel (a module-level ``@njit`` function) gets a small generated module in the cache
-    directory (``$SWASHPLATE_CACHE_DIR`` or ``~/.cache/swashplate/rosenbrock``) whose ``run`` references the
-    kernel as a global and is cached by numba: a new process loads it in well under a second instead of
-    compiling for ~10 s. Other kernels (closures, ``__main__``) fall back to :data:`integrate`, compiled per
-    process.
+    An importable kernel gets a generated, disk-cached entry module (:func:`swashplate.solve._codegen.generated_entry`);
+    other kernels (closures, ``__main__``) fall back to :data:`integrate`, compiled per process.
     """
+    from pathlib import Path
+
+    from ._codegen import generated_entry
+
     key = (kernel, jac_kernel)
     r = _RUNNERS.get(key)
     if r is None:
-        r = _generated_entry(kernel, jac_kernel)
+        own = [Path(__file__), Path(__file__).with_name("_linalg.py")]
+        r = generated_entry("_swashplate_rodas4_", integrate_inline, _PARAMS, kernel, jac_kernel, own)
         if r is None:
             jac = no_jac if jac_kernel is None else jac_kernel
             use_jac = jac_kernel is not None

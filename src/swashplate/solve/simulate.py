@@ -1,7 +1,7 @@
 """The one solver entry point: :func:`simulate`.
 
-It integrates an :class:`~swashplate.systems.ode_system.OdeSystem` with a backend from the registry, restarting at
-the system's input discontinuities, samples the dense output at the requested rate, computes the named output
+It integrates an :class:`~swashplate.systems.ode_system.OdeSystem` with a backend from the registry, restarting only
+at the system's input discontinuities (the progress display is fed from inside the run and never cuts it), samples the dense output at the requested rate, computes the named output
 signals, and checks the answer. A failed or diverging solve raises :class:`~swashplate.errors.SolverError`.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import SolverError
 from ..systems.ode_system import OdeSystem
-from ._constants import PROGRESS_CHUNKS, PROGRESS_DELAY_S
+from ._constants import PROGRESS_DELAY_S
 from .backends import BACKENDS
 from .options import SolverOptions
 from .result import SimulationResult, SolverStats
@@ -22,13 +22,41 @@ from .result import SimulationResult, SolverStats
 __all__ = ["simulate"]
 
 
-def _segments(t0: float, t1: float, breakpoints, chunks: int) -> list[tuple[float, float]]:
+def _segments(t0: float, t1: float, breakpoints) -> list[tuple[float, float]]:
     edges = {t0, t1}
     edges.update(b for b in breakpoints if t0 < b < t1)
-    if chunks > 1:
-        edges.update(np.linspace(t0, t1, chunks + 1)[1:-1].tolist())
     e = sorted(edges)
     return [(a, b) for a, b in zip(e[:-1], e[1:], strict=True) if b - a > 1e-12 * max(1.0, abs(b))]
+
+
+class _Progress:
+    """Progress display fed from inside the backend's run (``self(t)``): a tqdm bar that appears once the run has
+    taken ``delay_s`` of wall time (at once for ``delay_s = 0``). It never touches the integration."""
+
+    def __init__(self, t0: float, t1: float, desc: str, delay_s: float):
+        self.t0, self.t1, self.desc, self.delay_s = t0, t1, desc, delay_s
+        self.wall0 = time.perf_counter()
+        self.bar = None
+        self.shown = 0.0
+
+    def __call__(self, t: float) -> None:
+        if self.bar is None:
+            if time.perf_counter() - self.wall0 < self.delay_s:
+                return
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=round(self.t1 - self.t0, 9), unit="sim-s", desc=self.desc, leave=False,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} sim-s [{elapsed}<{remaining}]",
+            )
+        done = round(min(max(t - self.t0, 0.0), self.t1 - self.t0), 9)
+        if done > self.shown:
+            self.bar.update(done - self.shown)
+            self.shown = done
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def simulate(
@@ -54,30 +82,19 @@ def simulate(
         raise SolverError(f"{system.name}: initial state {', '.join(bad)} is not finite; check the parameters")
 
     show = options.progress
-    segs = _segments(t0, t1, system.breakpoints, PROGRESS_CHUNKS if show is not False else 1)
+    segs = _segments(t0, t1, system.breakpoints)
     Y = np.empty((len(y), n_samples))
     filled = np.zeros(n_samples, dtype=bool)
     nfev = njev = steps = 0
+    nrej: int | None = 0
     wall0 = time.perf_counter()
-    bar = None
+    bar = None if show is False else _Progress(t0, t1, description or system.name, 0.0 if show else PROGRESS_DELAY_S)
     try:
         for a, b in segs:
-            if bar is None and show is not False and time.perf_counter() - wall0 > (
-                0.0 if show else PROGRESS_DELAY_S
-            ):
-                from tqdm import tqdm
-
-                bar = tqdm(
-                    total=round(t1 - t0, 9),
-                    initial=round(a - t0, 9),
-                    unit="sim-s",
-                    desc=description or system.name,
-                    leave=False,
-                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} sim-s [{elapsed}<{remaining}]",
-                )
             try:
                 with np.errstate(all="ignore"):
-                    r = backend(system, a, b, y, options.rtol, atol, options.max_step_s, **options.backend_options)
+                    r = backend(system, a, b, y, options.rtol, atol, options.max_step_s, progress=bar,
+                                **options.backend_options)
             except SolverError:
                 raise
             except Exception as exc:  # a kernel error (e.g. ZeroDivision) becomes a SolverError
@@ -87,6 +104,7 @@ def simulate(
                 ) from None
             nfev += r.nfev
             njev += r.njev
+            nrej = None if nrej is None or r.nrej is None else nrej + r.nrej
             steps += max(len(r.t_steps) - 1, 0)
             if not r.success:
                 t_fail = float(r.t_steps[-1]) if len(r.t_steps) else a
@@ -104,8 +122,6 @@ def simulate(
                     f"{system.name}: the solution became non-finite before t = {b:.6g} s; "
                     "the model diverged: check gains and parameters, or try a tighter rtol"
                 )
-            if bar is not None:
-                bar.update(round(b - a, 9))
     finally:
         if bar is not None:
             bar.close()
@@ -133,6 +149,7 @@ def simulate(
         segments=len(segs),
         wall_time_s=wall,
         rtol=options.rtol,
+        rejected_steps=nrej,
     )
     return SimulationResult(
         name=system.name,
