@@ -27,7 +27,9 @@ from dataclasses import dataclass
 
 from numba import njit
 
-__all__ = ["CascadeGains", "gains_from_bandwidths", "clamp", "pi_loop"]
+from ..physics.drivetrain import screw_conversion_factor
+
+__all__ = ["CascadeGains", "gains_from_bandwidths", "clamp", "pi_loop", "pid_law", "SinglePidGains", "single_pid_gains"]
 
 
 @dataclass(frozen=True)
@@ -49,7 +51,7 @@ class CascadeGains:
 def gains_from_bandwidths(params) -> CascadeGains:
     """Design the three loops from the bandwidths in ``params.controller`` (see the module docstring)."""
     c, m, bs, sw, dn = params.controller, params.motor, params.ball_screw, params.swash_plate, params.double_nut
-    k1 = bs.lead_m / (2.0 * math.pi)
+    k1 = screw_conversion_factor(bs.lead_m)
     m_eq = dn.nut_mass_kg + sw.inertia_kg_m2 / sw.lever_m**2
     j_eq = m.rotor_inertia_kg_m2 + bs.screw_inertia_kg_m2 + m_eq * k1 * k1
     w_c = 2.0 * math.pi * c.current_bandwidth_hz
@@ -94,3 +96,64 @@ def pi_loop(error, integral, kp, ti_s, limit, feedforward):
     else:
         di = 0.0
     return u_sat, di
+
+
+@njit(cache=True)
+def pid_law(error, integral, kp, ti_s, limit, feedforward, anti_windup):
+    """:func:`pi_loop` with the anti-windup switchable: ``anti_windup = 0`` integrates the error alone, however
+    deep the output is in its clamp (how many Simulink PID models run: the integrator winds up)."""
+    u = kp * error + integral + feedforward
+    u_sat = clamp(u, limit)
+    if ti_s > 0.0:
+        di = kp / ti_s * error
+        if anti_windup > 0.0:
+            di += (u_sat - u) / ti_s
+    else:
+        di = 0.0
+    return u_sat, di
+
+
+@dataclass(frozen=True)
+class SinglePidGains:
+    """One swash-angle PID driving the current command (``pid_current``) or the armature voltage
+    (``pid_voltage``) directly, without the speed loop."""
+
+    kp: float  # A/rad or V/rad
+    ti_s: float
+    td_s: float
+    derivative_filter_s: float
+    limit: float  # A or V
+    designed_crossover_hz: float
+
+
+def single_pid_gains(params, architecture: str) -> SinglePidGains:
+    """The single PID's gains: given in ``[controller]`` (``single_pid_kp > 0``) or designed so that the loop
+    crosses over at ``position_bandwidth_hz`` on the rigid drive model
+
+        pid_current:  G(s) = (K_1 / l) K_2 / (J_eq s^2)                       (current loop ideal)
+        pid_voltage:  G(s) = (K_1 / l) K_2 / (s [(L s + R) J_eq s + K_2 C_e])  (armature + back-EMF)
+
+    with C(s) = K_p (1 + 1/(T_i s) + T_d s / (T_f s + 1)): K_p = 1 / |C(j w_p)/K_p G(j w_p)|. The phase lead at the
+    crossover comes from T_d and T_i as given (``single_pid_derivative_time_s`` or, in voltage mode,
+    ``single_pid_voltage_derivative_time_s``; ``single_pid_integral_time_s``).
+    """
+    c, m, bs, sw = params.controller, params.motor, params.ball_screw, params.swash_plate
+    g = gains_from_bandwidths(params)
+    k1 = screw_conversion_factor(bs.lead_m)
+    w = 2.0 * math.pi * c.position_bandwidth_hz
+    s = 1j * w
+    ti, tf = c.single_pid_integral_time_s, c.derivative_filter_time_s
+    td = c.single_pid_derivative_time_s if architecture == "pid_current" else c.single_pid_voltage_derivative_time_s
+    unit = 1.0 + (1.0 / (ti * s) if ti > 0 else 0.0) + td * s / (tf * s + 1.0)
+    j = g.reflected_inertia_kg_m2
+    if architecture == "pid_current":
+        plant = (k1 / sw.lever_m) * m.torque_constant_nm_per_a / (j * s * s)
+        limit = m.peak_current_a
+    elif architecture == "pid_voltage":
+        plant = (k1 / sw.lever_m) * m.torque_constant_nm_per_a / (
+            s * ((m.inductance_h * s + m.resistance_ohm) * j * s + m.torque_constant_nm_per_a * m.back_emf_v_s_per_rad))
+        limit = m.max_voltage_v
+    else:
+        raise ValueError(f"single PID architecture {architecture!r}")
+    kp = c.single_pid_kp if c.single_pid_kp > 0 else 1.0 / abs(unit * plant)
+    return SinglePidGains(kp, ti, td, tf, limit, c.position_bandwidth_hz)

@@ -108,6 +108,11 @@ class SwashPlateParams:
     coulomb_smoothing_rad_s: float = spec("rad/s", "width of the tanh smoothing the cradle's sgn", lo=0, lo_open=True)
     max_angle_rad: float = spec("rad", "maximum swash angle (18 deg = 0.3142 rad)", lo=0, lo_open=True, hi=0.6)
     kinematics: str = spec("-", "nut-to-angle kinematics", choices=("tangent", "small_angle"))
+    end_stops: bool = spec("-", "cradle end stops at +-stop_angle_rad (false: the plate may swing through)")
+    stop_angle_rad: float = spec("rad", "angle of the cradle's stops (a little beyond max_angle_rad)", lo=0, lo_open=True,
+                                 hi=1.0)
+    stop_stiffness_nm_per_rad: float = spec("N*m/rad", "contact stiffness of a stop", lo=0, lo_open=True)
+    stop_damping_nm_s_per_rad: float = spec("N*m*s/rad", "contact damping of a stop (only while in contact)", lo=0)
 
 
 @dataclass(frozen=True)
@@ -132,6 +137,18 @@ class ControllerParams:
     position_integral_time_s: float = spec("s", "position-loop integral time (0 = no integral)", lo=0)
     position_derivative_time_s: float = spec("s", "position-loop derivative time, on the measurement (0 = none)", lo=0)
     derivative_filter_time_s: float = spec("s", "first-order filter on the derivative", lo=0, lo_open=True)
+    architecture: str = spec("-", "cascade (position PID -> speed PI -> current PI), pid_current (one position PID "
+                             "driving the current command: torque mode), pid_voltage (one PID driving the voltage)",
+                             choices=("cascade", "pid_current", "pid_voltage"))
+    anti_windup: bool = spec("-", "back-calculation anti-windup on every integrator (false: integrators wind up)")
+    position_feedback: str = spec("-", "what the position loop measures: the swash angle, or the motor encoder "
+                                  "through the screw lead (the chain's deflection invisible to it)",
+                                  choices=("swash_angle", "motor_encoder"))
+    single_pid_kp: float = spec("A/rad or V/rad", "single PID gain (0 = designed for position_bandwidth_hz)", lo=0)
+    single_pid_integral_time_s: float = spec("s", "single PID integral time (0 = none)", lo=0)
+    single_pid_derivative_time_s: float = spec("s", "single PID derivative time, on the measurement (pid_current)", lo=0)
+    single_pid_voltage_derivative_time_s: float = spec("s", "single PID derivative time in pid_voltage (on the "
+                                                       "near-integrator V -> angle a derivative flattens |L|)", lo=0)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ Signal path (model-spec §1): swash angle command -> cascade controller -> armat
 as one body (LuGre friction on the guideway, cradle damping and friction) <- external moment on the plate.
 The blocks and their wiring are in :mod:`swashplate.systems.mechanism`; this module adds the inputs, the initial
 equilibrium and the divergence guard, and names the signals as the experiments use them
-(:data:`~swashplate.systems.mechanism.LEGACY_OUTPUTS`: ``swash_angle_deg``, ``motor_current_a``, ...).
+(:func:`~swashplate.systems.mechanism.legacy_aliases`: ``swash_angle_deg``, ``motor_current_a``, ...).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from ..errors import ConfigError
 from ..io import read_csv_columns
 from .block import block_output
 from .compose import System, to_ode_system
-from .mechanism import LEGACY_OUTPUTS, equilibrium_state, mechanism_system
+from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
 from .ode_system import OdeSystem
 from .signals import Signal
 
@@ -110,7 +110,7 @@ def build_electromechanical(
     system = system.with_x0(equilibrium_state(system, initial_angle_rad, m0, float(inputs.piezo_force_n(t0)[0])))
     return to_ode_system(
         system,
-        aliases=LEGACY_OUTPUTS,
+        aliases=legacy_aliases(system),
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         metadata={"friction": friction if isinstance(friction, bool) else friction.spec.kind},

@@ -21,26 +21,21 @@ from ..physics.ball_screw import chain_force
 from ..physics.swash_plate import angle_derivatives, angle_from_nut, nut_from_angle
 from .block import Block
 from .blocks.ball_screw import ball_screw, linear_chain
-from .blocks.controllers import current_pi, position_pid, speed_pi
+from .blocks.controllers import current_pi, position_pid, single_pid, speed_pi
 from .blocks.drive import motor_drive
 from .blocks.friction import lugre_nut
 from .blocks.lumped_pump import lumped_pump
+from .blocks.sensors import motor_encoder
 from .blocks.sources import signal_source
 from .blocks.swash_plate import moment_sum, swash_plate
 from .compose import System, compose
 from .signals import Signal
 
-__all__ = ["CONNECTIONS", "mechanism_blocks", "mechanism_system", "equilibrium_state", "LEGACY_OUTPUTS"]
+__all__ = ["CONNECTIONS", "CONTROLLER_CONNECTIONS", "FEEDBACK_CONNECTIONS", "PLANT_CONNECTIONS", "mechanism_blocks", "mechanism_system", "equilibrium_state", "LEGACY_OUTPUTS",
+           "legacy_aliases", "drive_current_limit"]
 
-CONNECTIONS = (
-    "command.value -> position.angle_cmd",
-    "plate.angle -> position.angle",
-    "position.speed_cmd -> speed.speed_cmd",
-    "drive.motor_speed -> speed.speed",
-    "speed.current_cmd -> current.current_cmd",
-    "drive.current -> current.current",
-    "drive.motor_speed -> current.speed",
-    "current.voltage -> drive.voltage",
+#: The plant's wiring (drive, screw, nut, plate, moments), whatever the controller.
+PLANT_CONNECTIONS = (
     "screw.drive_force -> drive.axial_force",
     "screw.preload -> drive.preload",
     "drive.screw_speed -> screw.screw_speed",
@@ -54,6 +49,40 @@ CONNECTIONS = (
     "load.value -> moments.external",
     "plate.lever_gain -> moments.lever_gain",
 )
+#: The controller's wiring per ``controller.architecture`` (the measured angle is wired by the feedback choice).
+CONTROLLER_CONNECTIONS = {
+    "cascade": (
+        "command.value -> position.angle_cmd",
+        "position.speed_cmd -> speed.speed_cmd",
+        "drive.motor_speed -> speed.speed",
+        "speed.current_cmd -> current.current_cmd",
+        "drive.current -> current.current",
+        "drive.motor_speed -> current.speed",
+        "current.voltage -> drive.voltage",
+    ),
+    "pid_current": (
+        "command.value -> position.angle_cmd",
+        "position.command -> current.current_cmd",
+        "drive.current -> current.current",
+        "drive.motor_speed -> current.speed",
+        "current.voltage -> drive.voltage",
+    ),
+    "pid_voltage": (
+        "command.value -> position.angle_cmd",
+        "position.command -> drive.voltage",
+    ),
+}
+FEEDBACK_CONNECTIONS = {
+    "swash_angle": ("plate.angle -> position.angle",),
+    "motor_encoder": (
+        "plate.nut_position -> encoder.nut_position",
+        "screw.chain_deflection -> encoder.chain_deflection",
+        "drive.coupling_twist -> encoder.coupling_twist",
+        "encoder.angle -> position.angle",
+    ),
+}
+#: The default (cascade, swash-angle feedback) wiring.
+CONNECTIONS = CONTROLLER_CONNECTIONS["cascade"] + FEEDBACK_CONNECTIONS["swash_angle"] + PLANT_CONNECTIONS
 LUMPED_CONNECTIONS = ("plate.angle -> lumped.angle", "lumped.moment -> moments.lumped")
 
 #: The mechanism's signals under the names the experiments, traces and reports use: name -> (output, scale).
@@ -83,6 +112,18 @@ LEGACY_OUTPUTS = {
 }
 
 
+def legacy_aliases(system: System) -> dict[str, tuple[str, float]]:
+    """:data:`LEGACY_OUTPUTS` for this system's controller: the single PID's output is the current command
+    (``pid_current``) or the voltage (``pid_voltage``); signals of absent loops are left out."""
+    names = set(system.output_names)
+    out = {k: v for k, v in LEGACY_OUTPUTS.items() if v[0] in names}
+    if "position.command" in names:
+        out["current_command_a" if "current.voltage" in names else "motor_voltage_v"] = ("position.command", 1.0)
+    if "encoder.angle" in names:
+        out["measured_angle_deg"] = ("encoder.angle", 180.0 / math.pi)
+    return out
+
+
 def mechanism_blocks(params, *, command: Signal, load: Signal, piezo: Signal | None = None, friction=True,
                      lumped=None, pump_speed_rad_s: float = 0.0) -> list[Block]:
     """The mechanism's blocks. ``friction``: True/False (LuGre on/off) or a friction block named ``nut``;
@@ -95,8 +136,17 @@ def mechanism_blocks(params, *, command: Signal, load: Signal, piezo: Signal | N
     ]
     if piezo is not None:
         blocks.append(signal_source("piezo", piezo, "N"))
-    blocks += [motor_drive(params), ball_screw(params), swash_plate(params), nut, position_pid(params),
-               speed_pi(params), current_pi(params), moment_sum()]
+    blocks += [motor_drive(params), ball_screw(params), swash_plate(params), nut]
+    arch = params.controller.architecture
+    if arch == "cascade":
+        blocks += [position_pid(params), speed_pi(params), current_pi(params)]
+    elif arch == "pid_current":
+        blocks += [single_pid(params, arch), current_pi(params)]
+    else:
+        blocks.append(single_pid(params, arch))
+    if params.controller.position_feedback == "motor_encoder":
+        blocks.append(motor_encoder(params))
+    blocks.append(moment_sum())
     if lumped is not None:
         blocks.append(lumped_pump(lumped, pump_speed_rad_s))
     return blocks
@@ -107,7 +157,9 @@ def mechanism_system(params, *, command: Signal, load: Signal, piezo: Signal | N
                      name: str = "electromechanical") -> System:
     blocks = mechanism_blocks(params, command=command, load=load, piezo=piezo, friction=friction, lumped=lumped,
                               pump_speed_rad_s=pump_speed_rad_s)
-    conns = [c for c in CONNECTIONS if piezo is not None or not c.startswith("piezo.")]
+    wiring = (CONTROLLER_CONNECTIONS[params.controller.architecture]
+              + FEEDBACK_CONNECTIONS[params.controller.position_feedback] + PLANT_CONNECTIONS)
+    conns = [c for c in wiring if piezo is not None or not c.startswith("piezo.")]
     if lumped is not None:
         conns += list(LUMPED_CONNECTIONS)
     return compose(blocks + list(extra_blocks), conns + list(extra_connections), name=name)
@@ -116,7 +168,7 @@ def mechanism_system(params, *, command: Signal, load: Signal, piezo: Signal | N
 def equilibrium_state(system: System, gamma0: float, m0: float, f_pzt0: float) -> dict[str, float]:
     """Static equilibrium at swash angle ``gamma0`` under moment ``m0`` and piezo force ``f_pzt0`` (bristles
     relaxed, loops settled): F_d = -gamma'(x0) m0, chain deflection from the series law, T_in = K1 F_d = K2 i."""
-    plate, screw, drive, speed = (system.block(n) for n in ("plate", "screw", "drive", "speed"))
+    plate, screw, drive = (system.block(n) for n in ("plate", "screw", "drive"))
     lever, kin = plate.param("lever"), int(plate.param("kinematics"))
     x0 = nut_from_angle(gamma0, lever, kin)
     g1, _ = angle_derivatives(x0, lever, kin)
@@ -134,18 +186,39 @@ def equilibrium_state(system: System, gamma0: float, m0: float, f_pzt0: float) -
                     xtol=1e-16, rtol=1e-12)
     t_in = drive.param("k1") * f_d
     i0 = t_in / drive.param("torque_constant")
-    i_max = system.block("speed").param("limit")
+    i_max = drive_current_limit(system)
     if abs(i0) > i_max:
         raise ConfigError(
             f"load.moment_nm = {m0:g}: holding it needs {abs(i0):.3g} A, above motor.peak_current_a = {i_max:g}; "
             "reduce the load or use a stronger motor / longer lever"
         )
-    return {
+    twist = t_in / drive.param("coupling_stiffness")
+    state = {
         "drive.current": i0,
-        "drive.coupling_twist": t_in / drive.param("coupling_stiffness"),
+        "drive.coupling_twist": twist,
         "screw.chain_deflection": u0,
         "plate.nut_position": x0,
-        "position.filtered_angle": angle_from_nut(x0, lever, kin),
-        "speed.integral": i0 if speed.param("ti") > 0 else 0.0,
-        "current.integral": system.block("drive").param("resistance") * i0,
     }
+    measured = angle_from_nut(x0, lever, kin)
+    if "encoder" in system._by_name:
+        measured = angle_from_nut(x0 + u0 + drive.param("k1") * twist, lever, kin)
+    state["position.filtered_angle"] = measured
+    names = {b.name for b in system.blocks}
+    if "speed" in names:  # cascade: the speed loop's integrator carries the holding current
+        state["speed.integral"] = i0 if system.block("speed").param("ti") > 0 else 0.0
+    elif system.block("position").param("ti") > 0:  # single PID: its integrator carries the holding command
+        state["position.integral"] = i0 if "current" in names else drive.param("resistance") * i0
+    if "current" in names:
+        state["current.integral"] = drive.param("resistance") * i0
+    return state
+
+
+def drive_current_limit(system: System) -> float:
+    """The current the controller can command: the speed loop's clamp (cascade) or the single PID's."""
+    names = {b.name for b in system.blocks}
+    if "speed" in names:
+        return system.block("speed").param("limit")
+    if "current" in names:
+        return system.block("position").param("limit")
+    drive = system.block("drive")
+    return system.block("position").param("limit") / drive.param("resistance")

@@ -9,14 +9,18 @@ from __future__ import annotations
 
 from numba import njit
 
-from ...control.cascade import gains_from_bandwidths, pi_loop
+from ...control.cascade import gains_from_bandwidths, pid_law, single_pid_gains
 from ..block import Block, Layout, Param, Var
 
-__all__ = ["POSITION_PID", "SPEED_PI", "CURRENT_PI", "position_pid", "speed_pi", "current_pi"]
+__all__ = ["POSITION_PID", "SINGLE_PID", "SPEED_PI", "CURRENT_PI", "position_pid", "single_pid", "speed_pi", "current_pi"]
 
 
 def _gain(name):
     return lambda params: getattr(gains_from_bandwidths(params), name)
+
+
+def _aw(params):
+    return 1.0 if params.controller.anti_windup else 0.0
 
 
 # ---------------------------------------------------------------------------------------------- position PID
@@ -27,7 +31,7 @@ POSITION_PID_LAYOUT = Layout(
     outputs=(Var("speed_cmd", "rad/s"),),
     params=(Param("kp", "rad/s/rad", _gain("position_kp")), Param("ti", "s", _gain("position_ti_s")),
             Param("td", "s", _gain("position_td_s")), Param("tf", "s", _gain("derivative_filter_s")),
-            Param("limit", "rad/s", "motor.max_speed_rad_s")),
+            Param("limit", "rad/s", "motor.max_speed_rad_s"), Param("anti_windup", "1", _aw)),
 )
 XP, UP, YP, PP = POSITION_PID_LAYOUT.indices()
 
@@ -39,7 +43,8 @@ def _position_law(x, u, p):
         d_term = -p[PP.kp] * p[PP.td] * (gamma - x[XP.filtered_angle]) / p[PP.tf]
     else:
         d_term = 0.0
-    return pi_loop(u[UP.angle_cmd] - gamma, x[XP.integral], p[PP.kp], p[PP.ti], p[PP.limit], d_term)
+    return pid_law(u[UP.angle_cmd] - gamma, x[XP.integral], p[PP.kp], p[PP.ti], p[PP.limit], d_term,
+                   p[PP.anti_windup])
 
 
 @njit(cache=True)
@@ -55,6 +60,21 @@ def position_rhs(t, x, u, p, y, dx):
 
 POSITION_PID = POSITION_PID_LAYOUT.spec(position_out, position_rhs, doc="w_cmd = clamp(kp e + I - kp td (gamma - q)/tf, +-w_max); q' = (gamma - q)/tf (derivative on measurement).")
 
+# ---------------------------------------------------------------------------------------------- single PID
+#: The paper-like single swash-angle PID: the position PID's law and kernels, its output the current command
+#: (``pid_current``, torque mode) or the armature voltage (``pid_voltage``), clamped at the drive's limit. The layout
+#: copies the position PID's slots in order, so the same kernels (and their index constants) serve both.
+SINGLE_PID_LAYOUT = Layout(
+    kind="single_pid",
+    states=POSITION_PID_LAYOUT.states,
+    inputs=POSITION_PID_LAYOUT.inputs,
+    outputs=(Var("command", "A or V"),),
+    params=tuple(Param(q.name, q.unit) for q in POSITION_PID_LAYOUT.params),
+)
+SINGLE_PID = SINGLE_PID_LAYOUT.spec(position_out, position_rhs,
+                                    doc="u = clamp(kp e + I - kp td (gamma - q)/tf, +-u_max): one PID, no speed loop.")
+
+
 # ---------------------------------------------------------------------------------------------- speed PI
 SPEED_PI_LAYOUT = Layout(
     kind="speed_pi",
@@ -62,19 +82,21 @@ SPEED_PI_LAYOUT = Layout(
     inputs=(Var("speed_cmd", "rad/s"), Var("speed", "rad/s")),
     outputs=(Var("current_cmd", "A"),),
     params=(Param("kp", "A*s/rad", _gain("speed_kp")), Param("ti", "s", _gain("speed_ti_s")),
-            Param("limit", "A", "motor.peak_current_a")),
+            Param("limit", "A", "motor.peak_current_a"), Param("anti_windup", "1", _aw)),
 )
 XS, US, YS, PS = SPEED_PI_LAYOUT.indices()
 
 
 @njit(cache=True)
 def speed_out(t, x, u, p, y):
-    y[YS.current_cmd] = pi_loop(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0)[0]
+    y[YS.current_cmd] = pid_law(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0,
+                                  p[PS.anti_windup])[0]
 
 
 @njit(cache=True)
 def speed_rhs(t, x, u, p, y, dx):
-    dx[XS.integral] = pi_loop(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0)[1]
+    dx[XS.integral] = pid_law(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0,
+                               p[PS.anti_windup])[1]
 
 
 SPEED_PI = SPEED_PI_LAYOUT.spec(speed_out, speed_rhs, doc="i_cmd = clamp(kp (w_cmd - w) + I, +-i_max): the drive's current-command clamp.")
@@ -86,15 +108,16 @@ CURRENT_PI_LAYOUT = Layout(
     inputs=(Var("current_cmd", "A"), Var("current", "A"), Var("speed", "rad/s")),
     outputs=(Var("voltage", "V"),),
     params=(Param("kp", "V/A", _gain("current_kp")), Param("ti", "s", _gain("current_ti_s")),
-            Param("limit", "V", "motor.max_voltage_v"), Param("back_emf", "V*s/rad", "motor.back_emf_v_s_per_rad")),
+            Param("limit", "V", "motor.max_voltage_v"), Param("back_emf", "V*s/rad", "motor.back_emf_v_s_per_rad"),
+            Param("anti_windup", "1", _aw)),
 )
 XC, UC, YC, PC = CURRENT_PI_LAYOUT.indices()
 
 
 @njit(cache=True)
 def _current_law(x, u, p):
-    return pi_loop(u[UC.current_cmd] - u[UC.current], x[XC.integral], p[PC.kp], p[PC.ti], p[PC.limit],
-                   p[PC.back_emf] * u[UC.speed])
+    return pid_law(u[UC.current_cmd] - u[UC.current], x[XC.integral], p[PC.kp], p[PC.ti], p[PC.limit],
+                   p[PC.back_emf] * u[UC.speed], p[PC.anti_windup])
 
 
 @njit(cache=True)
@@ -112,6 +135,15 @@ CURRENT_PI = CURRENT_PI_LAYOUT.spec(current_out, current_rhs, doc="V = clamp(kp 
 
 def position_pid(params, name: str = "position", **values) -> Block:
     return Block(name, POSITION_PID, POSITION_PID.pack(params, **values))
+
+
+def single_pid(params, architecture: str, name: str = "position", **values) -> Block:
+    """The single PID for ``architecture`` ('pid_current' or 'pid_voltage'), gains from
+    :func:`~swashplate.control.cascade.single_pid_gains`."""
+    g = single_pid_gains(params, architecture)
+    v = dict(kp=g.kp, ti=g.ti_s, td=g.td_s, tf=g.derivative_filter_s, limit=g.limit, anti_windup=_aw(params))
+    v.update(values)
+    return Block(name, SINGLE_PID, SINGLE_PID_LAYOUT.pack(params, **v))
 
 
 def speed_pi(params, name: str = "speed", **values) -> Block:

@@ -31,7 +31,7 @@ LAYOUT = Layout(
             Var("coupling_twist", "rad", atol=1e-7), Var("screw_speed", "rad/s", atol=1e-3)),
     inputs=(Var("voltage", "V"), Var("axial_force", "N"), Var("preload", "N")),
     outputs=(Var("current", "A"), Var("motor_speed", "rad/s"), Var("screw_speed", "rad/s"),
-             Var("motor_torque", "N*m"), Var("coupling_torque", "N*m")),
+             Var("motor_torque", "N*m"), Var("coupling_torque", "N*m"), Var("coupling_twist", "rad")),
     params=(
         Param("rotor_inertia", "kg*m^2", "motor.rotor_inertia_kg_m2"),
         Param("torque_constant", "N*m/A", "motor.torque_constant_nm_per_a"),
@@ -61,6 +61,7 @@ def drive_out(t, x, u, p, y):
     y[Y.motor_torque] = p[P.torque_constant] * x[X.current]
     y[Y.coupling_torque] = p[P.coupling_stiffness] * x[X.coupling_twist] + p[P.coupling_damping] * (
         x[X.motor_speed] - x[X.screw_speed])
+    y[Y.coupling_twist] = x[X.coupling_twist]
 
 
 @njit(cache=True)

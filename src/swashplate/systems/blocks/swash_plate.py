@@ -3,6 +3,9 @@
     (m_nut + J gamma'^2) v' + J gamma' gamma'' v^2 = F_d - F_f + gamma' (M - c_sw gammadot - M_c sgn(gammadot))
     x' = v,   gamma = gamma(x) (tangent or small-angle kinematics),   J = J_sw + J_extra
 
+The cradle's end stops (``end_stops``) add a unilateral spring-damper moment beyond +-``stop_angle``
+(:func:`stop_moment`); :func:`stop_penetration_bound` states how far past the stop the plate can go.
+
 ``M`` is the total moment on the plate (positive increases gamma), ``J_extra`` inertia added about the pivot (the
 pump pistons' reflected inertia). The Coulomb sign is smoothed over ``coulomb_smoothing`` rad/s. The moment summing
 block :data:`MOMENT_SUM` adds the external, pump and lumped moments and gives their force on the nut, gamma' M.
@@ -18,7 +21,7 @@ from ...physics.drivetrain import smooth_sign
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_derivatives, angle_from_nut
 from ..block import Block, Layout, Param, Var
 
-__all__ = ["SWASH_PLATE", "MOMENT_SUM", "swash_plate", "moment_sum"]
+__all__ = ["SWASH_PLATE", "MOMENT_SUM", "swash_plate", "moment_sum", "stop_penetration_bound"]
 
 LAYOUT = Layout(
     "swash_plate",
@@ -26,7 +29,7 @@ LAYOUT = Layout(
     inputs=(Var("drive_force", "N"), Var("friction_force", "N"), Var("moment", "N*m"),
             Var("extra_inertia", "kg*m^2")),
     outputs=(Var("angle", "rad"), Var("angle_deg", "deg"), Var("rate", "rad/s"), Var("nut_position", "m"),
-             Var("nut_velocity", "m/s"), Var("lever_gain", "rad/m")),
+             Var("nut_velocity", "m/s"), Var("lever_gain", "rad/m"), Var("stop_moment", "N*m")),
     params=(
         Param("lever", "m", "swash_plate.lever_m"),
         Param("inertia", "kg*m^2", "swash_plate.inertia_kg_m2"),
@@ -35,6 +38,10 @@ LAYOUT = Layout(
         Param("coulomb_smoothing", "rad/s", "swash_plate.coulomb_smoothing_rad_s"),
         Param("kinematics", "1", lambda pr: TANGENT if pr.swash_plate.kinematics == "tangent" else SMALL_ANGLE),
         Param("nut_mass", "kg", "double_nut.nut_mass_kg"),
+        Param("end_stops", "1", lambda pr: 1.0 if pr.swash_plate.end_stops else 0.0),
+        Param("stop_angle", "rad", "swash_plate.stop_angle_rad"),
+        Param("stop_stiffness", "N*m/rad", "swash_plate.stop_stiffness_nm_per_rad"),
+        Param("stop_damping", "N*m*s/rad", "swash_plate.stop_damping_nm_s_per_rad"),
     ),
 )
 X, U, Y, P = LAYOUT.indices()
@@ -51,6 +58,21 @@ def plate_out(t, x, u, p, y):
     y[Y.nut_position] = xn
     y[Y.nut_velocity] = x[X.nut_velocity]
     y[Y.lever_gain] = g1
+    y[Y.stop_moment] = stop_moment(gamma, g1 * x[X.nut_velocity], p)
+
+
+@njit(cache=True)
+def stop_moment(gamma, gamma_dot, p):
+    """Moment of the cradle's stops: a unilateral spring-damper beyond +-stop_angle,
+    M = -sgn(gamma) max(k (|gamma| - gamma_s) + c sgn(gamma) gammadot, 0) (it pushes, never pulls)."""
+    if p[P.end_stops] == 0.0:
+        return 0.0
+    pen = abs(gamma) - p[P.stop_angle]
+    if pen <= 0.0:
+        return 0.0
+    sg = 1.0 if gamma > 0.0 else -1.0
+    f = p[P.stop_stiffness] * pen + p[P.stop_damping] * sg * gamma_dot
+    return -sg * f if f > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -59,6 +81,7 @@ def plate_rhs(t, x, u, p, y, dx):
     g1, g2 = angle_derivatives(x[X.nut_position], p[P.lever], p[P.kinematics])
     gamma_dot = g1 * v
     m_sw = u[U.moment] - p[P.damping] * gamma_dot - p[P.coulomb_moment] * smooth_sign(gamma_dot, p[P.coulomb_smoothing])
+    m_sw += y[Y.stop_moment]
     j_sw = p[P.inertia] + u[U.extra_inertia]
     m_eff = p[P.nut_mass] + j_sw * g1 * g1
     dx[X.nut_position] = v
@@ -91,3 +114,26 @@ def swash_plate(params, name: str = "plate", **values) -> Block:
 
 def moment_sum(name: str = "moments") -> Block:
     return Block(name, MOMENT_SUM, SUM_LAYOUT.pack())
+
+
+def stop_penetration_bound(params, moment_nm: float = 0.0) -> float:
+    """How far past its stop the plate can go (rad): the static penetration under the largest moment the drive
+    can exert at the stop (motor at V_max / R: F = K_2 (V_max / R) / K_1 on the nut, a moment F / gamma' at the plate) plus the external ``moment_nm``, over k_stop; plus the impact of the whole drive arriving at the
+    motor's no-load speed V_max / C_e, whose kinetic energy the stop spring absorbs:
+    omega sqrt(J_eff / k_stop), J_eff = J_sw + (m_nut + (J_1 + J_2) / K_1^2) / gamma'^2 (reflected to the pivot)."""
+    import math
+
+    from ...physics.drivetrain import screw_conversion_factor
+
+    sw, m, bs, dn = params.swash_plate, params.motor, params.ball_screw, params.double_nut
+    kin = TANGENT if sw.kinematics == "tangent" else SMALL_ANGLE
+    from ...physics.swash_plate import nut_from_angle
+
+    x = nut_from_angle(sw.stop_angle_rad, sw.lever_m, kin)
+    g1, _ = angle_derivatives(x, sw.lever_m, kin)
+    k1 = screw_conversion_factor(bs.lead_m)
+    f_max = m.torque_constant_nm_per_a * (m.max_voltage_v / m.resistance_ohm) / k1
+    static = (f_max / g1 + abs(moment_nm)) / sw.stop_stiffness_nm_per_rad
+    j_eff = sw.inertia_kg_m2 + (dn.nut_mass_kg + (m.rotor_inertia_kg_m2 + bs.screw_inertia_kg_m2) / k1**2) / g1**2
+    omega = m.max_voltage_v / m.back_emf_v_s_per_rad * k1 * g1
+    return static + omega * math.sqrt(j_eff / sw.stop_stiffness_nm_per_rad)
