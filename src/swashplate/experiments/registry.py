@@ -195,6 +195,14 @@ _SWITCHING_ONLY = _m(
     ("max_piezo_voltage_v", "V", "highest piezo voltage"),
     ("peak_piezo_current_a", "A", "peak |piezo current|"),
     ("time_with_one_nut_half_unloaded_s", "s", "time a nut half is unloaded (drive force > 2^1.5 preload)"),
+    ("overshoot_beyond_command_deg", "deg", "largest excursion beyond the commanded angle, in the move's direction"),
+    ("peak_abs_angle_deg", "deg", "largest |swash angle|"),
+    ("stop_hit", "", "1 if the plate reached its cradle stop (swash_plate.stop_angle_rad), else 0"),
+    ("vibration_window_s", "s", "window at the end of the run for the ripple vibration"),
+    ("plate_vibration_mdeg", "mdeg", "rms of the plate angle about its trend over the window"),
+    ("plate_vibration_hz", "Hz", "dominant frequency of that vibration"),
+    ("nut_vibration_um", "um", "rms of the double nut's contact deflection about its trend over the window"),
+    ("nut_vibration_hz", "Hz", "dominant frequency of the nut's vibration"),
 )
 _FREQUENCY_METRICS = _m(
     ("cutoff_hz", "Hz", "closed-loop -3 dB frequency (re DC), linearised"),

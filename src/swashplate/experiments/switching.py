@@ -64,8 +64,54 @@ def run_switching(
     disengage = 2.0**1.5 * res["preload_n"][after]
     m["time_with_one_nut_half_unloaded_s"] = float(np.sum(np.abs(res["drive_force_n"][after]) > disengage)
                                                    / options_rate(options))
+    m.update(stop_metrics(params, res["swash_angle_deg"][after], target_deg, from_deg))
+    m.update(vibration_metrics(res.time_s[after], res["swash_angle_deg"][after], res["nut_deflection_m"][after]))
     m["compensation"] = compensation
     return StepRun(from_deg, target_deg, True, res, m)
+
+
+#: The window, at the end of a run, over which the steady ripple vibration is measured (s): 11 periods of the
+#: 225 Hz piston ripple at 1500 rpm, after the switch.
+VIBRATION_WINDOW_S = 0.05
+#: High-pass corner separating the ripple-driven vibration (225 Hz and the drive's ~450 Hz mode) from the
+#: position loop's own settling (crossover 15 Hz, residual motion at tens of Hz), Hz.
+VIBRATION_HIGHPASS_HZ = 100.0
+
+
+def stop_metrics(params, angle_deg, target_deg: float, from_deg: float) -> dict:
+    """Overshoot against the commanded angle (deg beyond it, in the direction of the move), the largest |angle|,
+    and whether the plate reached its cradle stop (``stop_hit`` 1/0; ``swash_plate.stop_angle_rad``)."""
+    a = np.asarray(angle_deg, dtype=float)
+    direction = 1.0 if target_deg >= from_deg else -1.0
+    beyond = float(max(np.max(direction * (a - target_deg)), 0.0))
+    stop_deg = math.degrees(params.swash_plate.stop_angle_rad)
+    return {
+        "overshoot_beyond_command_deg": beyond,
+        "peak_abs_angle_deg": float(np.max(np.abs(a))),
+        "stop_hit": float(params.swash_plate.end_stops and np.max(np.abs(a)) > stop_deg),
+    }
+
+
+def vibration_metrics(time_s, angle_deg, nut_deflection_m, window_s: float = VIBRATION_WINDOW_S,
+                      highpass_hz: float = VIBRATION_HIGHPASS_HZ) -> dict:
+    """Steady ripple vibration over the last ``window_s``: rms of the plate angle (mdeg) and of the double nut's
+    contact deflection (um) above ``highpass_hz`` (4th-order Butterworth, zero phase, on the whole trace after
+    the switch), and the dominant frequency of each (FFT of the window)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    from ..analysis.ripple import fundamental, spectrum
+
+    t = np.asarray(time_s, dtype=float)
+    fs = 1.0 / float(np.mean(np.diff(t)))
+    sos = butter(4, highpass_hz, btype="highpass", fs=fs, output="sos")
+    sel = t >= t[-1] - window_s - 1e-12
+    out = {"vibration_window_s": float(window_s)}
+    for key, x, scale in (("plate_vibration_mdeg", angle_deg, 1e3), ("nut_vibration_um", nut_deflection_m, 1e6)):
+        ac = sosfiltfilt(sos, np.asarray(x, dtype=float) * scale)[sel]
+        out[key] = float(np.sqrt(np.mean(ac * ac)))
+        f, amp = spectrum(t[sel], ac)
+        out[key.rsplit("_", 1)[0] + "_hz"] = fundamental(f, amp, f_min_hz=1.0 / window_s)
+    return out
 
 
 def options_rate(options: SolverOptions | None) -> float:
