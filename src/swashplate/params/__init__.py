@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import ConfigError
+from . import mechanism as _mech
 from . import piezo as _piezo_module
 from . import pump as _pump_module
 from . import valve as _valve_module
@@ -43,29 +44,59 @@ for _m in _COMPONENT_MODULES:
     SECTIONS.update(_m.SECTIONS)
 
 
-def _as_dict(self) -> dict[str, dict]:
-    return {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
+@dataclasses.dataclass(frozen=True)
+class Parameters:
+    """All parameter sections of one configuration (SI units), one typed attribute per entry of :data:`SECTIONS`
+    (``p.motor``, ``p.ball_screw``, ...), plus ``source`` (where it was read from). Declared field by field so that
+    type checkers and editors see every section; the import-time check below keeps it equal to SECTIONS."""
+
+    motor: _mech.MotorParams
+    coupling: _mech.CouplingParams
+    ball_screw: _mech.BallScrewParams
+    double_nut: _mech.DoubleNutParams
+    piezo_preload: _mech.PiezoPreloadParams
+    friction: _mech.LuGreParams
+    swash_plate: _mech.SwashPlateParams
+    load: _mech.LoadParams
+    controller: _mech.ControllerParams
+    stiffness_compensation: _mech.StiffnessCompensationParams
+    piezo: _piezo_module.PiezoParams
+    piezo_experiment: _piezo_module.PiezoExperimentParams
+    pso: _piezo_module.PsoParams
+    piezo_control: _piezo_module.PiezoControlParams
+    pump: _pump_module.PumpParams
+    valve_plate: _pump_module.ValvePlateParams
+    fluid: _pump_module.FluidParams
+    circuit: _pump_module.CircuitParams
+    valve: _valve_module.ServoValveParams
+    valve_cylinder: _valve_module.ControlCylinderParams
+    valve_controller: _valve_module.ValveControllerParams
+    source: str = "paper.toml"
+
+    def as_dict(self) -> dict[str, dict]:
+        return {name: dataclasses.asdict(getattr(self, name)) for name in SECTIONS}
+
+    def replaced(self, **changes) -> Parameters:
+        """A validated copy with ``section__field=value`` (or ``**{"section.field": value}``) changed."""
+        data = self.as_dict()
+        for key, value in changes.items():
+            section, _, fld = key.replace("__", ".").partition(".")
+            if section not in data or fld not in data[section]:
+                raise ConfigError(f"{key}: no such parameter (use section.field, e.g. friction.coulomb_n)")
+            data[section][fld] = value
+        return parse_parameters(data, source=self.source)
 
 
-def _replaced(self, **changes):
-    """A validated copy with ``section__field=value`` (or ``**{"section.field": value}``) changed."""
-    data = self.as_dict()
-    for key, value in changes.items():
-        section, _, fld = key.replace("__", ".").partition(".")
-        if section not in data or fld not in data[section]:
-            raise ConfigError(f"{key}: no such parameter (use section.field, e.g. friction.coulomb_n)")
-        data[section][fld] = value
-    return parse_parameters(data, source=self.source)
+def _check_declaration() -> None:
+    import typing
+
+    hints = typing.get_type_hints(Parameters)
+    hints.pop("source")
+    if list(hints) != list(SECTIONS) or any(hints[k] is not v for k, v in SECTIONS.items()):
+        raise ImportError("params.Parameters must declare exactly the sections of SECTIONS, in order")
 
 
-#: All parameter sections of one configuration (SI units): a frozen dataclass with one typed attribute per
-#: entry of :data:`SECTIONS` (``p.motor``, ``p.ball_screw``, ...), plus ``source`` (where it was read from).
-Parameters = dataclasses.make_dataclass(
-    "Parameters",
-    [(name, cls) for name, cls in SECTIONS.items()] + [("source", str, dataclasses.field(default="paper.toml"))],
-    frozen=True,
-    namespace={"as_dict": _as_dict, "replaced": _replaced, "__module__": __name__},
-)
+_check_declaration()
 
 
 def _cross_check(p: Parameters) -> None:
