@@ -97,8 +97,8 @@ def case_identify(params):
 
     meas = measurement_from_columns(simulate_experiment(params, seed=0))
     res = identify(meas, params, "improved", seed=0, n_particles=20, n_iterations=60)
-    out = {"fitness": res["fitness"], "reference_fitness": res["reference_fit"]["fitness"]}
-    out.update({f"params.{k}": v for k, v in res["params"].items()})
+    out = {"fitness": res["pso"]["fitness"], "reference_fitness": res["reference_fit"]["fitness"]}
+    out.update({f"params.{k}": v for k, v in res["pso"]["params"].items()})
     out.update({f"reference.{k}": v for k, v in res["reference_fit"]["params"].items()})
     return _numbers(out)
 

@@ -17,3 +17,31 @@ def test_there_are_examples():
 def test_example_study_spec_is_valid(path):
     spec = load_spec(path)
     assert len(spec.cases) >= 4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_example_study_runs_clean_small(path):
+    """The first and the last case of every example (a grid's last is its largest lever), as specified: none fails.
+
+    A check that only one experiment needs (the valve baseline's cylinder stroke) must not fail another's case.
+    """
+    import math
+
+    from swashplate.study.runner import run_case
+
+    spec = load_spec(path)
+    for case in (spec.cases[0], spec.cases[-1]):
+        row = run_case(case)
+        assert row["status"] == "ok", (case.inputs, row["error"])
+        for metric in spec.metrics:
+            value = row["metrics"][metric]
+            assert value is None or isinstance(value, bool) or math.isfinite(value), (metric, value)
+
+
+def test_lever_study_cases_are_valid_for_the_electromechanical_step():
+    """Every lever of the grid example builds a valid parameter set (10 of 25 were refused by the valve's check)."""
+    spec = load_spec(next(p for p in EXAMPLES if "lever" in p.name))
+    for case in spec.cases:
+        changes = {k: v for k, v in case.inputs.items() if not k.startswith("experiment.")}
+        case.base.replaced(**changes)

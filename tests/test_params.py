@@ -58,7 +58,8 @@ _DELETE = object()
         ("ball_screw", "lead_m", math.nan, r"ball_screw\.lead_m = nan: must be finite"),
         ("ball_screw", "lead_m", math.inf, r"ball_screw\.lead_m = inf: must be finite"),
         ("ball_screw", "lead_m", 10.0, r"ball_screw\.lead_m = 10\.0: out of range"),  # mm typed as m
-        ("motor", "max_speed_rad_s", 5000.0, r"motor\.max_speed_rad_s = 5000\.0: its back-EMF"),  # rpm typed as rad/s
+        ("motor", "max_speed_rad_s", 5000.0, r"motor\.max_speed_rad_s = 5000\.0: implausible.*looks like rpm; give rad/s \(523\.6\)"),  # rpm typed as rad/s
+        ("motor", "max_speed_rad_s", 1000.0, r"motor\.max_speed_rad_s = 1000\.0: its back-EMF"),
         ("double_nut", "base_preload_n", 11000.0, r"double_nut\.base_preload_n = 11000\.0: base preload plus"),
         ("double_nut", "base_preload_n", 2000.0, r"double_nut\.base_preload_n = 2000\.0: above 15 %"),
         ("friction", "static_n", 10.0, r"friction\.static_n = 10\.0: must be >= friction\.coulomb_n"),
@@ -67,10 +68,12 @@ _DELETE = object()
         ("motor", "resistanse_ohm", 1.5, r"\[motor\] unknown key 'resistanse_ohm'"),
         ("swash_plate", "lever_m", True, r"swash_plate\.lever_m = True: must be a number"),
         ("piezo_preload", "force_n", 5000.0, r"piezo_preload\.force_n = 5000\.0: must be within \[0, blocking_force_n"),
-        ("ball_screw", "shear_modulus_pa", 79.3e10, r"ball_screw\.shear_modulus_pa = .*must be below youngs_modulus_pa"),
+        ("ball_screw", "shear_modulus_pa", 250e9, r"ball_screw\.shear_modulus_pa = .*must be below youngs_modulus_pa"),
+        ("ball_screw", "shear_modulus_pa", 79.3e10, r"ball_screw\.shear_modulus_pa = .*implausible"),
         ("load", "kind", "table", r"load\.table_csv is empty"),
     ],
 )
+@pytest.mark.filterwarnings("ignore::swashplate.errors.SwashplateWarning")
 def test_bad_values_give_one_line_errors_naming_the_field(section, key, value, pattern):
     with pytest.raises(ConfigError) as exc:
         parse_parameters(_broken(section, key, value))

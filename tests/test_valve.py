@@ -68,8 +68,11 @@ def test_params_loaded_and_validated(paper_params):
     p = paper_params
     assert piston_area(p) == pytest.approx(math.pi * 0.02**2)
     assert p.valve.natural_frequency_hz == 60.0 and p.valve_cylinder.spring_preload_n == 800.0
-    with pytest.raises(ConfigError, match="half_stroke_m"):
-        p.replaced(valve_cylinder__half_stroke_m=0.02)
+    from swashplate.params import check_valve_baseline
+
+    short = p.replaced(valve_cylinder__half_stroke_m=0.02)  # valid for the electromechanical experiments
+    with pytest.raises(ConfigError, match="half_stroke_m.*valve-controlled baseline"):
+        check_valve_baseline(short)
     with pytest.raises(ConfigError, match="supply_pressure_pa"):
         p.replaced(valve__supply_pressure_pa=5e4)
     with pytest.raises(ConfigError, match="crossover_hz"):

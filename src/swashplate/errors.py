@@ -5,7 +5,7 @@ The CLI turns any :class:`SwashplateError` into ``error: <message>`` on stderr a
 
 from __future__ import annotations
 
-__all__ = ["SwashplateError", "ConfigError", "DataError", "SolverError"]
+__all__ = ["SwashplateError", "ConfigError", "DataError", "SolverError", "SwashplateWarning"]
 
 
 class SwashplateError(Exception):
@@ -22,3 +22,8 @@ class DataError(SwashplateError):
 
 class SolverError(SwashplateError):
     """An integration failed or diverged: says what went wrong, at what time, and what to try."""
+
+
+class SwashplateWarning(UserWarning):
+    """Something a user should check, not an error (an unusual value, an unconverged fit): the CLI prints it as
+    one ``warning: <message>`` line on stderr and the run goes on."""

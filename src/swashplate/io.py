@@ -28,6 +28,8 @@ __all__ = [
     "write_mat",
     "write_json",
     "read_toml",
+    "run_record",
+    "set_command_line",
 ]
 
 
@@ -92,65 +94,139 @@ def write_csv(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> Non
         np.savetxt(fh, data, delimiter=",", fmt="%.10g")
 
 
-def read_csv_columns(path: str | os.PathLike, required: tuple[str, ...]) -> dict[str, np.ndarray]:
+def read_csv_columns(
+    path: str | os.PathLike,
+    required: tuple[str, ...],
+    *,
+    max_rows: int | None = None,
+    limit_hint: str = "",
+    progress: bool | None = None,
+) -> dict[str, np.ndarray]:
     """Read a CSV with a header row and return the ``required`` columns as float arrays.
 
     Raises :class:`DataError` naming the file, column and row for a missing file, a missing column,
-    a non-numeric cell or a NaN/inf value. Other columns are ignored.
+    a non-numeric cell, a NaN/inf value or bytes that are not UTF-8. Other columns are ignored.
+
+    The file is streamed line by line: ``max_rows`` stops reading at the first row beyond it with an error that
+    states the limit (``limit_hint`` says why it exists and what to do); ``progress`` shows a bar over the file's
+    bytes (``None``: for files above 5 MB).
     """
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: file not found")
-    with open(path, encoding="utf-8-sig") as fh:
-        header_line = fh.readline()
-        if not header_line.strip():
-            raise DataError(f"{path}: empty file; expected a header row with columns {', '.join(required)}")
-        header = [h.strip() for h in header_line.strip().split(",")]
+    size = path.stat().st_size
+    show = size > 5_000_000 if progress is None else progress
+    with open(path, encoding="utf-8-sig", newline="") as fh:
+        lineno = 1
         try:
-            float(header[0])
+            header_line = fh.readline()
+            if not header_line.strip():
+                raise DataError(f"{path}: empty file; expected a header row with columns {', '.join(required)}")
+            header = [h.strip() for h in header_line.strip().split(",")]
+            try:
+                float(header[0])
+                raise DataError(
+                    f"{path}: the first row is numeric; a header row naming the columns "
+                    f"({', '.join(required)}) is required"
+                )
+            except ValueError:
+                pass
+            missing = [c for c in required if c not in header]
+            if missing:
+                raise DataError(
+                    f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
+                    f"the header must name {', '.join(required)}"
+                )
+            idx = [header.index(c) for c in required]
+            rows: list[list[float]] = []
+            bar = None
+            if show:
+                from tqdm.auto import tqdm
+
+                bar = tqdm(total=size, unit="B", unit_scale=True, desc=f"reading {path.name}", leave=False)
+            done = len(header_line.encode("utf-8"))
+            try:
+                for lineno, line in enumerate(fh, start=2):
+                    if bar is not None and lineno % 20000 == 0:
+                        pos = fh.buffer.tell() if hasattr(fh, "buffer") else done
+                        bar.update(max(pos - bar.n, 0))
+                    if not line.strip():
+                        continue
+                    if max_rows is not None and len(rows) >= max_rows:
+                        raise DataError(
+                            f"{path}: more than {max_rows} data rows (row {lineno}); the limit is {max_rows}"
+                            + (f": {limit_hint}" if limit_hint else "")
+                        )
+                    cells = line.rstrip("\r\n").split(",")
+                    row = []
+                    for c, j in zip(required, idx, strict=True):
+                        if j >= len(cells):
+                            raise DataError(f"{path}: row {lineno} has no value in column {c}")
+                        cell = cells[j].strip()
+                        try:
+                            val = float(cell)
+                        except ValueError:
+                            raise DataError(f"{path}: row {lineno}, column {c}: {cell!r} is not a number") from None
+                        if not math.isfinite(val):
+                            raise DataError(f"{path}: row {lineno}, column {c}: value {cell} is not finite")
+                        row.append(val)
+                    rows.append(row)
+            finally:
+                if bar is not None:
+                    bar.close()
+        except UnicodeDecodeError:
             raise DataError(
-                f"{path}: the first row is numeric; a header row naming the columns "
-                f"({', '.join(required)}) is required"
-            )
-        except ValueError:
-            pass
-        missing = [c for c in required if c not in header]
-        if missing:
-            raise DataError(
-                f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(header)}; "
-                f"the header must name {', '.join(required)}"
-            )
-        idx = [header.index(c) for c in required]
-        rows: list[list[float]] = []
-        for lineno, line in enumerate(fh, start=2):
-            if not line.strip():
-                continue
-            cells = line.rstrip("\n").split(",")
-            row = []
-            for c, j in zip(required, idx, strict=True):
-                if j >= len(cells):
-                    raise DataError(f"{path}: row {lineno} has no value in column {c}")
-                cell = cells[j].strip()
-                try:
-                    val = float(cell)
-                except ValueError:
-                    raise DataError(f"{path}: row {lineno}, column {c}: {cell!r} is not a number") from None
-                if not math.isfinite(val):
-                    raise DataError(f"{path}: row {lineno}, column {c}: value {cell} is not finite")
-                row.append(val)
-            rows.append(row)
+                f"{path}: not UTF-8 text (after line {lineno}); save the file as UTF-8 (or plain ASCII) CSV"
+            ) from None
     if not rows:
         raise DataError(f"{path}: no data rows after the header")
     arr = np.array(rows, dtype=float)
     return {c: arr[:, k] for k, c in enumerate(required)}
 
 
-def write_mat(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> None:
-    """Write signals to a MATLAB .mat file (v5), one variable per signal, as column vectors."""
+#: Variables of a MAT file besides the signals (so no signal may take these names).
+MAT_META = ("units", "signal_names", "info")
+
+
+def _mat_name(name: str) -> str:
+    """A valid MATLAB identifier (letter first, letters/digits/underscores, at most 63 characters)."""
+    import re
+
+    out = re.sub(r"\W", "_", name)
+    if not out or not out[0].isalpha():
+        out = "s_" + out
+    return out[:63]
+
+
+def write_mat(
+    path: str | os.PathLike,
+    columns: Mapping[str, np.ndarray],
+    units: Mapping[str, str] | None = None,
+    info: Mapping | None = None,
+) -> None:
+    """Write signals to a MATLAB .mat file (v5) that ``s = load('trace.mat')`` opens as one struct.
+
+    ``s.time_s`` and one column vector per signal (SI, the same names as the CSV), ``s.units`` a struct of unit
+    strings per signal, ``s.signal_names`` a cell array in column order, ``s.info`` a struct saying what made
+    the file (package version, config, command line; :func:`run_record`'s scalar fields). ``info`` adds to it.
+    """
     from scipy.io import savemat
 
+    names = {n: _mat_name(n) for n in columns}
+    clash = [n for n in names.values() if n in MAT_META]
+    if clash or len(set(names.values())) != len(names):
+        raise DataError(f"{path}: signal name {clash[0] if clash else 'collision'} cannot be stored in a MAT file")
+    units = dict(units or {})
+    rec = run_record()
+    meta = {k: str(v) for k, v in rec.items() if isinstance(v, str | int | float)}
+    meta["command_line"] = " ".join(rec["command_line"])
+    meta.update({k: (v if isinstance(v, int | float) else str(v)) for k, v in (info or {}).items()})
+    mdict: dict = {m: np.asarray(columns[n], dtype=float).reshape(-1, 1) for n, m in names.items()}
+    mdict["units"] = {m: units.get(n, "s" if n == "time_s" else "") for n, m in names.items()}
+    mdict["signal_names"] = np.array(list(columns), dtype=object).reshape(-1, 1)
+    mdict["info"] = meta
     with atomic_write(path, "wb") as fh:
-        savemat(fh, {k: np.asarray(v, dtype=float).reshape(-1, 1) for k, v in columns.items()})
+        savemat(fh, mdict, long_field_names=True, do_compression=True)
 
 
 def read_toml(path: str | os.PathLike, what: str, hint: str = "") -> dict:
@@ -191,8 +267,104 @@ def _finite(obj):
     return obj
 
 
-def write_json(path: str | os.PathLike, data: Mapping) -> None:
-    """Write a mapping as pretty JSON, atomically. numpy values are converted; NaN and inf become null."""
+#: The command line of this process as the CLI received it (set by ``swashplate.cli.main``).
+_COMMAND_LINE: list[str] | None = None
+
+
+def set_command_line(argv: list[str] | None) -> None:
+    """Record the command line that every :func:`run_record` reports (the CLI calls this once per run)."""
+    global _COMMAND_LINE
+    _COMMAND_LINE = None if argv is None else ["swashplate", *map(str, argv)]
+
+
+def _sha256(path: Path) -> str | None:
+    import hashlib
+
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _options_dict(options) -> dict | None:
+    if options is None:
+        return None
+    if isinstance(options, Mapping):
+        return dict(options)
+    import dataclasses
+
+    out = {}
+    for f in dataclasses.fields(options):
+        v = getattr(options, f.name)
+        if f.name == "backend_options":  # may hold callables (a Jacobian): record only which keys were passed
+            v = sorted(v)
+        out[f.name] = v
+    return out
+
+
+def run_record(params=None, *, seed: int | None = None, options=None, stats=None, **extra) -> dict:
+    """Where a result came from: package version, config (path, sha256, the full resolved parameters), the
+    command line, the seed, the solver options and the solver's statistics. Every JSON result carries one
+    (:func:`write_json` adds it under ``"run_record"``); pass what the command knows.
+
+    ``params``: a :class:`~swashplate.params.Parameters` (its ``source`` is the config path; ``paper.toml`` is
+    the embedded example). ``stats``: a ``SolverStats`` or a mapping, or a list of them (several simulations).
+    """
+    import datetime
+    import platform
+    import sys
+
+    from . import __version__
+
+    rec: dict = {
+        "package": "swashplate",
+        "version": __version__,
+        "python": platform.python_version(),
+        "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "command_line": list(_COMMAND_LINE) if _COMMAND_LINE is not None else list(sys.argv),
+    }
+    if params is not None:
+        source = Path(params.source)
+        embedded = not source.is_file()
+        if embedded:
+            from importlib import resources
+
+            text = resources.files("swashplate.params").joinpath("paper.toml").read_bytes()
+            import hashlib
+
+            digest = hashlib.sha256(text).hexdigest()
+        rec["config"] = {
+            "path": "paper.toml (embedded default)" if embedded else str(source.resolve()),
+            "sha256": digest if embedded else _sha256(source),
+            "parameters": params.as_dict(),
+        }
+    rec["seed"] = seed
+    rec["solver"] = _options_dict(options)
+
+    def _stats(s):
+        return s.as_dict() if hasattr(s, "as_dict") else dict(s)
+
+    if stats is None:
+        rec["solver_stats"] = None
+    elif isinstance(stats, list | tuple):
+        rec["solver_stats"] = [_stats(s) for s in stats]
+    elif isinstance(stats, Mapping) and stats and all(hasattr(v, "as_dict") for v in stats.values()):
+        rec["solver_stats"] = {k: _stats(v) for k, v in stats.items()}
+    else:
+        rec["solver_stats"] = _stats(stats)
+    rec.update(extra)
+    return rec
+
+
+def write_json(path: str | os.PathLike, data: Mapping, run: Mapping | None = None) -> None:
+    """Write a mapping as pretty JSON, atomically. numpy values are converted; NaN and inf become null.
+
+    The file carries a run record under ``"run_record"``: ``run`` if given (see :func:`run_record`), else the
+    minimal one (version, command line); a ``"run_record"`` already in ``data`` is kept.
+    """
+    data = dict(data)
+    if "run_record" not in data or run is not None:
+        data["run_record"] = dict(run) if run is not None else run_record()
     with atomic_write(path, "w") as fh:
         json.dump(_finite(data), fh, indent=2, default=_json_default, allow_nan=False)
         fh.write("\n")

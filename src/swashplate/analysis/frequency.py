@@ -138,8 +138,10 @@ def linear_loop(params, mechanism: str, angle_rad: float) -> LinearLoop:
         closed, plant, ctrl = _linearize_em(params, angle_rad)
         where = "speed command (position-loop output, rad/s of motor)"
     else:
+        from ..params import check_valve_baseline
         from ..systems.valve_controlled import linearize_valve_controlled, valve_gains
 
+        check_valve_baseline(params)
         closed, _ = linearize_valve_controlled(params, angle_rad)
         plant, _ = linearize_valve_controlled(params, angle_rad, open_loop=True)
         g = valve_gains(params)
@@ -237,8 +239,10 @@ def _build(params, mechanism: str, command: Signal, initial_angle_rad: float):
     if mechanism == "electromechanical":
         inputs = MechanismInputs(command, load, Signal.constant(params.piezo_preload.force_n))
         return build_electromechanical(params, inputs, initial_angle_rad=initial_angle_rad)
+    from ..params import check_valve_baseline
     from ..systems.valve_controlled import ValveInputs, build_valve_controlled
 
+    check_valve_baseline(params)
     return build_valve_controlled(params, ValveInputs(command, load), initial_angle_rad=initial_angle_rad)
 
 

@@ -11,7 +11,7 @@ import sys
 
 import typer
 
-from ..errors import SwashplateError
+from ..errors import SwashplateError, SwashplateWarning
 from .app import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, solver_options
 
 __all__ = ["ConfigOpt", "MethodOpt", "RateOpt", "RtolOpt", "app", "main", "solver_options"]
@@ -28,11 +28,34 @@ def _register_subcommands() -> None:
         importlib.import_module(f"{__package__}.{name}")
 
 
+def _show_library_warnings_as_lines() -> None:
+    """Print each distinct :class:`SwashplateWarning` once as ``warning: <message>`` (others as Python does)."""
+    import warnings
+
+    default = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, SwashplateWarning):
+            typer.echo(f"warning: {message}", err=True)
+        else:
+            default(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+    warnings.simplefilter("default", SwashplateWarning)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI and turn library errors into one-line messages with exit code 2."""
     _register_subcommands()
+    import warnings
+
+    from ..io import set_command_line
+
+    set_command_line(sys.argv[1:] if argv is None else list(argv))
     try:
-        app(args=argv, standalone_mode=False)
+        with warnings.catch_warnings():
+            _show_library_warnings_as_lines()
+            app(args=argv, standalone_mode=False)
     except SwashplateError as exc:
         typer.echo(f"error: {exc}", err=True)
         return 2

@@ -32,7 +32,7 @@ def calibrate_cmd(
 
     from ..experiments.calibrate import CALIBRATED, STIFFNESS_BOX, TARGETS, apply, calibrate, overshoot_reach
     from ..experiments.paper import pump_mean_moment
-    from ..io import atomic_write, write_json
+    from ..io import atomic_write, run_record, write_json
     from ..params import load_parameters, template_with_values
     from ..report.figures import render_figure
 
@@ -83,7 +83,7 @@ def calibrate_cmd(
     out.mkdir(parents=True, exist_ok=True)
     with atomic_write(out / "calibrated.toml", "w") as fh:
         fh.write(text)
-    write_json(out / "calibration.json", report)
+    write_json(out / "calibration.json", report, run_record(params, seed=seed))
     with atomic_write(out / "convergence.png", "wb") as fh:
         fh.write(png)
     typer.echo(f"calibrated {len(CALIBRATED)} assumed values in {fit['wall_time_s']:.0f} s ({fit['evaluations']} runs)")

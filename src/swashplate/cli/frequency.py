@@ -30,16 +30,14 @@ def valve_step_cmd(
     step_info), as for 'swashplate step'.
     """
     from ..experiments.valve import VALVE_TRACE_COLUMNS, run_valve_step
-    from ..io import write_json
+    from ..io import run_record, write_json
     from ..params import load_parameters
     from ..report.figures import save_figure
     from ..report.frequency_figures import valve_step_figure
 
     params = load_parameters(config)
-    run = run_valve_step(
-        params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s,
-        options=_options(method, rtol, sample_rate_hz),
-    )
+    opts = _options(method, rtol, sample_rate_hz)
+    run = run_valve_step(params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s, options=opts)
     res = run.result
     fig = valve_step_figure(run)
     columns = VALVE_TRACE_COLUMNS + [n for n in res.signals if n not in VALVE_TRACE_COLUMNS]
@@ -48,7 +46,8 @@ def valve_step_cmd(
     metrics.update(from_deg=from_deg, target_deg=target_deg, config=params.source, solver=res.stats.as_dict())
     out.mkdir(parents=True, exist_ok=True)
     res.to_csv(out / "trace.csv", columns)
-    write_json(out / "metrics.json", metrics)
+    res.to_mat(out / "trace.mat", columns, {"config": params.source})
+    write_json(out / "metrics.json", metrics, run_record(params, options=opts, stats=res.stats))
     save_figure(fig, out / "step.png", ("png",))
     m = run.metrics
     typer.echo(
@@ -57,7 +56,7 @@ def valve_step_cmd(
         f"{m['steady_state_error_deg']:.4f} deg, peak spool {m['peak_spool_opening']:.2f}, peak rate "
         f"{m['peak_rate_deg_s']:.0f} deg/s"
     )
-    typer.echo(f"wrote {out}/trace.csv, metrics.json, step.png")
+    typer.echo(f"wrote {out}/trace.csv, trace.mat, metrics.json, step.png")
 
 
 def _parse_amplitudes(values: list[str]) -> list[float]:
@@ -106,7 +105,7 @@ def bode_cmd(
     cutoff is rate-limited, so every measured number carries its amplitude.
     """
     from ..experiments.frequency import bode_columns, bode_metrics, default_grid, run_bode
-    from ..io import write_csv, write_json
+    from ..io import run_record, write_csv, write_json
     from ..params import load_parameters
     from ..report.figures import save_figure
     from ..report.frequency_figures import bode_figure
@@ -122,16 +121,17 @@ def bode_cmd(
     amps = _parse_amplitudes(amplitude_deg or ["0.25,1,9"])
     params = load_parameters(config)
     freqs = default_grid(f_min_hz, f_max_hz, points)
+    opts = _options(method, rtol)
     run = run_bode(
         params, mechanisms=mechs, amplitudes_deg=amps, offset_deg=offset_deg, freqs_hz=freqs,
-        options=_options(method, rtol), workers=workers, progress=True,
+        options=opts, workers=workers, progress=True,
     )
     metrics = bode_metrics(run)
     metrics["config"] = params.source
     fig = bode_figure(run)
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "bode.csv", bode_columns(run))
-    write_json(out / "metrics.json", metrics)
+    write_json(out / "metrics.json", metrics, run_record(params, options=opts))
     save_figure(fig, out / "bode.png", ("png", "svg"))
 
     def fmt(v, unit):

@@ -35,7 +35,7 @@ def params_cmd(
     config: ConfigOpt = None,
 ) -> None:
     """Write the parameter template (--dump FILE), or validate a file (--config FILE) and print derived values."""
-    from ..params import dump_template, load_parameters
+    from ..params import check_referenced_files, check_valve_baseline, dump_template, load_parameters
 
     if dump is not None:
         if dump.exists() and dump.is_dir():
@@ -44,6 +44,7 @@ def params_cmd(
         typer.echo(f"wrote {dump} (the paper's example; every value tagged with its source)")
         return
     p = load_parameters(config)
+    files = check_referenced_files(p)
     from ..physics.ball_screw import (
         axial_shaft_stiffness,
         catalogue_nut_stiffness,
@@ -62,6 +63,12 @@ def params_cmd(
     m_eq = dn.nut_mass_kg + p.swash_plate.inertia_kg_m2 / p.swash_plate.lever_m**2
     j_refl = (p.motor.rotor_inertia_kg_m2 + bs.screw_inertia_kg_m2) / k1**2
     typer.echo(f"{p.source}: valid")
+    for key, rows in files.items():
+        typer.echo(f"  {key}: {rows} rows, columns as required")
+    try:
+        check_valve_baseline(p)
+    except ConfigError as exc:
+        typer.echo(f"  not usable for the valve-controlled baseline (valve-step, bode --mechanism valve): {exc}")
     typer.echo(f"  K1 = P_h/2pi              {k1 * 1e3:.4f} mm/rad")
     typer.echo(f"  K_theta (B = {b:g} m)      {k_th:.4g} N*m/rad  -> K1^2/K_theta = {k1**2 / k_th:.3g} m/N")
     typer.echo(f"  K_s                        {k_s / 1e6:.1f} N/um")
@@ -100,7 +107,7 @@ def step_cmd(
     """
     from ..experiments.registry import EXPERIMENTS
     from ..experiments.step import TRACE_COLUMNS, PumpLoad, check_step_request, run_step
-    from ..io import write_json
+    from ..io import run_record, write_json
     from ..params import load_parameters
     from ..report.figures import render_figure
 
@@ -135,8 +142,12 @@ def step_cmd(
     )
     out.mkdir(parents=True, exist_ok=True)
     res.to_csv(out / "trace.csv", columns)
-    res.to_mat(out / "trace.mat", columns)
-    write_json(out / "metrics.json", metrics)
+    res.to_mat(out / "trace.mat", columns, {"config": params.source})
+    operating = {"pump": pump, "pump_model": pump_model if pump else None, "speed_rpm": speed_rpm,
+                 "pressure_mpa": pressure_mpa, "pre_roll_s": pre_roll_s if pump else None,
+                 "circuit": params.as_dict()["circuit"] if pump else None}
+    write_json(out / "metrics.json", metrics,
+               run_record(params, options=opts, stats=res.stats, operating_point=operating))
     from ..io import atomic_write
 
     with atomic_write(out / "step.png", "wb") as fh:
@@ -167,27 +178,31 @@ def friction_cmd(
 ) -> None:
     """The paper's Fig. 11: the same step with the LuGre nut friction on and off, and their metrics."""
     from ..experiments.step import friction_comparison
-    from ..io import atomic_write, write_csv, write_json
+    from ..io import atomic_write, run_record, write_csv, write_json, write_mat
     from ..params import load_parameters
     from ..report.figures import friction_figure, render_figure
 
     params = load_parameters(config)
+    opts = solver_options(method, rtol, sample_rate_hz)
     runs = friction_comparison(
         params,
         target_deg=target_deg,
         from_deg=from_deg,
         duration_s=duration_s,
-        options=solver_options(method, rtol, sample_rate_hz),
+        options=opts,
     )
     png = render_figure(friction_figure(runs))
     t = runs["with_friction"].result.time_s
-    cols = {"time_s": t}
+    cols, units = {"time_s": t}, {"time_s": "s"}
     for key, run in runs.items():
         for sig in ("swash_angle_deg", "drive_force_n", "motor_current_a", "friction_force_n"):
             cols[f"{sig}_{key}"] = run.result[sig]
+            units[f"{sig}_{key}"] = run.result.units.get(sig, "")
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "friction.csv", cols)
-    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()})
+    write_mat(out / "friction.mat", cols, units, {"config": params.source})
+    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()},
+               run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()}))
     with atomic_write(out / "friction.png", "wb") as fh:
         fh.write(png)
     for key, run in runs.items():
@@ -216,7 +231,7 @@ def switching_cmd(
     with the piezo stiffness compensation (the piezo raising the double nut's preload in real time)."""
     from ..experiments.registry import EXPERIMENTS
     from ..experiments.switching import switching_comparison
-    from ..io import write_csv, write_json
+    from ..io import run_record, write_csv, write_json, write_mat
     from ..params import load_parameters
     from ..report.figures import render_figure, switching_figure
 
@@ -226,21 +241,29 @@ def switching_cmd(
                   pressure_mpa=pressure_mpa)
     if from_deg == target_deg:
         raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a switching needs two different angles")
+    opts = solver_options(method, rtol, sample_rate_hz)
     runs = switching_comparison(
         params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
-        pressure_mpa=pressure_mpa, options=solver_options(method, rtol, sample_rate_hz),
+        pressure_mpa=pressure_mpa, options=opts,
     )
     fig = switching_figure(runs)
     blobs = {fmt: render_figure(fig, fmt) for fmt in ("png", "svg")}
     t = runs["with_compensation"].result.time_s
     cols = {"time_s": t, "command_deg": runs["with_compensation"].result["command_deg"]}
+    units = {"time_s": "s", "command_deg": "deg"}
     for key, run in runs.items():
         for sig in ("swash_angle_deg", "nut_deflection_m", "stiffness_n_per_m", "preload_n", "drive_force_n",
                     "load_moment_nm", "piezo_voltage_v", "piezo_stack_force_n", "motor_current_a"):
             cols[f"{sig}_{key}"] = run.result[sig]
+            units[f"{sig}_{key}"] = run.result.units.get(sig, "")
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "switching.csv", cols)
-    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()})
+    write_mat(out / "switching.mat", cols, units, {"config": params.source})
+    operating = {"speed_rpm": speed_rpm, "pressure_mpa": pressure_mpa, "from_deg": from_deg,
+                 "target_deg": target_deg, "duration_s": duration_s, "circuit": params.as_dict()["circuit"]}
+    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()},
+               run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()},
+                          operating_point=operating))
     from ..io import atomic_write
 
     for fmt, data in blobs.items():

@@ -74,6 +74,13 @@ def piezo_experiment_cmd(
     )
 
 
+def _data_record(path: Path) -> dict:
+    """The measured data a fit used: path and sha256."""
+    import hashlib
+
+    return {"path": str(path.resolve()), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+
+
 @app.command("identify")
 def identify_cmd(
     data: Annotated[Path, typer.Argument(help="CSV with columns time_s, voltage_v, force_n (header required).")],
@@ -89,7 +96,7 @@ def identify_cmd(
     from ..experiments.piezo import identify
     from ..identify.data import read_measurement
     from ..identify.pso import VARIANTS
-    from ..io import write_json
+    from ..io import run_record, write_json
     from ..params import load_parameters
     from ..report.piezo_figures import convergence_figure, loop_figure, save_figure
 
@@ -106,17 +113,12 @@ def identify_cmd(
                                f"{algorithm} PSO, seed {seed}", res["fitness_definition"])
     fig_l = loop_figure(meas.voltage_v, meas.force_n, arrays["model_force_n"], arrays["reference_force_n"],
                         f"{meas.source}: measured vs identified")
-    write_json(out / "identified.json", res)
+    write_json(out / "identified.json", res, run_record(p, seed=seed, data=_data_record(data)))
     save_figure(fig_c, out / "convergence.png")
     save_figure(fig_l, out / "loop.png")
     prm = ", ".join(f"{k} = {v:.6g}" for k, v in res["params"].items())
-    ref = res["reference_fit"]
-    typer.echo(f"{algorithm} PSO ({res['n_particles']} particles x {res['iterations']} iterations, seed {seed}): {prm}")
-    typer.echo(f"fitness {res['fitness']:.6g}  ({res['fitness_definition']}); RMSE {res['rmse_n']:.4g} N")
-    typer.echo(
-        f"reference fit (exact least squares): fitness {ref['fitness']:.6g}, RMSE {ref['rmse_n']:.4g} N; "
-        f"PSO gap {res['gap_to_reference']:.3g}" + ("" if ref["certified"] else " (not certified for this measure)")
-    )
+    typer.echo(res["summary_line"])
+    typer.echo(f"parameters ({res['result_from']}): {prm}; RMSE {res['rmse_n']:.4g} N; fitness = {res['fitness_definition']}")
     typer.echo(f"wrote {out}/identified.json, convergence.png, loop.png")
 
 
@@ -136,7 +138,7 @@ def pso_compare_cmd(
 
     from ..experiments.piezo import pso_compare
     from ..identify.data import read_measurement
-    from ..io import write_csv, write_json
+    from ..io import run_record, write_csv, write_json
     from ..params import load_parameters
     from ..report.piezo_figures import comparison_figure, save_figure
 
@@ -155,7 +157,7 @@ def pso_compare_cmd(
     for name, c in curves.items():
         for s, row in enumerate(c):
             cols[f"{name}_seed{s}"] = row
-    write_json(out / "comparison.json", res)
+    write_json(out / "comparison.json", res, run_record(p, seed=list(range(seeds)), data=_data_record(data)))
     write_csv(out / "curves.csv", cols)
     save_figure(fig, out / "comparison.png")
     typer.echo(res["fitness_definition"])
@@ -176,7 +178,7 @@ def pso_compare_cmd(
 def piezo_control_cmd(out: OutDirOpt, config: ConfigOpt = None) -> None:
     """Composite force control (Fig. 6): open loop / FF / PID / FF+PID, sine and step, nominal and mismatch."""
     from ..experiments.piezo import control_comparison
-    from ..io import write_json
+    from ..io import run_record, write_json
     from ..params import load_parameters
     from ..report.piezo_figures import control_figure, save_figure
 
@@ -185,7 +187,7 @@ def piezo_control_cmd(out: OutDirOpt, config: ConfigOpt = None) -> None:
     res = control_comparison(p)
     fig = control_figure(res)
     res.pop("traces")
-    write_json(out / "metrics.json", res)
+    write_json(out / "metrics.json", res, run_record(p))
     save_figure(fig, out / "control.png")
     for plant, d in res["metrics"].items():
         for ref, dd in d.items():

@@ -23,8 +23,10 @@ TRACE_HEAD = [
 @app.command("pump")
 def pump_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder (trace.csv, summary.json, flow/pressure/moment/spectra.png).")],
-    speed_rpm: Annotated[float, typer.Option("--speed-rpm", help="Shaft speed (rpm).")] = 1500.0,
-    pressure_mpa: Annotated[float, typer.Option("--pressure-mpa", help="Working (delivery) pressure, absolute (MPa).")] = 35.0,
+    speed_rpm: Annotated[float | None, typer.Option(
+        "--speed-rpm", help="Shaft speed (rpm; default: circuit section, its speed table if set).")] = None,
+    pressure_mpa: Annotated[float | None, typer.Option(
+        "--pressure-mpa", help="Working (delivery) pressure, absolute (MPa; default: circuit section).")] = None,
     angle_deg: Annotated[float, typer.Option("--angle-deg", help="Swash angle (deg); negative = over centre, line B delivers.")] = 18.0,
     duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
     config: ConfigOpt = None,
@@ -38,7 +40,7 @@ def pump_cmd(
     the swash angle. Flow out of port A is positive; over centre (negative angle) line B delivers.
     """
     from ..experiments.pump import run_pump
-    from ..io import write_csv, write_json
+    from ..io import run_record, write_csv, write_json
     from ..params import load_parameters
     from ..report.pump_figures import render_pump_figures
     from ..solve import SolverOptions
@@ -51,12 +53,13 @@ def pump_cmd(
     names = TRACE_HEAD + chambers + [n for n in res.signals if n not in TRACE_HEAD and n not in chambers]
     columns = res.columns(names)
     summary = dict(run.summary)
-    summary.update(config=params.source, duration_s=duration_s, requested_pressure_mpa=pressure_mpa)
+    summary.update(config=params.source, duration_s=duration_s)
     pngs = render_pump_figures(run)
     # everything computed: now write
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "trace.csv", columns)
-    write_json(out / "summary.json", summary)
+    res.to_mat(out / "trace.mat", names, {"config": params.source})
+    write_json(out / "summary.json", summary, run_record(params, options=opts, stats=res.stats))
     from ..io import atomic_write
 
     for fname, data in pngs.items():
@@ -73,5 +76,5 @@ def pump_cmd(
     )
     typer.echo(
         f"solver {res.stats.method}: {res.stats.steps} steps, {res.stats.wall_time_s:.2f} s wall; wrote "
-        f"{out}/trace.csv, summary.json, {', '.join(pngs)}"
+        f"{out}/trace.csv, trace.mat, summary.json, {', '.join(pngs)}"
     )

@@ -33,7 +33,7 @@ def reproduce_cmd(
     from ..experiments.registry import PAPER as EXPERIMENTS
     from ..experiments.registry import ReproSettings
     from ..experiments.reproduce import differences, run_reproduction
-    from ..io import write_csv, write_json
+    from ..io import run_record, write_csv, write_json
     from ..params import load_parameters
     from ..report.html import build_report
 
@@ -51,6 +51,7 @@ def reproduce_cmd(
             params, settings, workers=workers or None, progress=lambda n: (bar.set_postfix_str(n), bar.update()),
             only=names or None,
         )
+    record = run_record(params, seed=seed, pso_seeds=pso_seeds, experiments=list(names) or "all")
     page = build_report(outputs, summary, config=params.source, seed=seed, differences=differences(summary), wall_time_s=wall)
     # write everything into a fresh folder beside DIR, then swap it into place: never a half-written DIR
     out = out.resolve()
@@ -65,8 +66,8 @@ def reproduce_cmd(
                     (d / f"{stem}.{fmt}").write_bytes(data)
             for stem, cols in o.tables.items():
                 write_csv(d / f"{stem}.csv", cols)
-            write_json(d / "numbers.json", o.numbers)
-        write_json(tmp / "summary.json", summary)
+            write_json(d / "numbers.json", o.numbers, record)
+        write_json(tmp / "summary.json", summary, record)
         (tmp / "report.html").write_text(page, encoding="utf-8")
         if out.exists():
             old = out.with_name(f".{out.name}.old")

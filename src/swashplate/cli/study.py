@@ -40,7 +40,7 @@ def study_cmd(
     against each swept parameter, percentiles (and histograms for sampled studies) and standardised regression
     coefficients as the sensitivity measure.
     """
-    from ..io import write_json
+    from ..io import run_record, write_json
     from ..study import load_spec, run_study
     from ..study.analysis import write_report
 
@@ -50,7 +50,8 @@ def study_cmd(
     summary = write_report(out, study, outcome.as_dict())
     write_json(out / "study.json", {"spec": str(spec), "experiment": study.experiment, "metrics": study.metrics,
                                     "method": study.method, "run": outcome.as_dict(),
-                                    "ok": summary["ok"], "failed": summary["failed"], "lost": summary["lost"]})
+                                    "ok": summary["ok"], "failed": summary["failed"], "lost": summary["lost"]},
+               run_record(study.base, seed=study.seed, options=study.solver, spec=str(spec)))
     typer.echo(f"{study.name}: {outcome.total} cases ({outcome.skipped} already done, {outcome.computed} run now): "
                f"{summary['ok']} ok, {summary['failed']} failed, {summary['lost']} lost, "
                f"in {outcome.wall_time_s:.1f} s")

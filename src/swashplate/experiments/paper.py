@@ -79,7 +79,7 @@ def exp_hysteresis(params, settings: ReproSettings) -> ExperimentOutput:
     out.numbers.update(pso_fitness_improved=f_imp, pso_fitness_standard=f_std,
                        pso_fitness_reference=cmp_["reference_fitness"], pso_seeds=n_seeds,
                        pso_fitness_definition=cmp_["fitness_definition"], pso_verdict=cmp_["verdict"],
-                       identified_params_improved=improved["params"], identified_params_reference=ref["params"])
+                       identified_params_improved=improved["pso"]["params"], identified_params_reference=ref["params"])
     how = (f"median final fitness over {n_seeds} seeds, same budget and bounds; fitness = "
            f"{cmp_['fitness_definition']}; data: the Table 2 model through a simulated charge amplifier")
     out.rows += [
@@ -93,7 +93,7 @@ def exp_hysteresis(params, settings: ReproSettings) -> ExperimentOutput:
     for k in ("k1", "k2", "dp", "alpha", "beta", "lambda"):
         paper_v = {"k1": 0.0001, "k2": 0.0423, "dp": 8.2510, "alpha": 6.3808, "beta": 0.1381, "lambda": 0.0904}[k]
         out.rows.append(Comparison(f"Table 2 {k} (reference fit / improved PSO)", f"{paper_v}",
-                                   f"{ref['params'][k]:.4g} / {improved['params'][k]:.4g}", "-",
+                                   f"{ref['params'][k]:.4g} / {improved['pso']['params'][k]:.4g}", "-",
                                    "identified from the simulated record made with Table 2 + noise"))
     out.notes = cmp_["verdict"]
     return out

@@ -22,7 +22,7 @@ from ..identify.reference_fit import ReferenceFit, reference_fit
 from ..params.piezo import bouc_wen_theta
 from ..physics.piezo import PARAM_NAMES, bouc_wen_force
 
-__all__ = ["simulate_experiment", "identify", "pso_compare", "control_comparison", "iterations_to_threshold"]
+__all__ = ["simulate_experiment", "identify", "summary_line", "pso_compare", "control_comparison", "iterations_to_threshold"]
 
 
 def simulate_experiment(params, noise_n: float | None = None, seed: int = 0) -> dict[str, np.ndarray]:
@@ -64,20 +64,38 @@ def identify(
 ) -> dict:
     """Identify Eq 17 from a record with PSO and certify it against the reference fit.
 
+    The result (top-level ``params``, ``fitness``, ``rmse_n``; ``result_from`` says which) is the better of the
+    two: the certified reference fit when its fitness is lower than the PSO's, else the PSO's. ``pso`` holds the
+    PSO's own answer with ``converged``: its fitness within ``pso.threshold_factor`` x the reference fitness
+    (the threshold of ``pso-compare``). ``summary_line`` says both in one line for a terminal.
+
     Returns the dictionary written as ``identified.json`` plus arrays for the figures (``history``,
-    ``model_force_n``, ``reference_force_n``)."""
+    ``model_force_n`` of the PSO, ``reference_force_n``)."""
     measure = measure or params.pso.measure
     prob = _problem(meas, measure)
     settings = pso.PsoSettings.from_params(params.pso, algorithm, n_particles=n_particles, n_iterations=n_iterations)
     res = pso.minimize(prob.cost, params.pso.lower_bounds, params.pso.upper_bounds, settings, seed=seed)
     ref = reference or _reference(meas, params, measure)
-    return {
-        "algorithm": algorithm,
+    threshold = params.pso.threshold_factor * ref.fitness
+    converged = bool(res.fitness <= threshold)
+    pso_part = {
         "params": prob.as_dict(res.x),
         "fitness": res.fitness,
+        "rmse_n": prob.rmse(res.x),
+        "converged": converged,
+        "threshold": threshold,
+        "threshold_definition": f"pso.threshold_factor {params.pso.threshold_factor:g} x the reference fitness",
+    }
+    use_ref = bool(ref.certified and ref.fitness < res.fitness)
+    chosen = ({"params": dict(ref.params), "fitness": ref.fitness, "rmse_n": ref.rmse_n} if use_ref else
+              {k: pso_part[k] for k in ("params", "fitness", "rmse_n")})
+    out = {
+        "algorithm": algorithm,
+        "result_from": "reference_fit" if use_ref else "pso",
+        **chosen,
         "fitness_definition": prob.definition,
         "measure": measure,
-        "rmse_n": prob.rmse(res.x),
+        "pso": pso_part,
         "iterations": res.iterations,
         "evaluations": res.evaluations,
         "n_particles": settings.n_particles,
@@ -100,6 +118,20 @@ def identify(
             "reference_force_n": prob.model_force(ref.theta),
         },
     }
+    out["summary_line"] = summary_line(out)
+    return out
+
+
+def summary_line(res: dict) -> str:
+    """One terminal line: which answer is the result, and whether the PSO converged."""
+    p, ref = res["pso"], res["reference_fit"]
+    ratio = p["fitness"] / ref["fitness"] if ref["fitness"] > 0 else float("inf")
+    state = "converged" if p["converged"] else "NOT converged"
+    head = ("result: the certified reference fit" if res["result_from"] == "reference_fit"
+            else "result: the PSO's fit")
+    return (f"{head} (fitness {res['fitness']:.4g}); {res['algorithm']} PSO {state} (fitness {p['fitness']:.4g}, "
+            f"{ratio:.3g}x the reference {ref['fitness']:.4g}; threshold {p['threshold']:.4g})"
+            + ("" if ref["certified"] else "; the reference fit is not certified for this measure"))
 
 
 def iterations_to_threshold(history: np.ndarray, threshold: float) -> int | None:

@@ -114,38 +114,81 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     return summary, spectra
 
 
+def _operating_point(params, speed_rpm: float | None, pressure_mpa: float | None) -> tuple[float, str, float, str]:
+    """(speed in rpm for the duration check, where it is from, pressure in MPa, where it is from).
+
+    ``None`` means "from the parameter file": ``circuit.shaft_speed_rad_s`` (or, when set,
+    ``circuit.speed_table_csv``, whose mean speed sets the check) and ``circuit.delivery_pressure_pa``.
+    """
+    for name, v in (("speed_rpm", speed_rpm), ("pressure_mpa", pressure_mpa)):
+        if v is not None and not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)):
+            raise ConfigError(f"--{name.replace('_', '-')} = {v!r}: must be a finite number")
+    ci = params.circuit
+    if speed_rpm is not None:
+        if speed_rpm <= 0:
+            raise ConfigError(f"--speed-rpm = {speed_rpm}: must be positive (e.g. 1500)")
+        speed, speed_from = float(speed_rpm), "--speed-rpm"
+    elif ci.speed_table_csv:
+        from ..params import check_referenced_files
+        from ..params.files import referenced_files
+
+        check_referenced_files(params)
+        from ..io import read_csv_columns
+
+        rpm = read_csv_columns(referenced_files(params)["circuit.speed_table_csv"], ("time_s", "speed_rpm"))["speed_rpm"]
+        speed, speed_from = float(np.mean(rpm)), "circuit.speed_table_csv"
+        if speed <= 0:
+            raise ConfigError(f"circuit.speed_table_csv = {ci.speed_table_csv}: mean speed {speed:g} rpm; the pump "
+                              "needs a positive speed (or give --speed-rpm)")
+    else:
+        speed, speed_from = ci.shaft_speed_rad_s * 30 / math.pi, "circuit.shaft_speed_rad_s"
+        if speed <= 0:
+            raise ConfigError(f"circuit.shaft_speed_rad_s = {ci.shaft_speed_rad_s}: the pump needs a positive shaft "
+                              "speed; set it (157.08 rad/s = 1500 rpm) or give --speed-rpm")
+    if pressure_mpa is not None:
+        pressure, pressure_from = float(pressure_mpa), "--pressure-mpa"
+    else:
+        pressure, pressure_from = ci.delivery_pressure_pa / 1e6, "circuit.delivery_pressure_pa"
+    return speed, speed_from, pressure, pressure_from
+
+
 def run_pump(
     params,
     *,
-    speed_rpm: float,
-    pressure_mpa: float,
+    speed_rpm: float | None = None,
+    pressure_mpa: float | None = None,
     angle_deg: float,
     duration_s: float,
     options: SolverOptions | None = None,
     settle_revs: float = SETTLE_REVS,
     leakage: bool | None = None,
 ) -> PumpRun:
-    """Run the per-chamber pump at a fixed swash angle and return the result, summary and spectra."""
-    for name, v in (("speed_rpm", speed_rpm), ("pressure_mpa", pressure_mpa), ("angle_deg", angle_deg), ("duration_s", duration_s)):
+    """Run the per-chamber pump at a fixed swash angle and return the result, summary and spectra.
+
+    ``speed_rpm`` and ``pressure_mpa`` override the parameter file; ``None`` (the default) takes the operating
+    point from ``[circuit]``: ``shaft_speed_rad_s`` or the ``speed_table_csv`` time series, and
+    ``delivery_pressure_pa``. The summary says where each came from (``speed_from``, ``pressure_from``).
+    """
+    for name, v in (("angle_deg", angle_deg), ("duration_s", duration_s)):
         if not (isinstance(v, int | float) and math.isfinite(v)):
             raise ConfigError(f"--{name.replace('_', '-')} = {v!r}: must be a finite number")
-    if speed_rpm <= 0:
-        raise ConfigError(f"--speed-rpm = {speed_rpm}: must be positive (e.g. 1500)")
-    n_hz = speed_rpm / 60.0
+    speed, speed_from, pressure, pressure_from = _operating_point(params, speed_rpm, pressure_mpa)
+    n_hz = speed / 60.0
     need = (settle_revs + 1) / n_hz
     if duration_s < need:
         raise ConfigError(
             f"--duration-s = {duration_s}: too short for {settle_revs} settling + 1 whole revolution at "
-            f"{speed_rpm} rpm; use at least {need:.3g} s"
+            f"{speed:.6g} rpm ({speed_from}); use at least {need:.3g} s"
         )
     model = pump_model(
         params,
         swash=SwashInput.constant(math.radians(angle_deg)),
-        speed_rad_s=speed_rpm * math.pi / 30.0,
-        delivery_pressure_pa=pressure_mpa * 1e6,
+        speed_rad_s=None if speed_rpm is None else speed_rpm * math.pi / 30.0,
+        delivery_pressure_pa=None if pressure_mpa is None else pressure_mpa * 1e6,
         leakage=leakage,
     )
     system = pump_system_with_jacobian(model, options)
     result = simulate(system, duration_s, options or SolverOptions(progress=False), description="pump")
     summary, spectra = summarise_pump(model, result, settle_revs)
+    summary.update(requested_pressure_mpa=pressure, pressure_from=pressure_from, speed_from=speed_from)
     return PumpRun(model=model, result=result, summary=summary, spectra=spectra)

@@ -74,11 +74,6 @@ def run_frequency_case(params, o: dict, solver) -> dict:
 def run_pump_case(params, o: dict, solver):
     from .pump import run_pump
 
-    speed = o.get("speed_rpm")
-    if speed is None:
-        speed = params.circuit.shaft_speed_rad_s * 30.0 / math.pi
-    pressure = o.get("pressure_mpa")
-    if pressure is None:
-        pressure = params.circuit.delivery_pressure_pa / 1e6
-    return run_pump(params, speed_rpm=speed, pressure_mpa=pressure, angle_deg=o["angle_deg"],
+    # None: from [circuit] (its speed table too), as the CLI's pump
+    return run_pump(params, speed_rpm=o.get("speed_rpm"), pressure_mpa=o.get("pressure_mpa"), angle_deg=o["angle_deg"],
                     duration_s=o["duration_s"], options=solver)

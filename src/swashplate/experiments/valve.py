@@ -8,6 +8,7 @@ import numpy as np
 
 from ..analysis.step_metrics import step_metrics
 from ..errors import ConfigError
+from ..params import check_valve_baseline
 from ..solve import SolverOptions, simulate
 from ..systems.electromechanical import load_moment_signal
 from ..systems.signals import Signal
@@ -49,6 +50,7 @@ def run_valve_step(
     friction of [swash_plate] is always on).
     """
     check_step_request(params, target_deg, from_deg, duration_s)
+    check_valve_baseline(params)
     inputs = ValveInputs(Signal.constant(math.radians(target_deg)), load_moment_signal(params))
     lumped, omega = (None, 0.0)
     if pump is not None:

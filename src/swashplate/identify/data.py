@@ -3,7 +3,8 @@
 Every problem is one :class:`~swashplate.errors.DataError` line naming the file, the row (file line number,
 header = line 1) and the fix: missing column, non-numeric cell, NaN/inf (via
 :func:`swashplate.io.read_csv_columns`), fewer than :data:`MIN_SAMPLES` samples, time not strictly increasing,
-uneven time steps (tolerance :data:`DT_TOLERANCE` of the median step), a voltage that never moves.
+uneven time steps (tolerance :data:`DT_TOLERANCE` of the median step), a voltage that never moves, more than
+:data:`MAX_SAMPLES` rows (the file is streamed with a progress bar and reading stops at the limit).
 """
 
 from __future__ import annotations
@@ -17,11 +18,15 @@ import numpy as np
 from ..errors import DataError
 from ..io import read_csv_columns
 
-__all__ = ["Measurement", "read_measurement", "validate_measurement", "COLUMNS", "MIN_SAMPLES", "DT_TOLERANCE"]
+__all__ = ["Measurement", "read_measurement", "validate_measurement", "COLUMNS", "MIN_SAMPLES", "MAX_SAMPLES",
+           "DT_TOLERANCE"]
 
 COLUMNS = ("time_s", "voltage_v", "force_n")
 #: at least this many samples (a loop needs a few hundred to identify six parameters)
 MIN_SAMPLES = 200
+#: at most this many samples: each PSO evaluation simulates the whole record, so the default budget
+#: (40 particles x 300 iterations) costs about MAX_SAMPLES x 1.2e4 model steps; beyond it decimate the record
+MAX_SAMPLES = 200_000
 #: allowed deviation of any time step from the median step, as a fraction of the median step
 DT_TOLERANCE = 0.01
 #: smallest peak-to-peak voltage that counts as moving, V
@@ -82,5 +87,7 @@ def validate_measurement(time_s, voltage_v, force_n, source: str = "<memory>", f
 def read_measurement(path: str | os.PathLike) -> Measurement:
     """Read and validate a measured record (see the module docstring)."""
     path = Path(path)
-    cols = read_csv_columns(path, COLUMNS)
+    hint = ("identification simulates the whole record once per PSO evaluation; decimate it (e.g. keep every "
+            "10th row, still >= 20 samples per loop) or keep whole loops only")
+    cols = read_csv_columns(path, COLUMNS, max_rows=MAX_SAMPLES, limit_hint=hint)
     return validate_measurement(cols["time_s"], cols["voltage_v"], cols["force_n"], source=str(path))

@@ -20,10 +20,13 @@ from . import piezo as _piezo_module
 from . import pump as _pump_module
 from . import valve as _valve_module
 from ._schema import build_section
+from .files import check_referenced_files
 from .mechanism import SECTIONS as _MECHANISM_SECTIONS
+from .valve import check_baseline as check_valve_baseline
 
 #: Modules that contribute sections beyond the mechanism's. Each has ``SECTIONS`` and may define
-#: ``cross_check(params)`` raising ConfigError for checks that involve more than one field.
+#: ``cross_check(params)`` raising ConfigError for checks that involve more than one field. Checks that only
+#: matter to one experiment are not cross checks: :func:`check_valve_baseline` runs where the baseline runs.
 _COMPONENT_MODULES = (_piezo_module, _pump_module, _valve_module)
 
 __all__ = [
@@ -35,6 +38,8 @@ __all__ = [
     "template_text",
     "template_with_values",
     "dump_template",
+    "check_valve_baseline",
+    "check_referenced_files",
 ]
 
 #: TOML table name -> section dataclass, in file order. Each component module of this package contributes
@@ -176,9 +181,36 @@ def parse_parameters(data: dict, source: str = "<dict>", base_dir: Path | None =
     return params
 
 
+def _with_range_comments(text: str) -> str:
+    """``text`` with a ``#   range: ...`` comment line after every key that has plausibility ranges."""
+    import re
+
+    from .ranges import range_comment
+
+    out, section = [], None
+    for line in text.splitlines():
+        out.append(line)
+        m = re.match(r"^\s*\[(\w+)\]\s*(#.*)?$", line)
+        if m:
+            section = m.group(1)
+            continue
+        m = re.match(r"^\s*(\w+)\s*=", line)
+        if m and section in SECTIONS:
+            fields = {f.name: f for f in dataclasses.fields(SECTIONS[section])}
+            f = fields.get(m.group(1))
+            comment = range_comment(f"{section}.{m.group(1)}", f.metadata["unit"]) if f else None
+            if comment:
+                out.append(comment)
+    return "\n".join(out) + "\n"
+
+
 def template_text() -> str:
-    """The paper's parameter file, with every value's source: the template users edit."""
-    return resources.files(__package__).joinpath("paper.toml").read_text(encoding="utf-8")
+    """The paper's parameter file, with every value's source and its plausibility ranges: the template users edit.
+
+    Ranges (:mod:`swashplate.params.ranges`) are written as a comment line under each key, generated from the
+    table the validation uses, so the documentation cannot drift from the check.
+    """
+    return _with_range_comments(resources.files(__package__).joinpath("paper.toml").read_text(encoding="utf-8"))
 
 
 def default_parameters() -> Parameters:

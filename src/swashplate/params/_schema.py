@@ -3,7 +3,8 @@
 A section is a frozen dataclass whose fields carry metadata made by :func:`spec`: the allowed range,
 the unit and a one-line description. :func:`build_section` turns a TOML table into such an object and
 reports the first problem as a one-line :class:`~swashplate.errors.ConfigError` that names the field,
-the value and what is allowed (unknown key, missing key, wrong type, NaN/inf, out of range).
+the value and what is allowed (unknown key, missing key, wrong type, NaN/inf, out of range, outside the
+plausible range of :mod:`.ranges` with the likely unit slip; merely unusual values warn).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import typing
 from typing import Any
 
 from ..errors import ConfigError
+from .ranges import check_value, slip_hint
 
 __all__ = ["spec", "build_section", "section_fields"]
 
@@ -72,7 +74,10 @@ def _check_number(where: str, value: Any, meta: dict, want_int: bool) -> float |
         or (hi is not None and (value > hi or (meta["hi_open"] and value == hi)))
     )
     if bad:
-        raise ConfigError(f"{where} = {value!r}: out of range; allowed {_allowed(meta)}")
+        hint = slip_hint(where, float(value), meta["unit"])
+        raise ConfigError(f"{where} = {value!r}: out of range; allowed {_allowed(meta)}{hint}")
+    if not want_int:
+        check_value(where, float(value), meta["unit"])
     return value if want_int else float(value)
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from ..errors import ConfigError
 from ._schema import spec
 
-__all__ = ["ServoValveParams", "ControlCylinderParams", "ValveControllerParams", "SECTIONS", "cross_check"]
+__all__ = ["ServoValveParams", "ControlCylinderParams", "ValveControllerParams", "SECTIONS", "cross_check", "check_baseline"]
 
 
 @dataclass(frozen=True)
@@ -69,8 +69,8 @@ SECTIONS: dict[str, type] = {
 
 
 def cross_check(p) -> None:
-    """Checks across the valve-controlled mechanism's fields."""
-    va, cy, sw = p.valve, p.valve_cylinder, p.swash_plate
+    """Checks across the valve sections' own fields (made for every parameter file)."""
+    va, cy = p.valve, p.valve_cylinder
     if va.supply_pressure_pa <= va.tank_pressure_pa:
         raise ConfigError(
             f"valve.supply_pressure_pa = {va.supply_pressure_pa:g}: must exceed tank_pressure_pa = {va.tank_pressure_pa:g}"
@@ -79,9 +79,19 @@ def cross_check(p) -> None:
         raise ConfigError(
             f"valve_cylinder.rod_diameter_m = {cy.rod_diameter_m}: must be below piston_diameter_m = {cy.piston_diameter_m}"
         )
+
+
+def check_baseline(p) -> None:
+    """Checks of the valve-controlled baseline against the shared swash plate, made where the baseline runs.
+
+    Not part of :func:`swashplate.params.parse_parameters`: a lever or travel that the baseline's cylinder cannot
+    follow must not refuse the electromechanical experiments (e.g. a lever study). The valve step, the valve's
+    Bode and linear loop call this before any work.
+    """
+    cy, sw = p.valve_cylinder, p.swash_plate
     travel = sw.lever_m * (math.tan(sw.max_angle_rad) if sw.kinematics == "tangent" else sw.max_angle_rad)
     if cy.half_stroke_m < travel:
         raise ConfigError(
             f"valve_cylinder.half_stroke_m = {cy.half_stroke_m}: shorter than the travel {travel:.4g} m the swash plate "
-            "needs (swash_plate.lever_m * tan(max_angle_rad)); lengthen the stroke"
+            "needs (swash_plate.lever_m * tan(max_angle_rad)) for the valve-controlled baseline; lengthen the stroke"
         )

@@ -56,10 +56,26 @@ class SimulationResult:
     def to_csv(self, path: str | os.PathLike, names: list[str] | None = None) -> None:
         io.write_csv(path, self.columns(names))
 
-    def to_mat(self, path: str | os.PathLike, names: list[str] | None = None) -> None:
-        io.write_mat(path, self.columns(names))
+    def units_of(self, names: list[str] | None = None) -> dict[str, str]:
+        """Unit of each column of :meth:`columns` (``time_s``: s)."""
+        return {n: ("s" if n == "time_s" else self.units.get(n, "")) for n in self.columns(names)}
 
-    def to_pandas(self):  # pragma: no cover - optional dependency
+    def to_mat(self, path: str | os.PathLike, names: list[str] | None = None, info: Mapping | None = None) -> None:
+        """MAT file that MATLAB loads as one struct: time_s, the signals, ``units``, ``signal_names``, ``info``."""
+        io.write_mat(path, self.columns(names), self.units_of(names), {"result": self.name, **(info or {})})
+
+    def to_pandas(self, names: list[str] | None = None):
+        """A time-indexed DataFrame (index ``time_s``, one column per signal) with the units in ``.attrs``.
+
+        ``df.attrs["units"]`` maps each column (and ``time_s``) to its unit; ``df.attrs["solver"]`` holds the
+        solver statistics and ``df.attrs["name"]`` the system's name.
+        """
         import pandas as pd
 
-        return pd.DataFrame(self.columns())
+        cols = self.columns(names)
+        index = pd.Index(np.asarray(cols.pop("time_s"), dtype=float), name="time_s")
+        df = pd.DataFrame({n: np.asarray(v) for n, v in cols.items()}, index=index)
+        df.attrs["units"] = self.units_of(names)
+        df.attrs["solver"] = self.stats.as_dict()
+        df.attrs["name"] = self.name
+        return df

@@ -320,13 +320,14 @@ def write_report(out_dir, spec, outcome: dict | None = None) -> dict:
     """Read the study's records in ``out_dir``, write ``analysis.json`` and ``report.html``; return the summary."""
     from pathlib import Path
 
-    from ..io import atomic_write, write_json
+    from ..io import atomic_write, run_record, write_json
     from .runner import ResultStore
 
     store = ResultStore(out_dir)
     df = store.table(spec)
     summary = summarise(df, spec)
-    write_json(Path(out_dir) / "analysis.json", summary)
+    write_json(Path(out_dir) / "analysis.json", summary,
+               run_record(spec.base, seed=spec.seed, options=spec.solver, spec=spec.source))
     text = build_study_report(df, spec, summary, outcome)
     with atomic_write(Path(out_dir) / "report.html", "w") as fh:
         fh.write(text)

@@ -164,7 +164,7 @@ def tune(params, settings: TuneSettings, out_dir, *, config_path=None, client=No
     from tqdm.auto import tqdm
 
     from ..identify.pso import PsoSettings, minimize
-    from ..io import atomic_write, write_json
+    from ..io import atomic_write, run_record, write_json
     from ..params import load_parameters, template_text
     from .runner import ResultStore, evaluate, open_client
     from .spec import Case, _hash, case_key
@@ -262,6 +262,6 @@ def tune(params, settings: TuneSettings, out_dir, *, config_path=None, client=No
         "wall_time_s": time.perf_counter() - t0,
         "tuned_file": str(tuned_path),
     }
-    write_json(out_dir / "tune.json", result)
+    write_json(out_dir / "tune.json", result, run_record(params, seed=settings.seed, options=options))
     return result
 
