@@ -225,3 +225,25 @@ def test_tuned_text_replaces_and_tags_lines_and_loads(tmp_path):
     ok["metrics"]["settled_within_trace"] = False
     assert objective(ok, 0.2) == pytest.approx(1.2 + 0.004 + 0.001)
     assert objective({"status": "failed"}, 0.2) == math.inf
+
+
+def test_constant_metric_is_marked_not_fitted():
+    """A metric constant to ~1e-11 relative (as a study's rounding noise) gets no sensitivity coefficients."""
+    import types
+
+    import pandas as pd
+
+    from swashplate.study.analysis import CONSTANT_RTOL, is_constant, summarise
+
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0.08, 0.12, 30)
+    df = pd.DataFrame({"status": "ok", "swash_plate.lever_m": x,
+                       "flat": 18.0 * (1 + 1e-11 * rng.standard_normal(30)), "live": 3.0 * x})
+    spec = types.SimpleNamespace(cases=range(30), swept=("swash_plate.lever_m",), metrics=("flat", "live"))
+    s = summarise(df, spec)
+    assert s["constant_metrics"] == ["flat"] and s["percentiles"]["flat"]["constant"] is True
+    assert "flat" not in s["sensitivity"]
+    assert s["sensitivity"]["live"]["src"]["swash_plate.lever_m"] == pytest.approx(1.0)
+    assert not is_constant([1.0, 1.0 + 10 * CONSTANT_RTOL]) and is_constant([0.0, 0.0])
+    res = standardized_regression(x[:, None], df["flat"].to_numpy())
+    assert res.get("constant") is True and np.isnan(res["coefficients"]).all()

@@ -26,6 +26,7 @@ __all__ = [
     "write_csv",
     "read_csv_columns",
     "write_mat",
+    "mat_name",
     "write_json",
     "read_toml",
     "run_record",
@@ -188,7 +189,7 @@ def read_csv_columns(
 MAT_META = ("units", "signal_names", "info")
 
 
-def _mat_name(name: str) -> str:
+def mat_name(name: str) -> str:
     """A valid MATLAB identifier (letter first, letters/digits/underscores, at most 63 characters)."""
     import re
 
@@ -212,7 +213,7 @@ def write_mat(
     """
     from scipy.io import savemat
 
-    names = {n: _mat_name(n) for n in columns}
+    names = {n: mat_name(n) for n in columns}
     clash = [n for n in names.values() if n in MAT_META]
     if clash or len(set(names.values())) != len(names):
         raise DataError(f"{path}: signal name {clash[0] if clash else 'collision'} cannot be stored in a MAT file")

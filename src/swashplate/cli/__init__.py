@@ -17,7 +17,7 @@ from .app import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, solver_options
 __all__ = ["ConfigOpt", "MethodOpt", "RateOpt", "RtolOpt", "app", "main", "solver_options"]
 
 #: Command modules of this package, imported on first use of :func:`main`.
-COMMAND_MODULES = ("mechanism", "piezo", "pump", "reproduce", "frequency", "calibrate", "study")
+COMMAND_MODULES = ("mechanism", "piezo", "pump", "reproduce", "frequency", "calibrate", "study", "fmu")
 
 
 def _register_subcommands() -> None:

@@ -24,9 +24,23 @@ import math
 
 import numpy as np
 
-__all__ = ["standardized_regression", "summarise", "build_study_report", "write_report", "PERCENTILES"]
+__all__ = ["standardized_regression", "is_constant", "CONSTANT_RTOL", "summarise", "build_study_report", "write_report", "PERCENTILES"]
 
 PERCENTILES = (5, 25, 50, 75, 95)
+
+#: A metric whose spread (max - min) over the ok cases is below this fraction of its magnitude is constant: it
+#: gets no sensitivity coefficients (a fit to rounding noise would look like information).
+CONSTANT_RTOL = 1e-9
+
+
+def is_constant(values, rtol: float = CONSTANT_RTOL) -> bool:
+    """True when the finite ``values`` vary by at most ``rtol`` x their largest magnitude (all zero: True)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return False
+    scale = float(np.max(np.abs(v)))
+    return float(np.ptp(v)) <= rtol * scale
 
 
 def standardized_regression(X, y, ranks: bool = False) -> dict:
@@ -49,6 +63,8 @@ def standardized_regression(X, y, ranks: bool = False) -> dict:
     if ranks:
         X = np.column_stack([rankdata(X[:, j]) for j in range(k)]) if k else X
         y = rankdata(y)
+    if is_constant(y):
+        return {**nan, "constant": True}
     sx, sy = X.std(axis=0), y.std()
     if sy == 0:
         return nan
@@ -88,6 +104,8 @@ def summarise(df, spec) -> dict:
         "percentiles": {},
         "booleans": {},
         "sensitivity": {},
+        "constant_metrics": [],
+        "constant_rtol": CONSTANT_RTOL,
     }
     for m in spec.metrics:
         if m not in df:
@@ -106,8 +124,11 @@ def summarise(df, spec) -> dict:
                           "min": float(fin.min()), "max": float(fin.max())})
             entry.update({f"p{p}": float(q) for p, q in zip(PERCENTILES, np.percentile(fin, PERCENTILES),
                                                           strict=True)})
+        entry["constant"] = is_constant(fin)
         out["percentiles"][m] = entry
-        if params:
+        if entry["constant"]:
+            out["constant_metrics"].append(m)
+        elif params:
             X = ok[params].to_numpy(dtype=float)
             src = standardized_regression(X, v)
             srrc = standardized_regression(X, v, ranks=True)
@@ -273,6 +294,10 @@ def build_study_report(df, spec, summary: dict, outcome: dict | None = None) -> 
                  "near 1. SRRC: the same on ranks (monotone non-linear responses). Failed cases and NaN metrics "
                  "are left out.</p>")
     sens = summary["sensitivity"]
+    if summary.get("constant_metrics"):
+        parts.append("<p id='constant-metrics'>Constant over the ok cases (spread below "
+                     f"{_f(summary['constant_rtol'])} of the value), so no coefficients are fitted: "
+                     + ", ".join(f"<code>{html.escape(m)}</code>" for m in summary["constant_metrics"]) + ".</p>")
     if sens:
         params = list(next(iter(sens.values()))["src"])
         parts.append("<table id='sensitivity-table'><tr><th>metric</th><th>n</th><th>R<sup>2</sup></th>"
