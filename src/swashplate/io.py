@@ -27,6 +27,7 @@ __all__ = [
     "read_csv_columns",
     "write_mat",
     "mat_name",
+    "unit_from_name",
     "write_json",
     "read_toml",
     "run_record",
@@ -199,6 +200,34 @@ def mat_name(name: str) -> str:
     return out[:63]
 
 
+#: Name suffix -> unit, longest first: the naming convention of every signal and column (unit in the name).
+_UNIT_SUFFIXES = (
+    ("_n_per_m", "N/m"), ("_n_s_per_m", "N*s/m"), ("_nm_s_per_rad", "N*m*s/rad"), ("_rad_s", "rad/s"),
+    ("_deg_s", "deg/s"), ("_m3_s", "m^3/s"), ("_m_s", "m/s"), ("_l_min", "L/min"), ("_mpa", "MPa"),
+    ("_pa", "Pa"), ("_nm", "N*m"), ("_deg", "deg"), ("_rad", "rad"), ("_rpm", "rpm"), ("_hz", "Hz"),
+    ("_db", "dB"), ("_pct", "%"), ("_m3", "m^3"), ("_m", "m"), ("_n", "N"), ("_a", "A"), ("_v", "V"),
+    ("_w", "W"), ("_s", "s"),
+)
+
+
+def unit_from_name(name: str) -> str:
+    """The unit a column's name states by its suffix (``swash_angle_deg`` -> ``deg``; ``''`` if none).
+
+    A trailing case tag (``swash_angle_deg_with_friction``) is looked through: the last unit suffix that is
+    followed only by lowercase words counts.
+    """
+    import re
+
+    base = name.split(".")[-1].lower()
+    parts = base.split("_")
+    for end in range(len(parts), 0, -1):
+        stem = "_" + "_".join(parts[:end])
+        for suffix, unit in _UNIT_SUFFIXES:
+            if stem.endswith(suffix) and re.fullmatch(r"[a-z0-9_]*", base):
+                return unit
+    return ""
+
+
 def write_mat(
     path: str | os.PathLike,
     columns: Mapping[str, np.ndarray],
@@ -217,7 +246,7 @@ def write_mat(
     clash = [n for n in names.values() if n in MAT_META]
     if clash or len(set(names.values())) != len(names):
         raise DataError(f"{path}: signal name {clash[0] if clash else 'collision'} cannot be stored in a MAT file")
-    units = dict(units or {})
+    units = {n: unit_from_name(n) for n in columns} | dict(units or {})
     rec = run_record()
     meta = {k: str(v) for k, v in rec.items() if isinstance(v, str | int | float)}
     meta["command_line"] = " ".join(rec["command_line"])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Annotated
 
@@ -33,7 +32,7 @@ def reproduce_cmd(
     from ..experiments.registry import PAPER as EXPERIMENTS
     from ..experiments.registry import ReproSettings
     from ..experiments.reproduce import differences, run_reproduction
-    from ..io import run_record, write_csv, write_json
+    from ..io import make_temp_dir, run_record, write_csv, write_json, write_mat
     from ..params import load_parameters
     from ..report.html import build_report
 
@@ -56,7 +55,7 @@ def reproduce_cmd(
     # write everything into a fresh folder beside DIR, then swap it into place: never a half-written DIR
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    tmp = make_temp_dir(out.parent, prefix=f".{out.name}.")  # the umask's mode, not mkdtemp's 0700
     try:
         for o in outputs:
             d = tmp / o.name
@@ -66,6 +65,7 @@ def reproduce_cmd(
                     (d / f"{stem}.{fmt}").write_bytes(data)
             for stem, cols in o.tables.items():
                 write_csv(d / f"{stem}.csv", cols)
+                write_mat(d / f"{stem}.mat", cols, info={"experiment": o.name, "config": params.source})
             write_json(d / "numbers.json", o.numbers, record)
         write_json(tmp / "summary.json", summary, record)
         (tmp / "report.html").write_text(page, encoding="utf-8")
