@@ -81,10 +81,16 @@ def test_experiment_identify_compare_control(tmp_path, capsys):
     assert main(["piezo-experiment", "--out", str(data), "--noise-n", "0.5", "--seed", "3"]) == 0
     head = data.read_text().splitlines()
     assert head[0] == "time_s,voltage_v,force_n" and len(head) == 3001
+    import scipy.io
+
+    mat = scipy.io.loadmat(tmp_path / "exp.mat", simplify_cells=True)
+    assert mat["units"]["force_n"] == "N" and mat["force_n"].size == 3000
     out = tmp_path / "id"
     assert main(["identify", str(data), "--out", str(out), "--iterations", "40", "--particles", "20", "--seed", "1"]) == 0
     cap = capsys.readouterr().out
     assert "fitness = sqrt(mean(" in cap  # the definition is printed with the result
+    summary = [line for line in cap.splitlines() if line.startswith("result: ")]
+    assert len(summary) == 1 and "PSO" in summary[0] and "converged" in summary[0]
     res = json.loads((out / "identified.json").read_text())
     for k in ("algorithm", "params", "fitness", "fitness_definition", "rmse_n", "iterations", "evaluations", "seed",
               "reference_fit"):

@@ -55,7 +55,7 @@ def piezo_experiment_cmd(
 ) -> None:
     """Simulate the paper's identification test (1 Hz, 30 V amplitude, 30 V offset) from the Table 2 model."""
     from ..experiments.piezo import simulate_experiment
-    from ..io import write_csv
+    from ..io import write_csv, write_mat
     from ..params import load_parameters
 
     if out.exists() and out.is_dir():
@@ -66,9 +66,12 @@ def piezo_experiment_cmd(
     cols = simulate_experiment(p, noise_n=noise_n, seed=seed)
     ex = p.piezo_experiment
     sigma = ex.noise_n if noise_n is None else noise_n
-    write_csv(out, {k: cols[k] for k in ("time_s", "voltage_v", "force_n")})
+    trace = {k: cols[k] for k in ("time_s", "voltage_v", "force_n")}
+    write_csv(out, trace)
+    mat = out.with_suffix(".mat") if out.suffix != ".mat" else out.with_name(out.name + ".mat")
+    write_mat(mat, trace, info={"config": p.source, "seed": seed})
     typer.echo(
-        f"wrote {out}: {cols['time_s'].size} samples at {ex.sample_rate_hz:g} Hz, {ex.periods} periods of "
+        f"wrote {out} (and {mat.name}): {cols['time_s'].size} samples at {ex.sample_rate_hz:g} Hz, {ex.periods} periods of "
         f"{ex.offset_v:g} + {ex.amplitude_v:g} sin(2 pi {ex.frequency_hz:g} t) V; force from Eq 17 (Table 2), "
         f"h = 0 at t = 0, charge-amplifier noise {sigma:g} N RMS (white, seed {seed})"
     )
@@ -107,7 +110,11 @@ def identify_cmd(
     out = _out_dir(out)
     p = load_parameters(config)
     meas = read_measurement(data)
-    res = identify(meas, p, algorithm, seed, measure, particles, iterations)
+    from tqdm import tqdm
+
+    budget = iterations if iterations is not None else p.pso.n_iterations
+    with tqdm(total=budget, desc=f"identify ({meas.voltage_v.size} samples)", unit="it", leave=False) as bar:
+        res = identify(meas, p, algorithm, seed, measure, particles, iterations, progress=bar.update)
     arrays = res.pop("_arrays")
     fig_c = convergence_figure(arrays["history"], res["reference_fit"]["fitness"],
                                f"{algorithm} PSO, seed {seed}", res["fitness_definition"])

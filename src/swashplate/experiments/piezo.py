@@ -61,8 +61,11 @@ def identify(
     n_particles: int | None = None,
     n_iterations: int | None = None,
     reference: ReferenceFit | None = None,
+    progress: Callable[[], None] | None = None,
 ) -> dict:
     """Identify Eq 17 from a record with PSO and certify it against the reference fit.
+
+    ``progress`` is called once per PSO iteration (a progress bar's ``update``).
 
     The result (top-level ``params``, ``fitness``, ``rmse_n``; ``result_from`` says which) is the better of the
     two: the certified reference fit when its fitness is lower than the PSO's, else the PSO's. ``pso`` holds the
@@ -74,7 +77,8 @@ def identify(
     measure = measure or params.pso.measure
     prob = _problem(meas, measure)
     settings = pso.PsoSettings.from_params(params.pso, algorithm, n_particles=n_particles, n_iterations=n_iterations)
-    res = pso.minimize(prob.cost, params.pso.lower_bounds, params.pso.upper_bounds, settings, seed=seed)
+    res = pso.minimize(prob.cost, params.pso.lower_bounds, params.pso.upper_bounds, settings, seed=seed,
+                       callback=None if progress is None else (lambda i, f: progress()))
     ref = reference or _reference(meas, params, measure)
     threshold = params.pso.threshold_factor * ref.fitness
     converged = bool(res.fitness <= threshold)
