@@ -46,8 +46,15 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..solve import SolverOptions, simulate
+from ..solve import SolverOptions
 from ..systems.signals import Signal
+from .sine import (  # the sine tests, (b), live in .sine; re-exported here
+    SinePoint,
+    _sine_worker,
+    fit_fundamental,
+    run_parallel,
+    sine_test,
+)
 
 __all__ = [
     "MECHANISMS",
@@ -71,8 +78,6 @@ __all__ = [
 MECHANISMS = ("electromechanical", "valve")
 #: Frequency at which the "DC" gain of a linear model is evaluated (Hz).
 DC_FREQUENCY_HZ = 1e-3
-#: Shortest transient discarded before fitting (s): several times the slowest closed-loop time constant.
-SETTLE_MIN_S = 0.4
 
 
 def _check_mechanism(mechanism: str) -> None:
@@ -210,79 +215,6 @@ def cutoff_frequency(freqs_hz, gain_db, level_db: float = -3.0) -> float | None:
 # ---------------------------------------------------------------------------------------------- (b) measured
 
 
-def fit_fundamental(time_s, y, frequency_hz: float) -> tuple[float, float, float, float]:
-    """Least-squares fit y ~ c + a sin(w t) + b cos(w t): (amplitude, phase_rad, offset, residual RMS)."""
-    t = np.asarray(time_s, float)
-    w = 2 * np.pi * frequency_hz
-    m = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t)])
-    coef, *_ = np.linalg.lstsq(m, np.asarray(y, float), rcond=None)
-    res = np.asarray(y, float) - m @ coef
-    return float(math.hypot(coef[1], coef[2])), float(math.atan2(coef[2], coef[1])), float(coef[0]), float(
-        np.sqrt(np.mean(res**2))
-    )
-
-
-@dataclass(frozen=True)
-class SinePoint:
-    frequency_hz: float
-    gain: float  # |fundamental of angle| / command amplitude
-    phase_deg: float  # in (-180, 180]
-    distortion: float  # residual RMS after the fit / fundamental amplitude
-    duration_s: float
-    wall_time_s: float
-
-
-def _build(params, mechanism: str, command: Signal, initial_angle_rad: float):
-    from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
-
-    load = load_moment_signal(params)
-    if mechanism == "electromechanical":
-        inputs = MechanismInputs(command, load, Signal.constant(params.piezo_preload.force_n))
-        return build_electromechanical(params, inputs, initial_angle_rad=initial_angle_rad)
-    from ..params import check_valve_baseline
-    from ..systems.valve_controlled import ValveInputs, build_valve_controlled
-
-    check_valve_baseline(params)
-    return build_valve_controlled(params, ValveInputs(command, load), initial_angle_rad=initial_angle_rad)
-
-
-def sine_test(
-    params,
-    mechanism: str,
-    offset_rad: float,
-    amplitude_rad: float,
-    frequency_hz: float,
-    options: SolverOptions | None = None,
-    *,
-    measure_periods: int | None = None,
-) -> SinePoint:
-    """One point of (b): gain and phase of the fundamental of the swash angle for a sine command."""
-    import time
-
-    _check_mechanism(mechanism)
-    period = 1.0 / frequency_hz
-    n_settle = max(3, math.ceil(SETTLE_MIN_S / period))
-    n_meas = measure_periods or (3 if frequency_hz < 10 else 6)
-    duration = (n_settle + n_meas) * period
-    rate = max(2000.0, 200.0 * frequency_hz)
-    base = options or SolverOptions(progress=False)
-    import dataclasses
-
-    opts = dataclasses.replace(base, sample_rate_hz=rate, progress=False)
-    system = _build(params, mechanism, Signal.sine(offset_rad, amplitude_rad, frequency_hz), offset_rad)
-    wall = time.perf_counter()
-    res = simulate(system, duration, opts)
-    wall = time.perf_counter() - wall
-    mask = res.time_s >= n_settle * period - 1e-12
-    amp, ph, _off, rms = fit_fundamental(res.time_s[mask], res["swash_angle_rad"][mask], frequency_hz)
-    return SinePoint(frequency_hz, amp / amplitude_rad, math.degrees(ph), rms / max(amp, 1e-300), duration, wall)
-
-
-def _sine_worker(args):
-    params, mechanism, offset_rad, amplitude_rad, f, options = args
-    return sine_test(params, mechanism, offset_rad, amplitude_rad, f, options)
-
-
 @dataclass(frozen=True)
 class SineSweep:
     mechanism: str
@@ -317,34 +249,6 @@ def sine_sweep(
     desc = f"sine {mechanism} {math.degrees(amplitude_rad):g} deg"
     points = run_parallel(_sine_worker, jobs, workers=workers, progress=progress, desc=desc)
     return _sweep_from_points(mechanism, offset_rad, amplitude_rad, points)
-
-
-def run_parallel(fn, jobs: list, *, workers: int = 2, progress: bool = True, desc: str = "") -> list:
-    """``[fn(j) for j in jobs]``, in ``workers`` processes when there is more than one job (order kept)."""
-    from tqdm import tqdm
-
-    results = [None] * len(jobs)
-    bar = tqdm(total=len(jobs), desc=desc, disable=not progress, leave=False, unit="pt")
-    try:
-        if workers <= 1 or len(jobs) <= 1:
-            for k, j in enumerate(jobs):
-                results[k] = fn(j)
-                bar.update(1)
-        else:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-
-            # fork (Linux): workers inherit the compiled kernels, so they start at once; elsewhere spawn, and
-            # the numba cache makes the re-import fast
-            ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-            with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as ex:
-                futs = {ex.submit(fn, j): k for k, j in enumerate(jobs)}
-                for fut in as_completed(futs):
-                    results[futs[fut]] = fut.result()
-                    bar.update(1)
-    finally:
-        bar.close()
-    return results
 
 
 def _sweep_from_points(mechanism, offset_rad, amplitude_rad, points) -> SineSweep:
