@@ -53,6 +53,7 @@ from .sine import (  # the sine tests, (b), live in .sine; re-exported here
     _sine_worker,
     fit_fundamental,
     run_parallel,
+    sine_cost,
     sine_test,
 )
 
@@ -247,7 +248,7 @@ def sine_sweep(
     freqs = np.sort(np.asarray(freqs_hz, float))
     jobs = [(params, mechanism, offset_rad, amplitude_rad, float(f), options) for f in freqs]
     desc = f"sine {mechanism} {math.degrees(amplitude_rad):g} deg"
-    points = run_parallel(_sine_worker, jobs, workers=workers, progress=progress, desc=desc)
+    points = run_parallel(_sine_worker, jobs, workers=workers, progress=progress, desc=desc, cost=sine_cost)
     return _sweep_from_points(mechanism, offset_rad, amplitude_rad, points)
 
 

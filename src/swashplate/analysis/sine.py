@@ -19,7 +19,7 @@ import numpy as np
 from ..solve import SolverOptions, simulate
 from ..systems.signals import Signal
 
-__all__ = ["SinePoint", "fit_fundamental", "sine_test", "run_parallel", "STEADY_TOL_DB", "STEADY_TOL_DEG"]
+__all__ = ["SinePoint", "fit_fundamental", "sine_test", "run_parallel", "sine_cost", "STEADY_TOL_DB", "STEADY_TOL_DEG"]
 
 #: Shortest transient discarded before fitting by the fixed-length test (s): several times the slowest
 #: closed-loop time constant.
@@ -171,8 +171,17 @@ def _sine_worker(args):
     return sine_test(params, mechanism, offset_rad, amplitude_rad, f, options, steady_state=steady)
 
 
-def run_parallel(fn, jobs: list, *, workers: int = 2, progress: bool = True, desc: str = "") -> list:
-    """``[fn(j) for j in jobs]``, in ``workers`` processes when there is more than one job (order kept)."""
+def sine_cost(job) -> float:
+    """Expected simulated seconds of a :func:`_sine_worker` job: a few periods, or the closed-loop transient."""
+    return max((STEADY_PERIODS + 1) / float(job[4]), 0.2)
+
+
+def run_parallel(fn, jobs: list, *, workers: int = 2, progress: bool = True, desc: str = "", cost=None) -> list:
+    """``[fn(j) for j in jobs]``, in ``workers`` processes when there is more than one job (order kept).
+
+    ``cost(job)``: an estimate of each job's run time; the dearest are submitted first (longest processing time
+    first, Graham 1969), so that the pool does not wait for one long job at the end.
+    """
     from tqdm import tqdm
 
     results = [None] * len(jobs)
@@ -190,7 +199,8 @@ def run_parallel(fn, jobs: list, *, workers: int = 2, progress: bool = True, des
             # the numba cache makes the re-import fast
             ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
             with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as ex:
-                futs = {ex.submit(fn, j): k for k, j in enumerate(jobs)}
+                order = sorted(range(len(jobs)), key=lambda k: -cost(jobs[k])) if cost else range(len(jobs))
+                futs = {ex.submit(fn, jobs[k]): k for k in order}
                 for fut in as_completed(futs):
                     results[futs[fut]] = fut.result()
                     bar.update(1)

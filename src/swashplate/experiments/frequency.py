@@ -3,7 +3,8 @@
 For each mechanism: (a) the model linearised at rest at ``offset_deg`` (closed-loop Bode, -3 dB cutoff, loop
 margins), and (b) sine tests on the nonlinear model at each amplitude over the frequency grid (all points of all
 mechanisms and amplitudes in one pool of ``workers`` processes), with the cutoff, equivalent-linear margins and
-the slew-limit estimate at that amplitude. See :mod:`swashplate.analysis.frequency` for the methods.
+the slew-limit estimate at that amplitude. Each sine test stops at the periodic steady state and the pool takes
+the longest tests first (:mod:`swashplate.analysis.sine`). See :mod:`swashplate.analysis.frequency` for the methods.
 """
 
 from __future__ import annotations
@@ -84,7 +85,8 @@ def run_bode(
             for f in freqs:
                 jobs.append((params, m, off, math.radians(a), float(f), options))
                 keys.append((m, a))
-    points = fq.run_parallel(fq._sine_worker, jobs, workers=workers, progress=progress, desc="sine tests")
+    points = fq.run_parallel(fq._sine_worker, jobs, workers=workers, progress=progress, desc="sine tests",
+                             cost=fq.sine_cost)
     dense = np.logspace(math.log10(freqs[0]) - 0.3, math.log10(freqs[-1]) + 0.2, 400)
     out = {}
     for m in mechanisms:

@@ -20,4 +20,4 @@ ROSENBROCK_MAX_STEPS = 1_000_000
 ROSENBROCK_CACHE_ENV = "SWASHPLATE_CACHE_DIR"
 #: ROS34PW2 (compiled Rosenbrock-W backend): most accepted steps between two Jacobian evaluations (it is also
 #: refreshed after a rejected step or a non-finite stage; a W-method keeps its order with a held Jacobian).
-ROSW_JAC_MAX_AGE = 50
+ROSW_JAC_MAX_AGE = 20

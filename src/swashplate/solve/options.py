@@ -20,7 +20,8 @@ __all__ = ["SolverOptions"]
 class SolverOptions:
     """How to integrate.
 
-    method: a backend name from :data:`swashplate.solve.backends.BACKENDS` (``LSODA``, ``BDF``, ``Radau``).
+    method: a backend name from :data:`swashplate.solve.backends.BACKENDS` (``LSODA``, ``BDF``, ``Radau``,
+    ``Rodas4``, ``ROS34PW2``).
     rtol: relative tolerance. atol_scale: multiplies each system's per-state absolute tolerance.
     max_step_s: largest step the integrator may take (``inf``: no limit).
     sample_rate_hz: rate at which the dense output is sampled into the result.

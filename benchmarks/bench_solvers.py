@@ -1,0 +1,113 @@
+"""Benchmark: every solver backend on the four models, against the LSODA path and a pure-Python RHS, same run.
+
+Cases (embedded defaults, rtol 1e-6): the per-chamber pump alone (1500 rpm, 35 MPa, 18 deg), the mechanism alone
+(0 -> 18 deg step), the mechanism driving the pump (``run_step(..., pump=PumpLoad(...))``, 0.04 s pre-roll
+included in the simulated time) and the same with the pump and the piezo stiffness compensation
+(``run_switching(compensation=True)``). For each: simulated seconds per wall second of each backend, its ratio
+to LSODA (the current default path) and to the pure-Python right-hand side (the same LSODA code run in a
+subprocess with ``NUMBA_DISABLE_JIT=1``, over a shorter span; rates are per simulated second), steps, RHS calls.
+Each backend is run once to compile / load its caches, then timed (median of ``--repeat``). ``--reproduce``
+also times ``swashplate reproduce`` end to end (warm caches, default solver) in a subprocess.
+
+    .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods LSODA,Rodas4,ROS34PW2] [--reproduce]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def run_case(case: str, method: str, scale: float = 1.0):
+    """One run: (simulated s, wall s, steps, rhs calls)."""
+    import math
+
+    from swashplate.experiments.pump import pump_system_with_jacobian
+    from swashplate.experiments.step import PumpLoad, run_step
+    from swashplate.experiments.switching import run_switching
+    from swashplate.params import default_parameters
+    from swashplate.solve import SolverOptions, simulate
+    from swashplate.systems.pump import SwashInput, pump_model
+
+    p = default_parameters()
+    o = SolverOptions(progress=False, method=method)
+    t0 = time.perf_counter()
+    if case == "pump":
+        model = pump_model(p, swash=SwashInput.constant(math.radians(18)), speed_rad_s=1500 * math.pi / 30,
+                           delivery_pressure_pa=35e6)
+        res = simulate(pump_system_with_jacobian(model, o), 0.2 * scale, o)
+    elif case == "mechanism":
+        res = run_step(p, target_deg=18.0, duration_s=0.2 * scale, options=o).result
+    elif case == "mechanism+pump":
+        res = run_step(p, target_deg=18.0, duration_s=0.15 * scale, options=o,
+                       pump=PumpLoad(speed_rpm=1500, pressure_mpa=35)).result
+    elif case == "mechanism+pump+compensation":
+        res = run_switching(p, compensation=True, duration_s=0.15 * scale, options=o).result
+    else:
+        raise ValueError(case)
+    wall = time.perf_counter() - t0
+    return float(res.time_s[-1] - res.time_s[0]), wall, res.stats.steps, res.stats.rhs_calls
+
+
+CASES = ("pump", "mechanism", "mechanism+pump", "mechanism+pump+compensation")
+#: scale of the pure-Python baseline's span (it runs ~100x slower)
+PY_SCALE = {"pump": 0.05, "mechanism": 0.25, "mechanism+pump": 0.05, "mechanism+pump+compensation": 0.05}
+
+
+def python_rate(case: str) -> float:
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run([sys.executable, __file__, "--child", case], env=env, capture_output=True, text=True,
+                         check=True).stdout
+    sim, wall = json.loads(out.strip().splitlines()[-1])
+    return sim / wall
+
+
+def reproduce_wall() -> float:
+    exe = os.path.join(os.path.dirname(sys.executable), "swashplate")
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        subprocess.run([exe, "reproduce", "--out", d, "--seed", "0"], check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--methods", default="LSODA,Rodas4,ROS34PW2")
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--reproduce", action="store_true")
+    ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.child:
+        sim, wall, *_ = run_case(a.child, "LSODA", PY_SCALE[a.child])
+        print(json.dumps([sim, wall]))
+        return
+    methods = a.methods.split(",")
+    if "LSODA" not in methods:
+        methods.insert(0, "LSODA")
+    print(f"{'case':30s} {'backend':10s} {'sim-s/wall-s':>12s} {'wall s':>8s} {'steps':>7s} {'RHS calls':>10s} "
+          f"{'x LSODA':>8s} {'x pure Py':>10s}")
+    for case in a.cases.split(","):
+        py = python_rate(case)
+        rates = {}
+        for m in methods:
+            run_case(case, m, 0.1)  # compile / load caches
+            runs = [run_case(case, m) for _ in range(a.repeat)]
+            wall = statistics.median(r[1] for r in runs)
+            sim, _, steps, rhs = runs[0]
+            rates[m] = sim / wall
+            print(f"{case:30s} {m:10s} {rates[m]:12.3f} {wall:8.2f} {steps:7d} {rhs:10d} "
+                  f"{rates[m] / rates['LSODA']:8.2f} {rates[m] / py:10.1f}", flush=True)
+        print(f"{case:30s} {'pure Py':10s} {py:12.4f} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} {1.0:10.1f}")
+    if a.reproduce:
+        print(f"reproduce (warm caches, default solver, 2 workers): {reproduce_wall():.1f} s wall")
+
+
+if __name__ == "__main__":
+    main()
