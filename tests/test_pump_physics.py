@@ -16,7 +16,8 @@ from swashplate.physics.pump import (
     port_areas_geometric,
     port_areas_table,
 )
-from swashplate.systems.pump import pump_chambers, pump_model
+from swashplate.systems.block import block_output
+from swashplate.systems.pump import pump_model
 
 R, D = 0.04925, 0.0222
 
@@ -92,16 +93,20 @@ def test_valve_plate_table_is_periodic_linear():
     assert port_areas_table(math.radians(315 + 360), ang, aa, ab) == pytest.approx((0.0, 0.5))
 
 
+def _chambers(model, phi, gamma, pch, p_a=35e6, p_b=2e6, acceleration=0.0):
+    """The chamber block's outputs at shaft angle phi, 157 rad/s, swash angle gamma (at rest, or accelerating)."""
+    inputs = {"angle": gamma, "speed": 157.0, "acceleration": acceleration, "line_a": p_a, "line_b": p_b}
+    return block_output(model.chambers, 0.0, inputs, x=np.concatenate([[phi], pch]))
+
+
 def _moment(model, phi, gamma, pch):
-    dp = np.zeros(model.z)
-    out = pump_chambers(phi, 157.0, 0.0, gamma, 0.0, 0.0, pch, 35e6, 2e6, model.P, *model.arrays[:3], dp)
-    return out
+    return _chambers(model, phi, gamma, pch)["moment_pressure"]
 
 
 def test_moment_sign_and_size_against_hand_calculation():
     p = default_parameters().replaced(**{"pump.piston_mass_kg": 0.0, "pump.slipper_friction_coefficient": 0.0})
     m = pump_model(p)
-    z, A, pc = m.z, piston_area(D), m.P[5]
+    z, A, pc = m.z, piston_area(D), m.chambers.param("case_pressure")
     g = math.radians(18)
     p_hi = 35e6
     # pistons on (a, a + pi) pressurised, with a carry-over a past the dead centres: hand calculation
@@ -111,14 +116,14 @@ def test_moment_sign_and_size_against_hand_calculation():
         hi = ((phis - carry) % (2 * math.pi)) < math.pi
         pch = np.where(hi, p_hi, pc)
         hand = sum((p_hi - pc) * A * R * math.cos(f) / math.cos(g) ** 2 for f, h in zip(phis, hi, strict=True) if h)
-        mp = _moment(m, phi0, g, pch)[4]
+        mp = _moment(m, phi0, g, pch)
         assert mp == pytest.approx(hand, rel=1e-12)
     # time average over a pitch with carry-over a: -z dp A R sin(a) / (pi cos^2 g)  (destroking, negative)
     acc = []
     for phi0 in np.linspace(0, 2 * math.pi / z, 400, endpoint=False):
         phis = phi0 + 2 * math.pi * np.arange(z) / z
         pch = np.where(((phis - carry) % (2 * math.pi)) < math.pi, p_hi, pc)
-        acc.append(_moment(m, phi0, g, pch)[4])
+        acc.append(_moment(m, phi0, g, pch))
     mean = float(np.mean(acc))
     expect = -z * (p_hi - pc) * A * R * math.sin(carry) / (math.pi * math.cos(g) ** 2)
     assert mean < 0
@@ -129,11 +134,11 @@ def test_moment_jump_when_a_piston_crosses_the_dead_centre():
     p = default_parameters().replaced(**{"pump.piston_mass_kg": 0.0, "pump.slipper_friction_coefficient": 0.0})
     m = pump_model(p)
     g = math.radians(18)
-    pc = m.P[5]
+    pc = m.chambers.param("case_pressure")
     pch = np.full(m.z, pc)
-    before = _moment(m, 0.0, g, pch)[4]
+    before = _moment(m, 0.0, g, pch)
     pch[0] = 35e6  # piston 1 at the outer dead centre becomes pressurised
-    after = _moment(m, 0.0, g, pch)[4]
+    after = _moment(m, 0.0, g, pch)
     jump = (35e6 - pc) * piston_area(D) * R / math.cos(g) ** 2
     assert after - before == pytest.approx(jump, rel=1e-12)
     assert 700 < jump < 780  # parameters.md: about 740 N*m at 35 MPa
@@ -141,7 +146,7 @@ def test_moment_jump_when_a_piston_crosses_the_dead_centre():
     pch = np.full(m.z, pc)
     pch0 = pch.copy()
     pch[0] = 35e6
-    d_idc = _moment(m, math.pi, g, pch)[4] - _moment(m, math.pi, g, pch0)[4]
+    d_idc = _moment(m, math.pi, g, pch) - _moment(m, math.pi, g, pch0)
     assert d_idc == pytest.approx(-jump, rel=1e-12)
 
 
@@ -149,10 +154,31 @@ def test_piston_inertia_reflected_to_the_pivot():
     m = pump_model(default_parameters())
     g = math.radians(10)
     pch = np.full(m.z, 2e6)
-    dp = np.zeros(m.z)
-    base = pump_chambers(0.3, 157.0, 0.0, g, 0.0, 0.0, pch, 2e6, 2e6, m.P, *m.arrays[:3], dp)
-    acc = pump_chambers(0.3, 157.0, 0.0, g, 0.0, 100.0, pch, 2e6, 2e6, m.P, *m.arrays[:3], dp)
-    jadd = base[8]
-    assert acc[5] - base[5] == pytest.approx(-jadd * 100.0, rel=1e-9)
+    base = _chambers(m, 0.3, g, pch, 2e6, 2e6)
+    acc = _chambers(m, 0.3, g, pch, 2e6, 2e6, acceleration=100.0)
+    jadd = base["reflected_inertia"]
+    assert acc["moment_inertia"] - base["moment_inertia"] == pytest.approx(-jadd * 100.0, rel=1e-9)
     # sum m R^2 cos^2 / cos^4 = z m R^2 / (2 cos^4 g) for z >= 3
     assert jadd == pytest.approx(m.z * 0.2 * R**2 / (2 * math.cos(g) ** 4), rel=1e-9)
+
+
+def test_chamber_block_rigid_oil_flow_is_the_kinematic_flow():
+    """With no port flow (chamber and line pressures equal), no leakage and no air, each chamber's pressure rate
+    is K/V_i times its displacement flow: summed over the delivering half it is the closed-form kinematic flow
+    A R omega tan(gamma) sum max(sin phi_i, 0), and V_i = V_0 + A R tan(gamma) cos(phi_i)."""
+    p = default_parameters().replaced(**{"fluid.air_fraction": 0.0, "pump.leakage_model": "off"})
+    m = pump_model(p)
+    K = p.fluid.bulk_modulus_pa
+    A, Rp, v0, z = m.piston_area_m2, m.pitch_radius_m, m.chambers.param("v0"), m.z
+    g, omega, p0 = math.radians(15), 157.0, 30e6
+    for phi in (0.0, 0.3, 1.1):
+        out = block_output(m.chambers, 0.0, {"angle": g, "speed": omega, "line_a": p0, "line_b": p0},
+                           x=np.concatenate([[phi], np.full(z, p0)]))
+        phis = phi + 2 * math.pi * np.arange(z) / z
+        vols = v0 + A * Rp * math.tan(g) * np.cos(phis)
+        q = np.array([vols[i] / K * out[f"pressure_rate_{i + 1}"] for i in range(z)])  # = -dV_i/dt
+        assert q == pytest.approx(A * Rp * omega * math.tan(g) * np.sin(phis), rel=1e-4, abs=1e-12)
+        assert out["port_a_flow"] == 0.0 and out["port_b_flow"] == 0.0
+        delivered = q[np.sin(phis) > 0].sum()
+        assert delivered == pytest.approx(kinematic_flow(np.array([phi]), z, A, Rp, g, omega)[0], rel=1e-4)
+        assert out["displacement_flow"] == pytest.approx(q.sum(), abs=1e-4 * np.abs(q).sum())

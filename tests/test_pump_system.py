@@ -38,7 +38,10 @@ def test_ideal_pump_flow_and_ripple_approach_kinematics(z):
     # low pressure difference (charge 2 MPa, loading valve ~0.3 MPa above): compression effects vanish
     run = run_pump(ideal(z), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12, options=FAST)
     s = run.summary
-    assert s["displacement_cm3_per_rev"] * z / 9 == pytest.approx(s["displacement_cm3_per_rev"] * z / 9)
+    p = ideal(z)
+    closed_form = z * math.pi / 4 * p.pump.piston_diameter_m**2 * 2 * p.pump.pitch_radius_m * math.tan(
+        p.swash_plate.max_angle_rad)  # D = z A 2 R tan(gamma_max)
+    assert s["displacement_cm3_per_rev"] == pytest.approx(closed_form * 1e6, rel=1e-12)
     assert s["mean_flow_l_min"] == pytest.approx(s["theoretical_flow_l_min"], rel=5e-4)
     # ripple approaches the kinematic non-uniformity from above; the excess is set by the port smoothing
     kin = kinematic_ripple(z) * 100
@@ -59,17 +62,17 @@ def test_mass_conservation_integrated():
     model = pump_model(p, accumulate=True)
     res = simulate(pump_system(model), 0.08, SolverOptions(progress=False, sample_rate_hz=400_000))
     z = model.z
-    Y, t = res.states, res.time_s
-    v_disp, v_a, v_b, v_leak = (Y[z + 3 + k, -1] for k in range(4))
+    t = res.time_s
+    v_disp, v_a, v_b, v_leak = (res[f"{n}_volume_m3"][-1] for n in ("displaced", "port_a", "port_b", "leakage"))
     # displacement from the kinematics, exactly: -sum(V_i(T) - V_i(0))
-    phi = Y[0]
-    A, R, V0 = model.P[1], model.P[2], model.P[3]
+    phi = res["shaft_angle_rad"]
+    A, R, V0 = model.piston_area_m2, model.pitch_radius_m, model.chambers.param("v0")
     g = math.radians(18)
     vols = np.array([V0 + A * R * math.tan(g) * np.cos(phi + 2 * math.pi * i / z) for i in range(z)])
     assert v_disp == pytest.approx(-(vols[:, -1] - vols[:, 0]).sum(), abs=1e-12)
     # compression storage from the sampled pressures (independent of the accumulators)
     K = p.fluid.bulk_modulus_pa
-    pch = Y[1 : z + 1]
+    pch = np.array([res[f"chamber_pressure_{i + 1}_pa"] for i in range(z)])
     store = float(np.sum(np.trapezoid(vols / K * np.gradient(pch, t, axis=1), t, axis=1)))
     moved = v_a + v_b + v_leak
     assert abs(v_a) > 1e-4  # ~ 2.2e-4 m^3 delivered in two revolutions

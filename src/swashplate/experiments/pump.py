@@ -19,7 +19,7 @@ import numpy as np
 from ..analysis.ripple import fundamental, revolution_window, ripple, spectrum
 from ..errors import ConfigError
 from ..solve import SimulationResult, SolverOptions, simulate
-from ..systems.pump import PumpModel, SwashInput, pump_jacobian, pump_model, pump_system
+from ..systems.pump import PumpModel, SwashInput, pump_model, pump_system
 
 __all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_system_with_jacobian", "SETTLE_REVS"]
 
@@ -36,31 +36,18 @@ class PumpRun:
 
 
 def pump_system_with_jacobian(model: PumpModel, options: SolverOptions | None = None, atol: np.ndarray | None = None):
-    """The pump's :class:`OdeSystem` with its compiled finite-difference Jacobian on ``OdeSystem.jac``.
-
-    Used by the scipy backends (LSODA, BDF, Radau): cuts the right-hand side calls by ~60 % and the wall time by
-    ~25 % with LSODA (same answer). The compiled backends compute their own Jacobian in compiled code.
-    """
-    from dataclasses import replace
-
-    from ..systems.pump import state_atol
-
-    options = options or SolverOptions(progress=False)
-    P = model.P
-    arrs = model.arrays
-    at = (state_atol(model) if atol is None else np.asarray(atol, dtype=float)) * options.atol_scale
-
-    def jac(t, y):
-        return pump_jacobian(t, y, P, *arrs, at)
-
-    return replace(pump_system(model), jac=jac)
+    """The pump's :class:`OdeSystem` with its compiled finite-difference Jacobian on ``OdeSystem.jac`` (what
+    :func:`~swashplate.systems.pump.pump_system` gives: the composition generates it, steps from the states'
+    absolute tolerances). Used by the scipy backends (LSODA, BDF, Radau): cuts the right-hand side calls by ~60 %
+    and the wall time by ~25 % with LSODA (same answer). ``options`` and ``atol`` are accepted for callers and
+    not needed."""
+    return pump_system(model)
 
 
 def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: float = SETTLE_REVS) -> tuple[dict, dict]:
     """Summary dict (the CLI's summary.json keys) and spectra of flow, pressure and moment."""
     gamma = float(model.swash.angle_rad) if model.swash.kind == "constant" else float(np.median(result["swash_angle_rad"]))
     z = model.z
-    P = model.P
     omega = float(np.mean(result["shaft_speed_rad_s"]))
     n_hz = omega / (2 * math.pi)
     mask = revolution_window(result["shaft_angle_rad"], settle_revs)
@@ -73,7 +60,7 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     pr = ripple(p_del, mask)
     mr = ripple(result["swash_moment_nm"], mask)
     tr = ripple(result["shaft_torque_nm"], mask)
-    d_angle = z * float(P[1]) * 2 * float(P[2]) * math.tan(abs(gamma))  # z A 2R tan|γ|
+    d_angle = z * model.piston_area_m2 * 2 * model.pitch_radius_m * math.tan(abs(gamma))  # z A 2R tan|γ|
     q_theory = d_angle * n_hz
     spectra = {}
     f_min = 0.5 * n_hz

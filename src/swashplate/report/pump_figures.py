@@ -29,10 +29,10 @@ def _window(run, n_revs: int = 2):
 def _kinematic_overlay(ax, run, t, mask):
     from ..physics.pump import kinematic_flow
 
-    P = run.model.P
     gamma = math.radians(run.summary["swash_angle_deg"])
     omega = run.summary["shaft_speed_rpm"] * math.pi / 30
-    q = kinematic_flow(run.result["shaft_angle_rad"][mask], run.model.z, P[1], P[2], gamma, omega)
+    m = run.model
+    q = kinematic_flow(run.result["shaft_angle_rad"][mask], m.z, m.piston_area_m2, m.pitch_radius_m, gamma, omega)
     ax.plot((t - t[0]) * 1e3, np.abs(q) * 6e4, "k--", lw=0.8, label="kinematic (ideal porting, rigid oil)")
 
 

@@ -1,0 +1,220 @@
+"""The piezo stack between the double nut's halves and its stiffness-compensation control, as four blocks
+(control/stiffness_compensation.py has the law and its reasoning, physics/piezo.py the Bouc-Wen model).
+
+* :data:`PIEZO_AMPLIFIER` — the amplifier: a first-order lag with a current limit,
+  ``u' = clamp((u_cmd - u)/tau, +-I_max/C)``; outputs the voltage rate and the current ``C u'``.
+* :data:`PIEZO_STACK` — the stack (Eq 17): states the voltage u and the hysteresis h,
+  ``h' = alpha u' - beta |u'| h - lambda u' |h|``; outputs the voltage, the blocked force
+  ``y = k1 u^3 + k2 u^2 + d_p u - h`` and the force delivered to the preload ``r max(y, 0)`` (r: the clamped
+  stack's delivered share). No feedthrough: its rate input drives the states only.
+* :data:`COMPENSATION_LAW` — the law with its load filter: state the low-pass filtered |drive force| (the nut
+  load), inputs drive force, angle command, angle; output the stack force reference ``y_ref = F_req / r``.
+* :data:`FORCE_LOOP` — the composite force loop: the inverse-polynomial feedforward on ``y_ref + h_model`` (the
+  model's hysteresis state runs alongside, driven by the applied voltage rate: the amplifier's law on this
+  loop's command) plus PI on ``y_ref - y`` with
+  back-calculation anti-windup; output the voltage command. With ``enabled = 0`` (no compensation) the command is
+  zero and the integrator relaxes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ...control.stiffness_compensation import (
+    delivered_force_ratio,
+    invert_polynomial,
+    preload_request,
+    stack_force_limit,
+)
+from ...physics.piezo import hysteresis_rate, polynomial
+from ..block import Block, Layout, Param, Var
+
+__all__ = ["PIEZO_AMPLIFIER", "PIEZO_STACK", "COMPENSATION_LAW", "FORCE_LOOP", "piezo_blocks",
+           "PIEZO_CONNECTIONS", "RELAX_RATE_PER_S", "MIN_TRACKING_TIME_S", "MIN_INTEGRAL_GAIN"]
+
+#: Rate (1/s) at which a disabled loop's integrator relaxes to zero.
+RELAX_RATE_PER_S = 1e3
+#: Floor (s) of the anti-windup tracking time kp / ki, and floor of ki in that ratio.
+MIN_TRACKING_TIME_S = 1e-4
+MIN_INTEGRAL_GAIN = 1e-12
+
+# ---------------------------------------------------------------------------------------------- amplifier
+AMP_LAYOUT = Layout(
+    "piezo_amplifier",
+    inputs=(Var("voltage_cmd", "V"), Var("voltage", "V")),
+    outputs=(Var("rate", "V/s"), Var("current", "A")),
+    params=(Param("time_constant", "s", "stiffness_compensation.amplifier_time_constant_s"),
+            Param("max_current", "A", "stiffness_compensation.amplifier_current_a"),
+            Param("capacitance", "F", "piezo.capacitance_f")),
+)
+XA, UA, YA, PA = AMP_LAYOUT.indices()
+
+
+@njit(cache=True)
+def amplifier_rate(u_cmd, u, time_constant, max_current, capacitance):
+    """The stack's voltage rate u' = clamp((u_cmd - u)/tau, +-I_max/C)."""
+    slew = max_current / capacitance
+    return min(max((u_cmd - u) / time_constant, -slew), slew)
+
+
+@njit(cache=True)
+def amplifier_out(t, x, u, p, y):
+    udot = amplifier_rate(u[UA.voltage_cmd], u[UA.voltage], p[PA.time_constant], p[PA.max_current],
+                          p[PA.capacitance])
+    y[YA.rate] = udot
+    y[YA.current] = p[PA.capacitance] * udot
+
+
+PIEZO_AMPLIFIER = AMP_LAYOUT.spec(amplifier_out, doc="u' = clamp((u_cmd - u)/tau, +-I_max/C), i = C u'.")
+
+# ---------------------------------------------------------------------------------------------- stack
+_THETA = (("k1", "N/V^3", "piezo.k1_n_per_v3"), ("k2", "N/V^2", "piezo.k2_n_per_v2"), ("dp", "N/V", "piezo.dp_n_per_v"),
+          ("alpha", "N/V", "piezo.alpha_n_per_v"), ("beta", "1/V", "piezo.beta_per_v"),
+          ("lam", "1/V", "piezo.lambda_per_v"))
+STACK_LAYOUT = Layout(
+    "piezo_stack",
+    states=(Var("voltage", "V", atol=1e-4), Var("hysteresis", "N", atol=1e-3)),
+    inputs=(Var("rate", "V/s"),),
+    outputs=(Var("voltage", "V"), Var("stack_force", "N"), Var("delivered_force", "N")),
+    params=tuple(Param(*q) for q in _THETA) + (Param("ratio", "1", delivered_force_ratio),),
+)
+XP, UP, YP, PP = STACK_LAYOUT.indices()
+
+
+@njit(cache=True)
+def stack_out(t, x, u, p, y):
+    ys = polynomial(x[XP.voltage], p[PP.k1], p[PP.k2], p[PP.dp]) - x[XP.hysteresis]
+    y[YP.voltage] = x[XP.voltage]
+    y[YP.stack_force] = ys
+    y[YP.delivered_force] = p[PP.ratio] * max(ys, 0.0)
+
+
+@njit(cache=True)
+def stack_rhs(t, x, u, p, y, dx):
+    udot = u[UP.rate]
+    dx[XP.voltage] = udot
+    dx[XP.hysteresis] = hysteresis_rate(x[XP.hysteresis], udot, p[PP.alpha], p[PP.beta], p[PP.lam])
+
+
+PIEZO_STACK = STACK_LAYOUT.spec(stack_out, stack_rhs, feedthrough=False, doc="Bouc-Wen stack (Eq 17) in the nut.")
+
+# ---------------------------------------------------------------------------------------------- law
+LAW_LAYOUT = Layout(
+    "compensation_law",
+    states=(Var("load_estimate", "N", atol=1e-2),),
+    inputs=(Var("drive_force", "N"), Var("angle_cmd", "rad"), Var("angle", "rad")),
+    outputs=(Var("force_ref", "N"), Var("load_estimate", "N")),
+    params=(
+        Param("enabled", "1"),
+        Param("base_preload", "N", "double_nut.base_preload_n"),
+        Param("ratio", "1", delivered_force_ratio),
+        Param("deliverable", "N", lambda pr: delivered_force_ratio(pr) * stack_force_limit(pr)),
+        Param("margin", "1", "stiffness_compensation.engagement_margin"),
+        Param("move_threshold", "rad", "stiffness_compensation.move_threshold_rad"),
+        Param("move_fraction", "1", "stiffness_compensation.move_force_fraction"),
+        Param("filter_time", "s", "stiffness_compensation.load_filter_time_s"),
+    ),
+)
+XL, UL, YL, PL = LAW_LAYOUT.indices()
+
+
+@njit(cache=True)
+def law_out(t, x, u, p, y):
+    f_load = x[XL.load_estimate]
+    if p[PL.enabled] > 0.0:
+        want = preload_request(f_load, u[UL.angle_cmd] - u[UL.angle], p[PL.base_preload], p[PL.deliverable],
+                               p[PL.margin], p[PL.move_threshold], p[PL.move_fraction])
+        y[YL.force_ref] = want / p[PL.ratio]
+    else:
+        y[YL.force_ref] = 0.0
+    y[YL.load_estimate] = f_load
+
+
+@njit(cache=True)
+def law_rhs(t, x, u, p, y, dx):
+    dx[XL.load_estimate] = (abs(u[UL.drive_force]) - x[XL.load_estimate]) / p[PL.filter_time]
+
+
+COMPENSATION_LAW = LAW_LAYOUT.spec(law_out, law_rhs, doc="F_req from the filtered nut load and the angle error.")
+
+# ---------------------------------------------------------------------------------------------- force loop
+LOOP_LAYOUT = Layout(
+    "force_loop",
+    states=(Var("model_hysteresis", "N", atol=1e-3), Var("integral", "V", atol=1e-5)),
+    inputs=(Var("force_ref", "N"), Var("stack_force", "N"), Var("voltage", "V")),
+    outputs=(Var("voltage_cmd", "V"),),
+    params=tuple(Param(f"model_{n}", unit) for n, unit, _ in _THETA) + (
+        Param("enabled", "1"),
+        Param("kp", "V/N", "stiffness_compensation.force_kp_v_per_n"),
+        Param("ki", "V/(N*s)", "stiffness_compensation.force_ki_v_per_n_s"),
+        Param("min_voltage", "V", "piezo.min_voltage_v"),
+        Param("max_voltage", "V", "piezo.max_voltage_v"),
+    ) + AMP_LAYOUT.params,
+)
+XF, UF, YF, PF = LOOP_LAYOUT.indices()
+
+
+@njit(cache=True)
+def _loop_law(x, u, p):
+    """(u_cmd, dI/dt)."""
+    if p[PF.enabled] <= 0.0:
+        return 0.0, -x[XF.integral] * RELAX_RATE_PER_S
+    y_ref = u[UF.force_ref]
+    u_ff = invert_polynomial(y_ref + x[XF.model_hysteresis], p[PF.model_k1], p[PF.model_k2], p[PF.model_dp],
+                             p[PF.min_voltage], p[PF.max_voltage])
+    e = y_ref - u[UF.stack_force]
+    u_raw = u_ff + p[PF.kp] * e + x[XF.integral]
+    u_cmd = min(max(u_raw, p[PF.min_voltage]), p[PF.max_voltage])
+    tracking = max(p[PF.kp] / max(p[PF.ki], MIN_INTEGRAL_GAIN), MIN_TRACKING_TIME_S)
+    return u_cmd, p[PF.ki] * e + (u_cmd - u_raw) / tracking
+
+
+@njit(cache=True)
+def loop_out(t, x, u, p, y):
+    y[YF.voltage_cmd] = _loop_law(x, u, p)[0]
+
+
+@njit(cache=True)
+def loop_rhs(t, x, u, p, y, dx):
+    # the applied voltage rate, as the amplifier makes it from this loop's command (its law, its parameters)
+    udot = amplifier_rate(y[YF.voltage_cmd], u[UF.voltage], p[PF.time_constant], p[PF.max_current],
+                          p[PF.capacitance])
+    dx[XF.model_hysteresis] = hysteresis_rate(x[XF.model_hysteresis], udot, p[PF.model_alpha], p[PF.model_beta],
+                                              p[PF.model_lam])
+    dx[XF.integral] = _loop_law(x, u, p)[1]
+
+
+FORCE_LOOP = LOOP_LAYOUT.spec(loop_out, loop_rhs, doc="Inverse Bouc-Wen feedforward + PI on the stack force.")
+
+#: The four blocks (named piezo, force_loop, law, amplifier) wired to each other and to the mechanism.
+PIEZO_CONNECTIONS = (
+    "piezo.delivered_force -> screw.piezo_force",
+    "amplifier.rate -> piezo.rate",
+    "force_loop.voltage_cmd -> amplifier.voltage_cmd",
+    "piezo.voltage -> amplifier.voltage",
+    "law.force_ref -> force_loop.force_ref",
+    "piezo.stack_force -> force_loop.stack_force",
+    "piezo.voltage -> force_loop.voltage",
+    "screw.drive_force -> law.drive_force",
+    "command.value -> law.angle_cmd",
+    "plate.angle -> law.angle",
+)
+
+
+def piezo_blocks(params, compensation: bool, model_scale=None) -> list[Block]:
+    """Stack, force loop, law and amplifier from ``params`` (the stack starts de-energised: u = h = 0).
+    ``model_scale`` multiplies the feedforward model's six Bouc-Wen values (plant mismatch studies); None:
+    model = plant. ``compensation=False``: the same plant, the voltage command zero."""
+    on = 1.0 if compensation else 0.0
+    pz = params.piezo
+    theta = np.array([pz.k1_n_per_v3, pz.k2_n_per_v2, pz.dp_n_per_v, pz.alpha_n_per_v, pz.beta_per_v,
+                      pz.lambda_per_v])
+    model = theta * (1.0 if model_scale is None else np.asarray(model_scale, float))
+    loop = LOOP_LAYOUT.pack(params, enabled=on, **{f"model_{n}": v for (n, _, _), v in zip(_THETA, model, strict=True)})
+    return [
+        Block("piezo", PIEZO_STACK, STACK_LAYOUT.pack(params)),
+        Block("force_loop", FORCE_LOOP, loop),
+        Block("law", COMPENSATION_LAW, LAW_LAYOUT.pack(params, enabled=on)),
+        Block("amplifier", PIEZO_AMPLIFIER, AMP_LAYOUT.pack(params)),
+    ]

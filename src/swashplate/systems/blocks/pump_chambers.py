@@ -1,0 +1,205 @@
+"""The pump's rotating group: z piston chambers on a shaft, the valve plate, and their forces on the swash plate.
+
+States: the shaft angle phi (rad) and the chamber pressures p_1 .. p_z (piston i at phi + 2 pi (i-1)/z).
+Inputs: swash angle, rate and acceleration (from the plate, or a swash source), shaft speed and acceleration,
+the two line pressures. Chamber continuity (Merritt 1967, §2.4), with the bulk modulus of
+:func:`~swashplate.physics.fluid.effective_bulk_modulus` and the cavitation clamp of
+:func:`~swashplate.physics.fluid.cavitation_factor`::
+
+    (V_i / K(p_i)) dp_i/dt = -dV_i/dt - Q_A,i - Q_B,i - Q_leak,i,         d phi/dt = omega
+
+Outputs: the flows out of the chambers into port A, port B and the case, the displacement flow ``-sum dV_i/dt``,
+the compression storage rate ``sum (V_i/K_i) dp_i/dt``; the swash moment's pressure, inertia and slipper-friction
+parts and their sum (N*m, positive increases gamma); the shaft torque; the pistons' inertia reflected to the
+swash pivot ``J_add = sum m (R cos phi_i / cos^2 gamma)^2`` (the part of the inertia moment proportional to the
+swash acceleration is ``-J_add gamma''``: a model with the mechanism leaves the acceleration input at 0 and adds
+``J_add`` to the plate's inertia, so the pistons' axial inertia enters with no algebraic loop); and the chamber
+pressure rates (``pressure_rate_i``; the rhs copies them: the per-chamber loop runs once per evaluation).
+
+Parameters: the declared ones, then the valve-plate table as the tail (``n_table`` angles in rad, port A areas,
+port B areas; empty for the geometric ports).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numpy as np
+from numba import njit
+
+from ...physics.fluid import cavitation_factor, effective_bulk_modulus, orifice_flow
+from ...physics.pump import (
+    moment_arm,
+    piston_force,
+    piston_kinematics,
+    port_areas_geometric,
+    port_areas_table,
+    torque_arm,
+)
+from ..block import Block, Layout, Param, Var
+
+__all__ = ["chambers_spec", "pump_chambers", "SLIPPER_FORCE_SMOOTHING_N", "PRESSURE_ATOL_PA", "ANGLE_ATOL_RAD"]
+
+#: Width (N) of the smoothed |N| in the slipper friction mu sqrt(N^2 + w^2): keeps the friction smooth when a
+#: piston's axial force passes through zero.
+SLIPPER_FORCE_SMOOTHING_N = 1.0
+#: Absolute tolerances: 100 Pa on a pressure (with rtol 1e-6: 35 Pa at 35 MPa), 0.1 urad on the shaft angle.
+PRESSURE_ATOL_PA = 1e2
+ANGLE_ATOL_RAD = 1e-7
+
+HEAD = Layout(
+    "pump_chambers",
+    states=(Var("shaft_angle", "rad", atol=ANGLE_ATOL_RAD),),
+    inputs=(Var("angle", "rad"), Var("rate", "rad/s"), Var("acceleration", "rad/s^2"), Var("speed", "rad/s"),
+            Var("shaft_acceleration", "rad/s^2"), Var("line_a", "Pa"), Var("line_b", "Pa")),
+    outputs=(Var("port_a_flow", "m^3/s"), Var("port_b_flow", "m^3/s"), Var("leakage_flow", "m^3/s"),
+             Var("displacement_flow", "m^3/s"), Var("compression_flow", "m^3/s"),
+             Var("moment_pressure", "N*m"), Var("moment_inertia", "N*m"), Var("moment_friction", "N*m"),
+             Var("moment", "N*m"), Var("shaft_torque", "N*m"), Var("reflected_inertia", "kg*m^2"),
+             Var("shaft_angle", "rad")),
+    params=(
+        Param("z", "1", "pump.piston_count"),
+        Param("area", "m^2"),
+        Param("radius", "m", "pump.pitch_radius_m"),
+        Param("v0", "m^3"),
+        Param("mass", "kg", "pump.piston_mass_kg"),
+        Param("case_pressure", "Pa", "circuit.case_pressure_pa"),
+        Param("slipper_mu", "1", "pump.slipper_friction_coefficient"),
+        Param("slipper_viscous", "N*s/m", "pump.slipper_viscous_n_s_per_m"),
+        Param("pivot_offset", "m", "pump.pivot_offset_m"),
+        Param("shaft_viscous", "N*m*s/rad", "pump.shaft_viscous_nm_s_per_rad"),
+        Param("leakage", "m^3/(s*Pa)"),
+        Param("table", "1", lambda pr: 1.0 if pr.valve_plate.kind == "table" else 0.0),
+        Param("port_angle", "rad", "valve_plate.port_angle_rad"),
+        Param("window_angle", "rad", "valve_plate.window_angle_rad"),
+        Param("window_area", "m^2", "valve_plate.window_area_m2"),
+        Param("groove_angle", "rad", "valve_plate.groove_angle_rad"),
+        Param("groove_area", "m^2", "valve_plate.groove_area_m2"),
+        Param("timing", "rad", "valve_plate.timing_offset_rad"),
+        Param("port_smoothing", "rad", "valve_plate.smoothing_rad"),
+        Param("cd", "1", "valve_plate.discharge_coefficient"),
+        Param("density", "kg/m^3", "fluid.density_kg_m3"),
+        Param("bulk_modulus", "Pa", "fluid.bulk_modulus_pa"),
+        Param("air_fraction", "1", "fluid.air_fraction"),
+        Param("air_reference_pressure", "Pa", "fluid.air_reference_pressure_pa"),
+        Param("polytropic_index", "1", "fluid.polytropic_index"),
+        Param("cavitation_pressure", "Pa", "fluid.cavitation_pressure_pa"),
+        Param("orifice_transition", "Pa", "fluid.orifice_transition_pa"),
+        Param("n_table", "1"),
+    ),
+)
+X, U, Y, P = HEAD.indices()
+NX0 = len(HEAD.states)  # chamber i's pressure is state NX0 + i
+NY0 = len(HEAD.outputs)  # chamber i's pressure rate is output NY0 + i
+NP0 = len(HEAD.params)
+
+
+@njit(cache=True)
+def chambers_out(t, x, u, p, y):
+    z = int(p[P.z])
+    area = p[P.area]
+    radius = p[P.radius]
+    mass = p[P.mass]
+    p_case = p[P.case_pressure]
+    table = p[P.table] == 1.0
+    nt = int(p[P.n_table])
+    tab_ang = p[NP0:NP0 + nt]
+    tab_a = p[NP0 + nt:NP0 + 2 * nt]
+    tab_b = p[NP0 + 2 * nt:NP0 + 3 * nt]
+    phi = x[X.shaft_angle]
+    omega = u[U.speed]
+    alpha = u[U.shaft_acceleration]
+    gamma = u[U.angle]
+    gdot = u[U.rate]
+    gddot = u[U.acceleration]
+    p_a = u[U.line_a]
+    p_b = u[U.line_b]
+    sgn_w = 1.0 if omega >= 0.0 else -1.0
+    qa_t = 0.0
+    qb_t = 0.0
+    ql_t = 0.0
+    qd_t = 0.0
+    mp = 0.0
+    mi = 0.0
+    mf = 0.0
+    torque = p[P.shaft_viscous] * omega
+    jadd = 0.0
+    store = 0.0
+    w2 = SLIPPER_FORCE_SMOOTHING_N * SLIPPER_FORCE_SMOOTHING_N
+    step = 2.0 * math.pi / z
+    for i in range(z):
+        phii = phi + step * i
+        xp, v, acc = piston_kinematics(phii, omega, alpha, gamma, gdot, gddot, radius)
+        vol = p[P.v0] + area * xp
+        dvdt = area * v
+        if table:
+            aa, ab = port_areas_table(phii, tab_ang, tab_a, tab_b)
+        else:
+            aa, ab = port_areas_geometric(phii, p[P.timing], p[P.port_angle], p[P.window_angle], p[P.window_area],
+                                          p[P.groove_angle], p[P.groove_area], p[P.port_smoothing])
+        pc = x[NX0 + i]
+        qa = orifice_flow(pc - p_a, p[P.cd] * aa, p[P.density], p[P.orifice_transition])
+        qb = orifice_flow(pc - p_b, p[P.cd] * ab, p[P.density], p[P.orifice_transition])
+        ql = p[P.leakage] * (pc - p_case)
+        net = -dvdt - qa - qb - ql
+        k = effective_bulk_modulus(pc, p[P.bulk_modulus], p[P.air_fraction], p[P.air_reference_pressure],
+                                   p[P.polytropic_index], p[P.cavitation_pressure])
+        rate = net * cavitation_factor(pc, net, p[P.cavitation_pressure])
+        y[NY0 + i] = k / vol * rate
+        qa_t += qa
+        qb_t += qb
+        ql_t += ql
+        qd_t -= dvdt
+        store += rate
+        arm = moment_arm(phii, gamma, radius)
+        mp += (pc - p_case) * area * arm
+        mi += -mass * acc * arm
+        jadd += mass * arm * arm
+        n_force = piston_force(pc, p_case, area, mass, acc)
+        fric = p[P.slipper_mu] * math.sqrt(n_force * n_force + w2) + p[P.slipper_viscous] * abs(omega) * radius
+        mf -= p[P.pivot_offset] * fric * math.sin(phii) * sgn_w
+        torque += n_force * torque_arm(phii, gamma, radius) + fric * radius * sgn_w
+    y[Y.port_a_flow] = qa_t
+    y[Y.port_b_flow] = qb_t
+    y[Y.leakage_flow] = ql_t
+    y[Y.displacement_flow] = qd_t
+    y[Y.compression_flow] = store
+    y[Y.moment_pressure] = mp
+    y[Y.moment_inertia] = mi
+    y[Y.moment_friction] = mf
+    y[Y.moment] = mp + mi + mf
+    y[Y.shaft_torque] = torque
+    y[Y.reflected_inertia] = jadd
+    y[Y.shaft_angle] = phi
+
+
+@njit(cache=True)
+def chambers_rhs(t, x, u, p, y, dx):
+    dx[X.shaft_angle] = u[U.speed]
+    for i in range(int(p[P.z])):
+        dx[NX0 + i] = y[NY0 + i]
+
+
+@cache
+def chambers_spec(z: int):
+    """The chamber-set block for ``z`` pistons (one kernel for every z)."""
+    layout = Layout(
+        HEAD.kind,
+        states=HEAD.states + tuple(Var(f"pressure_{i + 1}", "Pa", atol=PRESSURE_ATOL_PA) for i in range(z)),
+        inputs=HEAD.inputs,
+        outputs=HEAD.outputs + tuple(Var(f"pressure_rate_{i + 1}", "Pa/s") for i in range(z)),
+        params=HEAD.params,
+    )
+    return layout.spec(chambers_out, chambers_rhs, doc=__doc__)
+
+
+def pump_chambers(params, *, area, v0, leakage, table=None, name: str = "pump", x0=None, **values) -> Block:
+    """The chamber set of ``params.pump``; ``area``, ``v0`` and ``leakage`` are derived by the caller
+    (:func:`swashplate.systems.pump.pump_model`); ``table``: ``(angles_rad, area_a, area_b)`` of a valve plate."""
+    z = int(params.pump.piston_count)
+    spec = chambers_spec(z)
+    tail = [np.zeros(0)] if table is None else [np.asarray(a, float) for a in table]
+    nt = 0 if table is None else len(tail[0])
+    head = HEAD.pack(params, area=area, v0=v0, leakage=leakage, n_table=nt, **values)
+    return Block(name, spec, np.concatenate([head, *tail]), x0)

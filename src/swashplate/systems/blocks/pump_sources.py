@@ -1,0 +1,134 @@
+"""Sources for the pump alone: the swash angle (with its rate and acceleration) and the shaft speed.
+
+* :data:`SWASH_SOURCE` — a :class:`~swashplate.systems.pump_inputs.SwashInput` as outputs ``angle``, ``rate``,
+  ``acceleration``: constant; cosine ramp ``g0 + (g1 - g0)(1 - cos(pi s))/2``, ``s = (t - t0)/(t1 - t0)``; sine
+  ``g0 + a sin(2 pi f t)``; or a linear table (rate piecewise constant, acceleration 0). Parameter tail: the
+  table's times, then its angles (``n`` each).
+* :data:`SHAFT_SPEED` — the shaft speed and its acceleration: constant, or a linear table (tail: times, speeds).
+
+In a model with the mechanism the swash plate block gives the angle and rate instead (acceleration 0: the
+pistons' inertia enters through their reflected inertia, see :mod:`~swashplate.systems.blocks.pump_chambers`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..block import Block, Layout, Param, Var
+from ..pump_inputs import SWASH_KINDS
+
+__all__ = ["SWASH_SOURCE", "SHAFT_SPEED", "swash_source", "shaft_speed", "interp_with_slope"]
+
+
+@njit(cache=True)
+def interp_with_slope(t, tt, vv):
+    """Linear interpolation value and slope, held constant (slope 0) outside the table."""
+    n = tt.shape[0]
+    if t <= tt[0]:
+        return vv[0], 0.0
+    if t >= tt[n - 1]:
+        return vv[n - 1], 0.0
+    k = np.searchsorted(tt, t, side="right") - 1
+    s = (vv[k + 1] - vv[k]) / (tt[k + 1] - tt[k])
+    return vv[k] + s * (t - tt[k]), s
+
+
+SWASH_LAYOUT = Layout(
+    "swash_source",
+    outputs=(Var("angle", "rad"), Var("rate", "rad/s"), Var("acceleration", "rad/s^2")),
+    params=(Param("kind", "1"), Param("g0", "rad"), Param("g1", "rad"), Param("t0", "s"), Param("t1", "s"),
+            Param("n", "1")),
+)
+XW, UW, YW, PW = SWASH_LAYOUT.indices()
+_NW = len(SWASH_LAYOUT.params)
+
+
+@njit(cache=True)
+def swash_value(t, p):
+    """``(gamma, gamma_dot, gamma_ddot)`` at ``t``; for a sine ``g1`` is the amplitude and ``t0`` the frequency."""
+    kind = int(p[PW.kind])
+    if kind == 0:
+        return p[PW.g0], 0.0, 0.0
+    if kind == 1:
+        t0 = p[PW.t0]
+        t1 = p[PW.t1]
+        dg = p[PW.g1] - p[PW.g0]
+        if t <= t0:
+            return p[PW.g0], 0.0, 0.0
+        if t >= t1:
+            return p[PW.g1], 0.0, 0.0
+        d = t1 - t0
+        s = (t - t0) / d
+        g = p[PW.g0] + dg * 0.5 * (1.0 - math.cos(math.pi * s))
+        gd = dg * 0.5 * math.pi / d * math.sin(math.pi * s)
+        gdd = dg * 0.5 * (math.pi / d) ** 2 * math.cos(math.pi * s)
+        return g, gd, gdd
+    if kind == 2:
+        w = 2.0 * math.pi * p[PW.t0]
+        a = p[PW.g1]
+        return p[PW.g0] + a * math.sin(w * t), a * w * math.cos(w * t), -a * w * w * math.sin(w * t)
+    n = int(p[PW.n])
+    g, gd = interp_with_slope(t, p[_NW:_NW + n], p[_NW + n:_NW + 2 * n])
+    return g, gd, 0.0
+
+
+@njit(cache=True)
+def swash_out(t, x, u, p, y):
+    g, gd, gdd = swash_value(t, p)
+    y[YW.angle] = g
+    y[YW.rate] = gd
+    y[YW.acceleration] = gdd
+
+
+SWASH_SOURCE = SWASH_LAYOUT.spec(swash_out, feedthrough=False, doc="The swash angle of a SwashInput.")
+
+
+def swash_source(swash, name: str = "swash") -> Block:
+    """Source block for a :class:`~swashplate.systems.pump_inputs.SwashInput`."""
+    kind = SWASH_KINDS.index(swash.kind)
+    if swash.kind == "ramp":
+        head = SWASH_LAYOUT.pack(kind=kind, g0=swash.angle_rad, g1=swash.end_angle_rad, t0=swash.start_s,
+                                 t1=swash.end_s, n=0)
+    elif swash.kind == "sine":
+        head = SWASH_LAYOUT.pack(kind=kind, g0=swash.angle_rad, g1=swash.amplitude_rad, t0=swash.frequency_hz,
+                                 t1=0.0, n=0)
+    else:
+        head = SWASH_LAYOUT.pack(kind=kind, g0=swash.angle_rad, g1=0.0, t0=0.0, t1=0.0,
+                                 n=len(swash.table_time_s))
+    return Block(name, SWASH_SOURCE, np.concatenate([head, np.asarray(swash.table_time_s, float),
+                                                     np.asarray(swash.table_angle_rad, float)]))
+
+
+SPEED_LAYOUT = Layout(
+    "shaft_speed",
+    outputs=(Var("speed", "rad/s"), Var("acceleration", "rad/s^2")),
+    params=(Param("table", "1"), Param("speed", "rad/s"), Param("n", "1")),
+)
+XS, US, YS, PS = SPEED_LAYOUT.indices()
+_NS = len(SPEED_LAYOUT.params)
+
+
+@njit(cache=True)
+def speed_out(t, x, u, p, y):
+    if p[PS.table] == 0.0:
+        y[YS.speed] = p[PS.speed]
+        y[YS.acceleration] = 0.0
+        return
+    n = int(p[PS.n])
+    w, a = interp_with_slope(t, p[_NS:_NS + n], p[_NS + n:_NS + 2 * n])
+    y[YS.speed] = w
+    y[YS.acceleration] = a
+
+
+SHAFT_SPEED = SPEED_LAYOUT.spec(speed_out, feedthrough=False, doc="Shaft speed: constant or a linear table.")
+
+
+def shaft_speed(speed_rad_s: float, table_time_s=None, table_speed_rad_s=None, name: str = "shaft") -> Block:
+    """Constant shaft speed, or (with a table) the table interpolated linearly."""
+    tt = np.zeros(0) if table_time_s is None else np.asarray(table_time_s, float)
+    tv = np.zeros(0) if table_speed_rad_s is None else np.asarray(table_speed_rad_s, float)
+    head = SPEED_LAYOUT.pack(table=1.0 if tt.size else 0.0, speed=speed_rad_s, n=tt.size)
+    return Block(name, SHAFT_SPEED, np.concatenate([head, tt, tv]))
