@@ -49,7 +49,7 @@ def build_compensated(
     return to_ode_system(
         system,
         name=name,
-        aliases={**coupled_aliases(pump), **PIEZO_ALIASES},
+        aliases={**coupled_aliases(system, pump), **PIEZO_ALIASES},
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         metadata={"friction": friction, "pump": pump.metadata, "compensation": compensation},

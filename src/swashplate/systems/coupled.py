@@ -14,7 +14,7 @@ from __future__ import annotations
 from .block import Block, block_output
 from .compose import System, to_ode_system
 from .electromechanical import MechanismInputs, check_initial_angle, divergence_check, input_breakpoints
-from .mechanism import LEGACY_OUTPUTS, equilibrium_state, mechanism_system
+from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
 from .ode_system import OdeSystem
 from .pump import CIRCUIT_CONNECTIONS, PumpModel, pump_aliases, start_states
 
@@ -57,9 +57,9 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     return [pump.shaft, chambers, circuit], m
 
 
-def coupled_aliases(pump: PumpModel) -> dict[str, tuple[str, float]]:
+def coupled_aliases(system: System, pump: PumpModel) -> dict[str, tuple[str, float]]:
     """The mechanism's signal names plus the pump's (the plate gives the swash angle)."""
-    return {**LEGACY_OUTPUTS, **pump_aliases(pump, swash=None)}
+    return {**legacy_aliases(system), **pump_aliases(pump, swash=None)}
 
 
 def coupled_system(params, inputs: MechanismInputs, pump: PumpModel, *, initial_angle_rad: float = 0.0,
@@ -97,7 +97,7 @@ def build_coupled(
                             name=name)
     return to_ode_system(
         system,
-        aliases=coupled_aliases(pump),
+        aliases=coupled_aliases(system, pump),
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         metadata={"friction": friction, "pump": pump.metadata},
