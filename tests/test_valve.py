@@ -18,13 +18,11 @@ from swashplate.physics.valve import (
 )
 from swashplate.systems.signals import Signal
 from swashplate.systems.valve_controlled import (
-    P_KP,
     ValveInputs,
     build_valve_controlled,
     linearize_valve_controlled,
-    pack_valve_parameters,
     piston_area,
-    valve_controlled_rhs,
+    valve_composition,
     valve_gains,
 )
 
@@ -85,19 +83,19 @@ def test_static_equilibrium_against_spring_and_moment(paper_params, moment_nm):
     p = paper_params.replaced(load__moment_nm=moment_nm)
     gamma = math.radians(9.0)
     sysm = build_valve_controlled(p, ValveInputs(Signal.constant(gamma), Signal.constant(moment_nm)), initial_angle_rad=gamma)
-    y = sysm.y0
+    y = dict(zip(sysm.state_names, sysm.y0, strict=True))
     cy, l = p.valve_cylinder, p.swash_plate.lever_m
-    x = y[0]
+    x = y["plate.nut_position"]
     g1 = l / (l * l + x * x)
     f_expected = cy.spring_stiffness_n_per_m * x + cy.spring_preload_n * math.tanh(x / cy.spring_smoothing_m) - g1 * moment_nm
-    assert piston_area(p) * (y[2] - y[3]) == pytest.approx(f_expected, rel=1e-9)
-    pv = sysm.metadata["parameter_vector"]
-    dy = valve_controlled_rhs(0.0, y, *sysm.kernel_args)
-    assert np.all(np.abs(dy[[0, 1, 4, 5]]) < 1e-6)
-    assert abs(dy[2]) < 1.0 and abs(dy[3]) < 1.0  # Pa/s
+    assert piston_area(p) * (y["cylinder.pressure_a"] - y["cylinder.pressure_b"]) == pytest.approx(f_expected, rel=1e-9)
+    dy = dict(zip(sysm.state_names, sysm.rhs(0.0, sysm.y0), strict=True))
+    for n in ("plate.nut_position", "plate.nut_velocity", "valve.spool_position", "valve.spool_velocity"):
+        assert abs(dy[n]) < 1e-6
+    assert abs(dy["cylinder.pressure_a"]) < 1.0 and abs(dy["cylinder.pressure_b"]) < 1.0  # Pa/s
     # P only: angle short of the command by the leakage make-up opening / K_p (tiny)
     err = gamma - math.atan(x / l)
-    assert err == pytest.approx(y[4] / pv[P_KP], rel=1e-6)
+    assert err == pytest.approx(y["valve.spool_position"] / valve_gains(p).kp_per_rad, rel=1e-6)
     assert abs(math.degrees(err)) < 0.05
 
 
@@ -125,5 +123,5 @@ def test_loop_gain_design(paper_params):
         2 * math.pi * paper_params.valve_controller.crossover_hz * piston_area(paper_params)
         * paper_params.swash_plate.lever_m / g.no_load_flow_m3_s
     )
-    pv = pack_valve_parameters(paper_params)
-    assert pv[P_KP] == pytest.approx(g.kp_per_rad)
+    system = valve_composition(paper_params, ValveInputs(Signal.constant(0.0), Signal.constant(0.0)))
+    assert system.block("position").param("kp") == pytest.approx(g.kp_per_rad)
