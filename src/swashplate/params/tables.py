@@ -1,25 +1,17 @@
 """Tables the pump reads from CSV files named in a parameter set: the valve-plate opening areas and a recorded
-shaft speed. Files are read here (and in :mod:`swashplate.io`) only; the systems get arrays."""
+shaft speed. Files are read here (and in :mod:`swashplate.io`) only; the systems get arrays. The paths come from
+:func:`swashplate.params.files.referenced_files` (relative to the parameter file)."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import DataError
 from ..io import read_csv_columns
 
-__all__ = ["resolve", "read_valve_plate_table", "read_speed_table"]
-
-
-def resolve(path_str: str, source: str) -> Path:
-    """A table path relative to the parameter file it was named in (``params.source``)."""
-    p = Path(path_str)
-    if not p.is_absolute() and source and Path(source).is_file():
-        p = Path(source).parent / p
-    return p
+__all__ = ["read_valve_plate_table", "read_speed_table"]
 
 
 def read_valve_plate_table(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -128,7 +128,8 @@ def pump_model(
     32 MPa for 35 at 18 deg); the loading valve (``load_kind = "relief"``) holds the line at ``delivery_pressure``
     (its setting is lowered by the override at that flow).
     """
-    from ..params.tables import read_speed_table, read_valve_plate_table, resolve
+    from ..params.files import referenced_files
+    from ..params.tables import read_speed_table, read_valve_plate_table
 
     pu, vp, fl, ci = params.pump, params.valve_plate, params.fluid, params.circuit
     gmax = params.swash_plate.max_angle_rad
@@ -155,9 +156,10 @@ def pump_model(
     R = pu.pitch_radius_m
     disp = geometric_displacement(z, pu.piston_diameter_m, R, gmax)
     g_leak = _leakage(params, leakage)
-    table = read_valve_plate_table(resolve(vp.table_csv, params.source)) if vp.kind == "table" else None
+    files = referenced_files(params)
+    table = read_valve_plate_table(files["valve_plate.table_csv"]) if vp.kind == "table" else None
     if ci.speed_table_csv and speed_rad_s is None:
-        shaft = shaft_speed(omega, *read_speed_table(resolve(ci.speed_table_csv, params.source)))
+        shaft = shaft_speed(omega, *read_speed_table(files["circuit.speed_table_csv"]))
     else:
         shaft = shaft_speed(omega)
 
