@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["OdeSystem"]
+__all__ = ["OdeSystem", "to_ode_system"]
 
 
 @dataclass(frozen=True)
@@ -45,3 +45,53 @@ class OdeSystem:
     kernel: Callable | None = None
     kernel_args: tuple = ()
     jac_kernel: Callable | None = None
+
+
+def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
+                  check=None, metadata=None, fd_jacobian: bool = False):
+    """The :class:`OdeSystem` the solver layer integrates for a composed
+    :class:`~swashplate.systems.compose.System` (re-exported there): the composed kernel with
+    its arguments ``(u, p, po)``; outputs by qualified name (every block output and state) and under ``aliases``
+    (``{name: (qualified output, scale)}``), with units. ``fd_jacobian``: set ``OdeSystem.jac`` to the generated
+    compiled forward-difference Jacobian (one call instead of n + 1 right-hand sides from the scipy backends)."""
+    uvec = system._u(u)
+    args = (uvec, system.p, system.po)
+    k = system.kernels
+    aliases = dict(aliases or {})
+    idx = {n: i for i, n in enumerate(system.output_names)}
+    units = dict(system.output_units)
+    units.update(dict(zip(system.state_names, system.state_units, strict=True)))
+    for a, (q, scale) in aliases.items():
+        units[a] = "deg" if scale != 1.0 and units[q] == "rad" else units[q]
+
+    def rhs(t, y):
+        return k.rhs(t, y, *args)
+
+    def jac(t, y):
+        return k.jacobian_fd(t, np.ascontiguousarray(y, dtype=float), *args)
+
+    def outputs(ts, ys):
+        ys = np.ascontiguousarray(ys)
+        res = k.sample(np.ascontiguousarray(ts, dtype=float), ys, *args)
+        d = {n: res[i] for n, i in idx.items()}
+        d.update({n: ys[i] for i, n in enumerate(system.state_names)})
+        for a, (q, scale) in aliases.items():
+            d[a] = d[q] * scale if scale != 1.0 else d[q]
+        return d
+
+    return OdeSystem(
+        name=name or system.name,
+        rhs=rhs,
+        y0=system.x0 if y0 is None else np.asarray(y0, dtype=float),
+        atol=system.atol.copy(),
+        state_names=system.state_names,
+        state_units=system.state_units,
+        outputs=outputs,
+        output_units=units,
+        breakpoints=tuple(breakpoints),
+        check=check,
+        metadata={"system": system, **(metadata or {})},
+        kernel=k.rhs,
+        kernel_args=args,
+        jac=jac if fd_jacobian else None,
+    )
