@@ -61,10 +61,13 @@ def test_same_seed_gives_the_same_numbers(reproduction, tmp_path):
     for k in ("pso_fitness_standard", "pso_fitness_improved", "switching_overshoot_pct",
               "switching_settling_time_compensated_s", "friction_overshoot_pct"):
         assert again[k] == full[k], k
-    # rerunning into the same folder replaces it whole
+    # rerunning into the same folder replaces this run's files and touches nothing else (issue 12: nothing lost)
+    (out / "notes.txt").write_text("mine")
     assert main(["reproduce", "--out", str(out), "--pso-seeds", "3", "--seed", "7", "--only", "friction",
                  "--workers", "1"]) == 0
-    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["friction"]
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["friction", "hysteresis", "switching"]
+    assert (out / "notes.txt").read_text() == "mine"
+    assert list(json.loads((out / "summary.json").read_text())["experiment_wall_times_s"]) == ["friction"]
 
 
 def test_bad_experiment_name_fails_cleanly(tmp_path, run_cli):

@@ -45,7 +45,14 @@ def _show_library_warnings_as_lines() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: run the CLI and turn library errors into one-line messages with exit code 2."""
+    """Entry point: run the CLI; return its exit code.
+
+    A library error (:class:`~swashplate.errors.SwashplateError`) or a usage error (unknown flag, a value that is
+    not a number) is one line ``error: ...`` and exit code 2; SIGINT / SIGTERM stop every worker process and exit
+    130 / 143 with one line (:mod:`swashplate.cli.interrupt`).
+    """
+    from .interrupt import Interrupted, handle_signals, message
+
     _register_subcommands()
     import warnings
 
@@ -53,27 +60,36 @@ def main(argv: list[str] | None = None) -> int:
 
     set_command_line(sys.argv[1:] if argv is None else list(argv))
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), handle_signals():
             _show_library_warnings_as_lines()
-            app(args=argv, standalone_mode=False)
+            rv = app(args=argv, standalone_mode=False)
     except SwashplateError as exc:
         typer.echo(f"error: {exc}", err=True)
         return 2
+    except Interrupted as exc:
+        typer.echo(message(exc.signum), err=True)
+        return exc.exit_code
     except KeyboardInterrupt:
-        typer.echo("interrupted: no partial output was written", err=True)
+        typer.echo(message(2), err=True)
         return 130
     except typer.Exit as exc:
         return exc.exit_code
     except SystemExit as exc:
-        return int(exc.code or 0)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     except Exception as exc:  # the CLI framework's usage errors (typer vendors click: no import of it here)
-        if hasattr(exc, "show") and isinstance(getattr(exc, "exit_code", None), int):
-            exc.show()
-            return exc.exit_code
+        if hasattr(exc, "format_message") and isinstance(getattr(exc, "exit_code", None), int):
+            text = " ".join(str(exc.format_message()).split())
+            ctx = getattr(exc, "ctx", None)
+            hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            typer.echo(f"error: {text}{hint}", err=True)
+            return 2 if exc.exit_code in (1, 2) else exc.exit_code
         if type(exc).__name__ == "Abort":
+            if isinstance(exc.__cause__, KeyboardInterrupt):
+                typer.echo(message(2), err=True)
+                return 130
             return 1
         raise
-    return 0
+    return rv if isinstance(rv, int) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,6 +11,7 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help rendered as written: "[load]" is a section name, not markup
     help=(
         "swashplate: simulate, identify and control the electronically controlled variable displacement "
         "mechanism of a swash plate axial piston pump (servo motor, ball screw, piezo-preloaded double nut, "
@@ -54,3 +55,13 @@ def registry_defaults(experiment: str) -> dict:
     from ..experiments.registry import EXPERIMENTS
 
     return {o.name: o.default for o in EXPERIMENTS[experiment].options}
+
+
+def load_checked(config):
+    """The parameter file (validated) and every CSV it references checked as UTF-8 text, before any work."""
+    from ..params import load_parameters
+    from .checks import check_config_files
+
+    params = load_parameters(config)
+    check_config_files(params)
+    return params

@@ -8,7 +8,9 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, app
+from .app import ConfigOpt, app, load_checked
+from .checks import check_seed
+from .output import check_out_dir, staged_out
 
 
 @app.command("calibrate")
@@ -33,12 +35,16 @@ def calibrate_cmd(
     from ..experiments.calibrate import CALIBRATED, STIFFNESS_BOX, TARGETS, apply, calibrate, overshoot_reach
     from ..experiments.paper import pump_mean_moment
     from ..io import atomic_write, run_record, write_json
-    from ..params import load_parameters, template_with_values
+    from ..params import template_with_values
     from ..report.figures import render_figure
 
     if particles < 2 or iterations < 1:
         raise ConfigError(f"--particles {particles} / --iterations {iterations}: need at least 2 particles, 1 iteration")
-    params = load_parameters(config)
+    check_seed(seed)
+    if workers < 1:
+        raise ConfigError(f"--workers {workers}: must be at least 1")
+    check_out_dir(out)
+    params = load_checked(config)
     moment = pump_mean_moment(params)
     with tqdm(total=iterations + 1, desc="calibrate (PSO iterations)", unit="it") as bar:
         fit = calibrate(params, moment_nm=moment, n_particles=particles, n_iterations=iterations, seed=seed,
@@ -80,12 +86,12 @@ def calibrate_cmd(
     ax.grid(alpha=0.3)
     png = render_figure(fig)
     plt.close(fig)
-    out.mkdir(parents=True, exist_ok=True)
-    with atomic_write(out / "calibrated.toml", "w") as fh:
-        fh.write(text)
-    write_json(out / "calibration.json", report, run_record(params, seed=seed))
-    with atomic_write(out / "convergence.png", "wb") as fh:
-        fh.write(png)
+    with staged_out(out) as d:  # only this command's files move into --out
+        with atomic_write(d / "calibrated.toml", "w") as fh:
+            fh.write(text)
+        write_json(d / "calibration.json", report, run_record(params, seed=seed))
+        with atomic_write(d / "convergence.png", "wb") as fh:
+            fh.write(png)
     typer.echo(f"calibrated {len(CALIBRATED)} assumed values in {fit['wall_time_s']:.0f} s ({fit['evaluations']} runs)")
     for row in report["calibrated"]:
         flag = "  (at a bound)" if row["at_bound"] else ""

@@ -9,8 +9,10 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, MethodOpt, RtolOpt, app
+from .app import ConfigOpt, MethodOpt, RtolOpt, app, load_checked
 from .app import solver_options as _options
+from .checks import TRACE_SIGNALS, check_trace_memory
+from .output import check_out_dir, staged_out
 
 
 @app.command("valve-step")
@@ -31,12 +33,13 @@ def valve_step_cmd(
     """
     from ..experiments.valve import VALVE_TRACE_COLUMNS, run_valve_step
     from ..io import run_record, write_json
-    from ..params import load_parameters
     from ..report.figures import save_figure
     from ..report.frequency_figures import valve_step_figure
 
-    params = load_parameters(config)
+    check_out_dir(out)
+    params = load_checked(config)
     opts = _options(method, rtol, sample_rate_hz)
+    check_trace_memory(duration_s, sample_rate_hz, TRACE_SIGNALS)
     run = run_valve_step(params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s, options=opts)
     res = run.result
     fig = valve_step_figure(run)
@@ -44,11 +47,11 @@ def valve_step_cmd(
     metrics = dict(run.metrics)
     metrics.pop("peak_current_a", None)
     metrics.update(from_deg=from_deg, target_deg=target_deg, config=params.source, solver=res.stats.as_dict())
-    out.mkdir(parents=True, exist_ok=True)
-    res.to_csv(out / "trace.csv", columns)
-    res.to_mat(out / "trace.mat", columns, {"config": params.source})
-    write_json(out / "metrics.json", metrics, run_record(params, options=opts, stats=res.stats))
-    save_figure(fig, out / "step.png", ("png",))
+    with staged_out(out) as d:  # only this command's files move into --out
+        res.to_csv(d / "trace.csv", columns)
+        res.to_mat(d / "trace.mat", columns, {"config": params.source})
+        write_json(d / "metrics.json", metrics, run_record(params, options=opts, stats=res.stats))
+        save_figure(fig, d / "step.png", ("png",))
     m = run.metrics
     typer.echo(
         f"valve step {from_deg:g} -> {target_deg:g} deg: rise {m['rise_time_s'] * 1e3:.1f} ms, settling "
@@ -106,7 +109,6 @@ def bode_cmd(
     """
     from ..experiments.frequency import bode_columns, bode_metrics, default_grid, run_bode
     from ..io import run_record, write_csv, write_json
-    from ..params import load_parameters
     from ..report.figures import save_figure
     from ..report.frequency_figures import bode_figure
 
@@ -119,7 +121,8 @@ def bode_cmd(
     if workers < 1:
         raise ConfigError(f"--workers {workers}: must be at least 1")
     amps = _parse_amplitudes(amplitude_deg or ["0.25,1,9"])
-    params = load_parameters(config)
+    check_out_dir(out)
+    params = load_checked(config)
     freqs = default_grid(f_min_hz, f_max_hz, points)
     opts = _options(method, rtol)
     run = run_bode(
@@ -129,10 +132,10 @@ def bode_cmd(
     metrics = bode_metrics(run)
     metrics["config"] = params.source
     fig = bode_figure(run)
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "bode.csv", bode_columns(run))
-    write_json(out / "metrics.json", metrics, run_record(params, options=opts))
-    save_figure(fig, out / "bode.png", ("png", "svg"))
+    with staged_out(out) as d:  # only this command's files move into --out
+        write_csv(d / "bode.csv", bode_columns(run))
+        write_json(d / "metrics.json", metrics, run_record(params, options=opts))
+        save_figure(fig, d / "bode.png", ("png", "svg"))
 
     def fmt(v, unit):
         return f"{v:.2f} {unit}" if v is not None else "n/a"

@@ -9,7 +9,19 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, MethodOpt, RateOpt, RtolOpt, app, registry_defaults, registry_option, solver_options
+from .app import (
+    ConfigOpt,
+    MethodOpt,
+    RateOpt,
+    RtolOpt,
+    app,
+    load_checked,
+    registry_defaults,
+    registry_option,
+    solver_options,
+)
+from .checks import TRACE_SIGNALS, check_trace_memory
+from .output import check_out_dir, check_out_file, staged_out
 
 # options declared once, in the experiment registry (swashplate.experiments.registry)
 StepTarget = registry_option("step", "target_deg")
@@ -35,15 +47,16 @@ def params_cmd(
     config: ConfigOpt = None,
 ) -> None:
     """Write the parameter template (--dump FILE), or validate a file (--config FILE) and print derived values."""
-    from ..params import check_referenced_files, check_valve_baseline, dump_template, load_parameters
+    from ..params import check_referenced_files, check_valve_baseline, dump_template
 
     if dump is not None:
         if dump.exists() and dump.is_dir():
             raise ConfigError(f"--dump {dump}: is a directory; give a file name such as my_pump.toml")
+        check_out_file(dump, "--dump")
         dump_template(dump)
         typer.echo(f"wrote {dump} (the paper's example; every value tagged with its source)")
         return
-    p = load_parameters(config)
+    p = load_checked(config)
     files = check_referenced_files(p)
     from ..physics.ball_screw import (
         axial_shaft_stiffness,
@@ -108,10 +121,10 @@ def step_cmd(
     from ..experiments.registry import EXPERIMENTS
     from ..experiments.step import TRACE_COLUMNS, PumpLoad, check_step_request, run_step
     from ..io import run_record, write_json
-    from ..params import load_parameters
     from ..report.figures import render_figure
 
-    params = load_parameters(config)
+    check_out_dir(out)
+    params = load_checked(config)
     opts = solver_options(method, rtol, sample_rate_hz)
     if not pump and (speed_rpm is not None or pressure_mpa is not None):
         raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
@@ -119,6 +132,7 @@ def step_cmd(
     exp.check_cli(params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s, speed_rpm=speed_rpm,
                   pressure_mpa=pressure_mpa, pre_roll_s=pre_roll_s)
     check_step_request(params, target_deg, from_deg, duration_s)
+    check_trace_memory(duration_s + (pre_roll_s if pump else 0.0), sample_rate_hz, TRACE_SIGNALS)
     run = run_step(
         params,
         target_deg=target_deg,
@@ -140,18 +154,18 @@ def step_cmd(
         config=params.source,
         solver=res.stats.as_dict(),
     )
-    out.mkdir(parents=True, exist_ok=True)
-    res.to_csv(out / "trace.csv", columns)
-    res.to_mat(out / "trace.mat", columns, {"config": params.source})
-    operating = {"pump": pump, "pump_model": pump_model if pump else None, "speed_rpm": speed_rpm,
-                 "pressure_mpa": pressure_mpa, "pre_roll_s": pre_roll_s if pump else None,
-                 "circuit": params.as_dict()["circuit"] if pump else None}
-    write_json(out / "metrics.json", metrics,
-               run_record(params, options=opts, stats=res.stats, operating_point=operating))
-    from ..io import atomic_write
+    with staged_out(out) as d:  # only this command's files move into --out
+        res.to_csv(d / "trace.csv", columns)
+        res.to_mat(d / "trace.mat", columns, {"config": params.source})
+        operating = {"pump": pump, "pump_model": pump_model if pump else None, "speed_rpm": speed_rpm,
+                     "pressure_mpa": pressure_mpa, "pre_roll_s": pre_roll_s if pump else None,
+                     "circuit": params.as_dict()["circuit"] if pump else None}
+        write_json(d / "metrics.json", metrics,
+                   run_record(params, options=opts, stats=res.stats, operating_point=operating))
+        from ..io import atomic_write
 
-    with atomic_write(out / "step.png", "wb") as fh:
-        fh.write(png)
+        with atomic_write(d / "step.png", "wb") as fh:
+            fh.write(png)
     m = exp.metrics_of(run)
     typer.echo(
         f"step {from_deg:g} -> {target_deg:g} deg: rise {m['rise_time_s'] * 1e3:.1f} ms, settling "
@@ -179,11 +193,12 @@ def friction_cmd(
     """The paper's Fig. 11: the same step with the LuGre nut friction on and off, and their metrics."""
     from ..experiments.step import friction_comparison
     from ..io import atomic_write, run_record, write_csv, write_json, write_mat
-    from ..params import load_parameters
     from ..report.figures import friction_figure, render_figure
 
-    params = load_parameters(config)
+    check_out_dir(out)
+    params = load_checked(config)
     opts = solver_options(method, rtol, sample_rate_hz)
+    check_trace_memory(duration_s, sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
     runs = friction_comparison(
         params,
         target_deg=target_deg,
@@ -198,13 +213,13 @@ def friction_cmd(
         for sig in ("swash_angle_deg", "drive_force_n", "motor_current_a", "friction_force_n"):
             cols[f"{sig}_{key}"] = run.result[sig]
             units[f"{sig}_{key}"] = run.result.units.get(sig, "")
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "friction.csv", cols)
-    write_mat(out / "friction.mat", cols, units, {"config": params.source})
-    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()},
-               run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()}))
-    with atomic_write(out / "friction.png", "wb") as fh:
-        fh.write(png)
+    with staged_out(out) as d:  # only this command's files move into --out
+        write_csv(d / "friction.csv", cols)
+        write_mat(d / "friction.mat", cols, units, {"config": params.source})
+        write_json(d / "metrics.json", {k: r.metrics for k, r in runs.items()},
+                   run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()}))
+        with atomic_write(d / "friction.png", "wb") as fh:
+            fh.write(png)
     for key, run in runs.items():
         m = run.metrics
         typer.echo(
@@ -232,15 +247,16 @@ def switching_cmd(
     from ..experiments.registry import EXPERIMENTS
     from ..experiments.switching import switching_comparison
     from ..io import run_record, write_csv, write_json, write_mat
-    from ..params import load_parameters
     from ..report.figures import render_figure, switching_figure
 
-    params = load_parameters(config)
+    check_out_dir(out)
+    params = load_checked(config)
     exp = EXPERIMENTS["switching"]
     exp.check_cli(params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
                   pressure_mpa=pressure_mpa)
     if from_deg == target_deg:
         raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a switching needs two different angles")
+    check_trace_memory(duration_s + SWITCHING_DEFAULT["pre_roll_s"], sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
     opts = solver_options(method, rtol, sample_rate_hz)
     runs = switching_comparison(
         params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
@@ -256,19 +272,19 @@ def switching_cmd(
                     "load_moment_nm", "piezo_voltage_v", "piezo_stack_force_n", "motor_current_a"):
             cols[f"{sig}_{key}"] = run.result[sig]
             units[f"{sig}_{key}"] = run.result.units.get(sig, "")
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "switching.csv", cols)
-    write_mat(out / "switching.mat", cols, units, {"config": params.source})
-    operating = {"speed_rpm": speed_rpm, "pressure_mpa": pressure_mpa, "from_deg": from_deg,
-                 "target_deg": target_deg, "duration_s": duration_s, "circuit": params.as_dict()["circuit"]}
-    write_json(out / "metrics.json", {k: r.metrics for k, r in runs.items()},
-               run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()},
-                          operating_point=operating))
-    from ..io import atomic_write
+    with staged_out(out) as d:  # only this command's files move into --out
+        write_csv(d / "switching.csv", cols)
+        write_mat(d / "switching.mat", cols, units, {"config": params.source})
+        operating = {"speed_rpm": speed_rpm, "pressure_mpa": pressure_mpa, "from_deg": from_deg,
+                     "target_deg": target_deg, "duration_s": duration_s, "circuit": params.as_dict()["circuit"]}
+        write_json(d / "metrics.json", {k: r.metrics for k, r in runs.items()},
+                   run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()},
+                              operating_point=operating))
+        from ..io import atomic_write
 
-    for fmt, data in blobs.items():
-        with atomic_write(out / f"switching.{fmt}", "wb") as fh:
-            fh.write(data)
+        for fmt, data in blobs.items():
+            with atomic_write(d / f"switching.{fmt}", "wb") as fh:
+                fh.write(data)
     for key, run in runs.items():
         m = exp.metrics_of(run)
         typer.echo(

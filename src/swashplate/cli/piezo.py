@@ -12,7 +12,9 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, app
+from .app import ConfigOpt, app, load_checked
+from .checks import check_seed, check_utf8
+from .output import check_out_dir, check_out_file, staged_out
 
 OutDirOpt = Annotated[Path, typer.Option("--out", help="Output folder (created if missing).")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed (PSO / noise).")]
@@ -25,8 +27,7 @@ IterOpt = Annotated[int | None, typer.Option("--iterations", help="Iterations (d
 
 
 def _out_dir(out: Path) -> Path:
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out}: exists and is not a folder; give a folder name")
+    check_out_dir(out)
     return out
 
 
@@ -56,13 +57,14 @@ def piezo_experiment_cmd(
     """Simulate the paper's identification test (1 Hz, 30 V amplitude, 30 V offset) from the Table 2 model."""
     from ..experiments.piezo import simulate_experiment
     from ..io import write_csv, write_mat
-    from ..params import load_parameters
 
     if out.exists() and out.is_dir():
         raise ConfigError(f"--out {out}: is a folder; give a CSV file name such as piezo.csv")
-    if noise_n is not None and not noise_n >= 0:
-        raise ConfigError(f"--noise-n {noise_n}: must be >= 0 N")
-    p = load_parameters(config)
+    check_out_file(out)
+    check_seed(seed)
+    if noise_n is not None and not (noise_n >= 0 and noise_n < float("inf")):
+        raise ConfigError(f"--noise-n {noise_n}: must be a finite number >= 0 N")
+    p = load_checked(config)
     cols = simulate_experiment(p, noise_n=noise_n, seed=seed)
     ex = p.piezo_experiment
     sigma = ex.noise_n if noise_n is None else noise_n
@@ -100,15 +102,16 @@ def identify_cmd(
     from ..identify.data import read_measurement
     from ..identify.pso import VARIANTS
     from ..io import run_record, write_json
-    from ..params import load_parameters
     from ..report.piezo_figures import convergence_figure, loop_figure, save_figure
 
     if algorithm not in VARIANTS:
         raise ConfigError(f"--algorithm {algorithm!r}: allowed {', '.join(VARIANTS)}")
+    check_seed(seed)
     _check_budget(particles, iterations)
     _check_measure(measure)
     out = _out_dir(out)
-    p = load_parameters(config)
+    check_utf8(data, "DATA")
+    p = load_checked(config)
     meas = read_measurement(data)
     from tqdm import tqdm
 
@@ -120,9 +123,10 @@ def identify_cmd(
                                f"{algorithm} PSO, seed {seed}", res["fitness_definition"])
     fig_l = loop_figure(meas.voltage_v, meas.force_n, arrays["model_force_n"], arrays["reference_force_n"],
                         f"{meas.source}: measured vs identified")
-    write_json(out / "identified.json", res, run_record(p, seed=seed, data=_data_record(data)))
-    save_figure(fig_c, out / "convergence.png")
-    save_figure(fig_l, out / "loop.png")
+    with staged_out(out) as d:  # only this command's files move into --out
+        write_json(d / "identified.json", res, run_record(p, seed=seed, data=_data_record(data)))
+        save_figure(fig_c, d / "convergence.png")
+        save_figure(fig_l, d / "loop.png")
     prm = ", ".join(f"{k} = {v:.6g}" for k, v in res["params"].items())
     typer.echo(res["summary_line"])
     typer.echo(f"parameters ({res['result_from']}): {prm}; RMSE {res['rmse_n']:.4g} N; fitness = {res['fitness_definition']}")
@@ -146,7 +150,6 @@ def pso_compare_cmd(
     from ..experiments.piezo import pso_compare
     from ..identify.data import read_measurement
     from ..io import run_record, write_csv, write_json
-    from ..params import load_parameters
     from ..report.piezo_figures import comparison_figure, save_figure
 
     if seeds < 2:
@@ -154,7 +157,8 @@ def pso_compare_cmd(
     _check_budget(particles, iterations)
     _check_measure(measure)
     out = _out_dir(out)
-    p = load_parameters(config)
+    check_utf8(data, "DATA")
+    p = load_checked(config)
     meas = read_measurement(data)
     with tqdm(total=2 * seeds, desc="pso-compare", unit="run", leave=False) as bar:
         res = pso_compare(meas, p, seeds, measure, particles, iterations, progress=bar.update)
@@ -164,9 +168,10 @@ def pso_compare_cmd(
     for name, c in curves.items():
         for s, row in enumerate(c):
             cols[f"{name}_seed{s}"] = row
-    write_json(out / "comparison.json", res, run_record(p, seed=list(range(seeds)), data=_data_record(data)))
-    write_csv(out / "curves.csv", cols)
-    save_figure(fig, out / "comparison.png")
+    with staged_out(out) as d:  # only this command's files move into --out
+        write_json(d / "comparison.json", res, run_record(p, seed=list(range(seeds)), data=_data_record(data)))
+        write_csv(d / "curves.csv", cols)
+        save_figure(fig, d / "comparison.png")
     typer.echo(res["fitness_definition"])
     typer.echo(f"reference fit fitness {res['reference_fitness']:.6g}; threshold {res['threshold']:.6g} ({res['threshold_definition']})")
     for name, v in res["variants"].items():
@@ -186,16 +191,16 @@ def piezo_control_cmd(out: OutDirOpt, config: ConfigOpt = None) -> None:
     """Composite force control (Fig. 6): open loop / FF / PID / FF+PID, sine and step, nominal and mismatch."""
     from ..experiments.piezo import control_comparison
     from ..io import run_record, write_json
-    from ..params import load_parameters
     from ..report.piezo_figures import control_figure, save_figure
 
     out = _out_dir(out)
-    p = load_parameters(config)
+    p = load_checked(config)
     res = control_comparison(p)
     fig = control_figure(res)
     res.pop("traces")
-    write_json(out / "metrics.json", res, run_record(p))
-    save_figure(fig, out / "control.png")
+    with staged_out(out) as d:  # only this command's files move into --out
+        write_json(d / "metrics.json", res, run_record(p))
+        save_figure(fig, d / "control.png")
     for plant, d in res["metrics"].items():
         for ref, dd in d.items():
             row = "  ".join(f"{m} {v['rms_error_n']:.3g}/{v['peak_error_n']:.3g}" for m, v in dd.items())

@@ -7,7 +7,9 @@ from typing import Annotated
 
 import typer
 
-from .app import ConfigOpt, app
+from .app import ConfigOpt, app, load_checked
+from .checks import TRACE_SIGNALS, check_trace_memory
+from .output import check_out_dir, staged_out
 
 #: Trace columns written first (then every chamber pressure, then the other signals).
 TRACE_HEAD = [
@@ -40,13 +42,17 @@ def pump_cmd(
     the swash angle. Flow out of port A is positive; over centre (negative angle) line B delivers.
     """
     from ..experiments.pump import run_pump
+    from ..experiments.registry import EXPERIMENTS
     from ..io import run_record, write_csv, write_json
-    from ..params import load_parameters
     from ..report.pump_figures import render_pump_figures
     from ..solve import SolverOptions
 
-    params = load_parameters(config)
+    check_out_dir(out)
+    params = load_checked(config)
     opts = SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
+    EXPERIMENTS["pump"].check_cli(params, speed_rpm=speed_rpm, pressure_mpa=pressure_mpa, angle_deg=angle_deg,
+                                  duration_s=duration_s)  # the registry's ranges, before the simulation
+    check_trace_memory(duration_s, sample_rate_hz, TRACE_SIGNALS)
     run = run_pump(params, speed_rpm=speed_rpm, pressure_mpa=pressure_mpa, angle_deg=angle_deg, duration_s=duration_s, options=opts)
     res = run.result
     chambers = [f"chamber_pressure_{i + 1}_pa" for i in range(run.model.z)]
@@ -56,15 +62,15 @@ def pump_cmd(
     summary.update(config=params.source, duration_s=duration_s)
     pngs = render_pump_figures(run)
     # everything computed: now write
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "trace.csv", columns)
-    res.to_mat(out / "trace.mat", names, {"config": params.source})
-    write_json(out / "summary.json", summary, run_record(params, options=opts, stats=res.stats))
-    from ..io import atomic_write
+    with staged_out(out) as d:  # only this command's files move into --out
+        write_csv(d / "trace.csv", columns)
+        res.to_mat(d / "trace.mat", names, {"config": params.source})
+        write_json(d / "summary.json", summary, run_record(params, options=opts, stats=res.stats))
+        from ..io import atomic_write
 
-    for fname, data in pngs.items():
-        with atomic_write(out / fname, "wb") as fh:
-            fh.write(data)
+        for fname, data in pngs.items():
+            with atomic_write(d / fname, "wb") as fh:
+                fh.write(data)
     s = run.summary
     typer.echo(
         f"pump {s['swash_angle_deg']:g} deg, {s['shaft_speed_rpm']:g} rpm: flow {s['mean_flow_l_min']:.2f} L/min "

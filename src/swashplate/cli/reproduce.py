@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, app
+from .app import ConfigOpt, app, load_checked
+from .checks import check_seed
+from .output import check_out_dir, staged_out
 
 
 @app.command("reproduce")
@@ -32,11 +33,14 @@ def reproduce_cmd(
     from ..experiments.registry import PAPER as EXPERIMENTS
     from ..experiments.registry import ReproSettings
     from ..experiments.reproduce import differences, run_reproduction
-    from ..io import make_temp_dir, run_record, write_csv, write_json, write_mat
-    from ..params import load_parameters
+    from ..io import run_record, write_csv, write_json, write_mat
     from ..report.html import build_report
 
-    params = load_parameters(config)
+    check_seed(seed)
+    if workers < 0:
+        raise ConfigError(f"--workers {workers}: must be >= 0 (0: up to 2)")
+    check_out_dir(out)
+    params = load_checked(config)
     if pso_seeds < 2:
         raise ConfigError(f"--pso-seeds = {pso_seeds}: need at least 2 to compare the algorithms")
     names = tuple(n.strip() for n in only.split(",") if n.strip())
@@ -52,11 +56,9 @@ def reproduce_cmd(
         )
     record = run_record(params, seed=seed, pso_seeds=pso_seeds, experiments=list(names) or "all")
     page = build_report(outputs, summary, config=params.source, seed=seed, differences=differences(summary), wall_time_s=wall)
-    # write everything into a fresh folder beside DIR, then swap it into place: never a half-written DIR
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = make_temp_dir(out.parent, prefix=f".{out.name}.")  # the umask's mode, not mkdtemp's 0700
-    try:
+    # everything computed: stage the files beside DIR, then move only this command's files into it (nothing
+    # else in DIR is touched, so '--out .' is safe)
+    with staged_out(out) as tmp:
         for o in outputs:
             d = tmp / o.name
             d.mkdir()
@@ -69,18 +71,7 @@ def reproduce_cmd(
             write_json(d / "numbers.json", o.numbers, record)
         write_json(tmp / "summary.json", summary, record)
         (tmp / "report.html").write_text(page, encoding="utf-8")
-        if out.exists():
-            old = out.with_name(f".{out.name}.old")
-            if old.exists():
-                shutil.rmtree(old)
-            out.rename(old)
-            tmp.rename(out)
-            shutil.rmtree(old)
-        else:
-            tmp.rename(out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    out = out.resolve()
     typer.echo(f"reproduced {len(outputs)} experiments in {wall:.0f} s; wrote {out}/report.html and summary.json")
     for k in ("em_response_time_s", "valve_response_time_s", "em_cutoff_hz", "valve_cutoff_hz",
               "switching_overshoot_pct", "switching_overshoot_compensated_pct", "pso_fitness_standard",

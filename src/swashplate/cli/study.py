@@ -7,8 +7,9 @@ from typing import Annotated
 
 import typer
 
-from ..errors import ConfigError
-from .app import ConfigOpt, app
+from .app import ConfigOpt, app, load_checked
+from .checks import check_seed
+from .output import check_out_dir
 
 SchedulerOpt = Annotated[
     str | None,
@@ -21,8 +22,7 @@ WorkersOpt = Annotated[
 
 
 def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out}: exists and is not a directory")
+    check_out_dir(out)  # not a file, no file among its parents, writable
 
 
 @app.command("study")
@@ -88,11 +88,11 @@ def tune_cmd(
     a failed simulation counts as infinite. Writes DIR/tuned.toml (the complete parameter file, the tuned lines
     tagged [T]), DIR/tune.json (before/after metrics and cost, the PSO history) and DIR/evaluations.jsonl.
     """
-    from ..params import load_parameters
     from ..study.tune import TuneSettings, parse_gain, tune
 
+    check_seed(seed)
     _check_out(out)
-    params = load_parameters(config)
+    params = load_checked(config)
     gains = dict(parse_gain(g) for g in gain) if gain else None
     settings = TuneSettings(experiment=experiment, particles=particles, iterations=iterations, seed=seed,
                             duration_s=duration_s, gains=gains)

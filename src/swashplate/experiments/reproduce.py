@@ -62,6 +62,13 @@ def differences(summary: dict) -> dict[str, str]:
     return out
 
 
+def ignore_sigint() -> None:
+    """Pool workers ignore SIGINT (a terminal's Ctrl-C reaches the whole process group): the parent stops them."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
@@ -82,7 +89,7 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
                 progress(n)
     else:
         ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_sigint) as pool:
             futs = {pool.submit(run_paper_experiment, n, params, settings): n for n in names}
             for f in as_completed(futs):
                 n = futs[f]

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ..analysis.step_metrics import step_metrics
+from ..errors import ConfigError
 from ..solve import SolverOptions, simulate
 from ..systems.compensated import build_compensated
 from ..systems.electromechanical import MechanismInputs, load_moment_signal
@@ -34,6 +35,8 @@ def run_switching(
     ``pre_roll_s`` before at ``from_deg``), with the piezo stiffness compensation on or off."""
     check_angle("--from-deg", from_deg, params)
     check_angle("--target-deg", target_deg, params)
+    if target_deg == from_deg:
+        raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a switching needs two different angles")
     cmd = Signal.steps([-pre_roll_s, 0.0], [math.radians(from_deg), math.radians(target_deg)])
     inputs = MechanismInputs(cmd, load_moment_signal(params), Signal.constant(0.0))
     model = pump_model(

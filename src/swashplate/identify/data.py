@@ -3,8 +3,9 @@
 Every problem is one :class:`~swashplate.errors.DataError` line naming the file, the row (file line number,
 header = line 1) and the fix: missing column, non-numeric cell, NaN/inf (via
 :func:`swashplate.io.read_csv_columns`), fewer than :data:`MIN_SAMPLES` samples, time not strictly increasing,
-uneven time steps (tolerance :data:`DT_TOLERANCE` of the median step), a voltage that never moves, more than
-:data:`MAX_SAMPLES` rows (the file is streamed with a progress bar and reading stops at the limit).
+uneven time steps (tolerance :data:`DT_TOLERANCE` of the median step), a voltage that never moves, a value
+beyond :data:`MAX_ABS_VALUE` (the fit would overflow), more than :data:`MAX_SAMPLES` rows (the file is streamed
+with a progress bar and reading stops at the limit).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from ..errors import DataError
 from ..io import read_csv_columns
 
 __all__ = ["Measurement", "read_measurement", "validate_measurement", "COLUMNS", "MIN_SAMPLES", "MAX_SAMPLES",
-           "DT_TOLERANCE"]
+           "DT_TOLERANCE", "MAX_ABS_VALUE"]
 
 COLUMNS = ("time_s", "voltage_v", "force_n")
 #: at least this many samples (a loop needs a few hundred to identify six parameters)
@@ -31,6 +32,9 @@ MIN_SAMPLES = 200
 MAX_SAMPLES = 100_000
 #: allowed deviation of any time step from the median step, as a fraction of the median step
 DT_TOLERANCE = 0.01
+#: largest magnitude of any value (s, V, N): beyond it the fit's sums of squares and products lose all precision
+#: or overflow; no piezo record comes near it
+MAX_ABS_VALUE = 1e9
 #: smallest peak-to-peak voltage that counts as moving, V
 MIN_VOLTAGE_SPAN_V = 1e-6
 
@@ -58,6 +62,11 @@ def validate_measurement(time_s, voltage_v, force_n, source: str = "<memory>", f
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
             raise DataError(f"{source}: row {bad[0] + first_row}, column {name}: value is not finite (NaN/inf); remove or fill it")
+    for name, arr in zip(COLUMNS, (t, v, f), strict=True):
+        big = np.flatnonzero(np.abs(arr) > MAX_ABS_VALUE)
+        if big.size:
+            raise DataError(f"{source}: row {big[0] + first_row}, column {name}: {arr[big[0]]:g} is beyond "
+                            f"+-{MAX_ABS_VALUE:g} (s, V, N), where the fit's sums of squares overflow; a unit slip?")
     if t.size < MIN_SAMPLES:
         raise DataError(
             f"{source}: only {t.size} samples; at least {MIN_SAMPLES} are needed (record one full loop or more)"

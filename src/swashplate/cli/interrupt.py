@@ -1,0 +1,116 @@
+"""SIGINT / SIGTERM: stop every worker process, leave no partial output, exit 130 / 143 with one line.
+
+While a command runs, :func:`handle_signals` replaces the two handlers. The first signal terminates every child
+process of this one (process pools, parallel sine tests, a study's embedded Dask cluster: SIGTERM, then SIGKILL
+after 1.5 s), ignores further signals and raises :class:`Interrupted` in the main thread, so staging folders are
+removed on the way out (:mod:`swashplate.cli.output`). A watchdog makes sure the process is gone within 5 s even if
+the unwinding blocks (a pool or cluster waiting for its dead workers): it removes the staging folders and exits.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+__all__ = ["Interrupted", "handle_signals", "stop_children", "message"]
+
+#: Seconds the main thread has to unwind after a signal before the watchdog exits the process.
+UNWIND_S = 2.5
+
+
+class Interrupted(BaseException):
+    """Raised in the main thread on SIGINT / SIGTERM (a BaseException: no ``except Exception`` swallows it)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+        self.exit_code = 128 + signum
+
+
+def message(signum: int) -> str:
+    return (f"interrupted ({signal.Signals(signum).name}): stopped all worker processes; no partial output was "
+            "written (files already in --out are untouched)")
+
+
+def _is_resource_tracker(proc) -> bool:
+    """multiprocessing's resource tracker: it exits by itself with this process and cleans up after the workers
+    (killing it first would leak their semaphores and print its tracebacks)."""
+    try:
+        return "multiprocessing.resource_tracker" in " ".join(proc.cmdline())
+    except Exception:
+        return False
+
+
+def stop_children(grace_s: float = 1.5) -> None:
+    """Terminate every descendant process, then kill what is left after ``grace_s``."""
+    try:
+        import psutil
+    except ModuleNotFoundError:  # pragma: no cover - psutil comes with distributed
+        return
+    try:
+        kids = [k for k in psutil.Process().children(recursive=True) if not _is_resource_tracker(k)]
+    except psutil.Error:
+        return
+    for k in kids:
+        try:
+            k.terminate()
+        except psutil.Error:
+            pass
+    _, alive = psutil.wait_procs(kids, timeout=grace_s)
+    for k in alive:
+        try:
+            k.kill()
+        except psutil.Error:
+            pass
+    psutil.wait_procs(alive, timeout=1.0)
+
+
+def _remove_staging() -> None:
+    from .output import STAGING
+
+    for p in list(STAGING):
+        shutil.rmtree(p, ignore_errors=True)
+
+
+@contextmanager
+def handle_signals() -> Iterator[None]:
+    """Install the handlers for the duration of a command (main thread only; otherwise a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    finished = threading.Event()
+
+    def watchdog(signum: int) -> None:
+        if finished.wait(UNWIND_S):
+            return
+        _remove_staging()
+        stop_children(0.5)
+        sys.stderr.write(message(signum) + "\n")
+        sys.stderr.flush()
+        os._exit(128 + signum)
+
+    owner = os.getpid()
+
+    def handler(signum, frame):
+        if os.getpid() != owner:  # a forked worker inherited this handler: the owner stops it
+            if signum == signal.SIGTERM:
+                os._exit(128 + signum)
+            return  # SIGINT from the terminal reaches the whole group: the owner terminates its workers
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        threading.Thread(target=watchdog, args=(signum,), daemon=True).start()
+        stop_children()
+        raise Interrupted(signum)
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        finished.set()
+        for s, h in old.items():
+            signal.signal(s, h)

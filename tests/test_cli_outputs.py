@@ -1,0 +1,166 @@
+"""Issue 12, CLI side: nothing in --out is lost, bad --out is refused before any work, help is rendered as written,
+and SIGINT / SIGTERM stop every worker process and exit 130 / 143 with one line and no partial output."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+
+
+def _leftovers(parent: Path) -> list[str]:
+    return sorted(p.name for p in parent.iterdir() if ".swashplate-" in p.name)
+
+
+def test_files_in_out_that_the_command_did_not_write_survive(tmp_path, run_cli):
+    out = tmp_path / "out"
+    (out / "mine").mkdir(parents=True)
+    (out / "notes.txt").write_text("keep me")
+    (out / "mine" / "data.csv").write_text("1,2\n")
+    (out / "metrics.json").write_text("old")  # the command's own file: replaced
+    code, _, err = run_cli("step", "--target-deg", 5, "--duration-s", 0.05, "--out", out)
+    assert code == 0, err
+    assert (out / "notes.txt").read_text() == "keep me"
+    assert (out / "mine" / "data.csv").read_text() == "1,2\n"
+    assert (out / "metrics.json").read_text() != "old"
+    assert {"trace.csv", "trace.mat", "metrics.json", "step.png"} <= {p.name for p in out.iterdir()}
+    assert _leftovers(tmp_path) == [] and _leftovers(out) == []
+
+
+@pytest.mark.slow
+def test_reproduce_out_dot_deletes_nothing(tmp_path, monkeypatch, run_cli):
+    (tmp_path / "precious.txt").write_text("do not delete")
+    (tmp_path / "friction").mkdir()
+    (tmp_path / "friction" / "my_notes.md").write_text("mine")
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli("reproduce", "--out", ".", "--only", "friction", "--workers", "1", "--pso-seeds", 2)
+    assert code == 0, err
+    assert (tmp_path / "precious.txt").read_text() == "do not delete"
+    assert (tmp_path / "friction" / "my_notes.md").read_text() == "mine"
+    assert (tmp_path / "friction" / "friction.png").is_file() and (tmp_path / "summary.json").is_file()
+    assert _leftovers(tmp_path) == [] and _leftovers(tmp_path.parent) == []
+
+
+@pytest.mark.parametrize("cmd", [["step"], ["pump"], ["valve-step"], ["bode"], ["friction"], ["switching"],
+                                 ["piezo-control"], ["reproduce", "--only", "pump"], ["calibrate"]])
+def test_out_that_is_a_file_is_refused_before_any_work_and_left_alone(tmp_path, run_cli, cmd):
+    f = tmp_path / "results"
+    f.write_text("user data")
+    t0 = time.perf_counter()
+    code, _, err = run_cli(*cmd, "--out", f)
+    assert code == 2 and err.startswith("error: --out ") and "is a file" in err and err.count("\n") == 1
+    assert time.perf_counter() - t0 < 5.0  # refused up front, not after a simulation
+    assert f.read_text() == "user data" and sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+def test_impossible_and_unwritable_out(tmp_path, run_cli):
+    (tmp_path / "f").write_text("x")
+    code, _, err = run_cli("step", "--out", tmp_path / "f" / "sub")
+    assert code == 2 and "is a file, so the folder cannot be created" in err
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    target = ro / "out" if os.geteuid() != 0 else Path("/proc/1/swashplate-out")  # root writes anywhere else
+    code, _, err = run_cli("step", "--out", target)
+    assert code == 2 and err.startswith(f"error: --out {target}: cannot write into") and err.count("\n") == 1
+    assert not target.exists()
+
+
+def test_help_is_rendered_as_written_and_flags_are_flags(run_cli):
+    code, out, _ = run_cli("step", "--help")
+    assert code == 0
+    text = " ".join(out.split())
+    assert "the [load] section's moment" in text
+    line = next(ln for ln in out.splitlines() if "--no-friction" in ln)
+    assert "<bool>" not in line and "BOOLEAN" not in line and "bool" not in line.split("Switch")[0]
+
+
+def test_main_returns_the_exit_code(run_cli):
+    assert run_cli("--help")[0] == 0
+    code, _, err = run_cli("step")  # --out missing
+    assert code == 2 and err.startswith("error: ") and err.count("\n") == 1
+
+
+def _spawn(args, cwd):
+    env = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""), MPLBACKEND="Agg")
+    return subprocess.Popen([sys.executable, "-m", "swashplate", *args], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_children(proc, n, timeout):
+    ps = psutil.Process(proc.pid)
+    t_end = time.time() + timeout
+    while time.time() < t_end:
+        kids = [k for k in ps.children(recursive=True) if "resource_tracker" not in " ".join(k.cmdline())]
+        if len(kids) >= n:
+            return ps.children(recursive=True)
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.2)
+    pytest.fail(f"fewer than {n} worker processes after {timeout} s")
+
+
+def _alive(procs):
+    out = []
+    for p in procs:
+        try:
+            if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
+                out.append(p)
+        except psutil.NoSuchProcess:
+            pass
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, code, args, n_workers", [
+    (signal.SIGINT, 130, ["reproduce", "--only", "bode_large,bode_small", "--workers", "2", "--pso-seeds", "2"], 2),
+    (signal.SIGTERM, 143, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "8", "--workers", "2"],
+     2),
+], ids=["reproduce-sigint", "bode-sigterm"])
+def test_signal_stops_every_worker_exit_code_one_line_no_partial_output(tmp_path, sig, code, args, n_workers):
+    out = tmp_path / "out"
+    proc = _spawn([*args, "--out", str(out)], tmp_path)
+    kids = _wait_for_children(proc, n_workers, timeout=120)
+    time.sleep(2.0)  # the workers are busy simulating
+    t0 = time.time()
+    os.kill(proc.pid, sig)
+    try:
+        _, err = proc.communicate(timeout=10)
+    finally:
+        proc.kill()
+    elapsed = time.time() - t0
+    assert proc.returncode == code, err
+    assert elapsed < 5.0
+    lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip() and "%|" not in ln]
+    assert len(lines) == 1 and lines[0].startswith("interrupted ("), err
+    assert "Traceback" not in err
+    time.sleep(0.5)
+    assert _alive(kids) == [], "orphaned worker processes"
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+@pytest.mark.slow
+def test_study_sigint_stops_the_dask_cluster(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('[study]\nexperiment = "step"\nmetrics = ["rise_time_s"]\n[experiment]\nduration_s = 0.2\n'
+                    '[cases]\nmethod = "grid"\n[cases.parameters]\n'
+                    '"experiment.target_deg" = [4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0]\n')
+    proc = _spawn(["study", str(spec), "--out", str(tmp_path / "st"), "--workers", "2", "--no-progress"], tmp_path)
+    kids = _wait_for_children(proc, 2, timeout=120)
+    time.sleep(3.0)
+    t0 = time.time()
+    os.kill(proc.pid, signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=10)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert time.time() - t0 < 5.0
+    assert err.strip().splitlines()[-1].startswith("interrupted (SIGINT)")
+    time.sleep(0.5)
+    assert _alive(kids) == [], "orphaned Dask processes"
