@@ -87,3 +87,24 @@ def test_registry_module_does_not_draw_figures():
         if fig:
             assert fig.startswith("..report."), e.name
             assert callable(reg._resolve(fig))
+
+
+@pytest.mark.parametrize("command, experiment", [("step", "step"), ("switching", "switching")])
+def test_cli_flags_are_declared_by_the_registry(command, experiment):
+    import inspect
+    import typing
+
+    from swashplate.cli import _register_subcommands, app
+
+    _register_subcommands()
+    cb = next(c.callback for c in app.registered_commands if c.name == command)
+    hints = typing.get_type_hints(cb, include_extras=True)
+    sig = inspect.signature(cb)
+    e = reg.EXPERIMENTS[experiment]
+    shared = [o for o in e.options if o.name in sig.parameters and o.kind is not bool]  # flags keep --no-friction
+    assert len(shared) >= 5, [o.name for o in shared]
+    for o in shared:
+        info = typing.get_args(hints[o.name])[1]
+        assert info.default == o.flag  # the flag name comes from the option's name
+        assert info.help.endswith(o.doc + ".") or info.help == o.help
+        assert sig.parameters[o.name].default == o.default
