@@ -78,3 +78,32 @@ def test_fmu_out_must_be_an_fmu_file(tmp_path, capsys):
     assert not list(tmp_path.iterdir())
 
 
+
+
+def test_fmu_holds_changed_inputs_like_the_library(built):
+    """A load-moment and piezo-force step at t = 0.05 s: the FMU (inputs held between communication points, the
+    system re-assembled on a change) follows the library's simulation of the same step inputs."""
+    from swashplate.solve import simulate
+    from swashplate.systems.electromechanical import MechanismInputs, build_electromechanical
+    from swashplate.systems.signals import Signal
+
+    cfg, fmu = built
+    params = load_parameters(cfg)
+    dtype = [("time", float), ("angle_command_deg", float), ("load_moment_nm", float), ("piezo_force_n", float)]
+    inp = np.array([(0.0, 5.0, 0.0, 0.0), (0.05, 5.0, 0.0, 0.0), (0.05, 5.0, -200.0, 1000.0),
+                    (1.0, 5.0, -200.0, 1000.0)], dtype=dtype)
+    r = fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=DURATION, step_size=STEP, output_interval=STEP,
+                          input=inp, output=["swash_angle_deg", "nut_force_n", "stiffness_n_per_m"])
+    system = build_electromechanical(params, MechanismInputs(
+        Signal.constant(np.radians(5.0)), Signal.steps([0.0, 0.05], [0.0, -200.0]),
+        Signal.steps([0.0, 0.05], [0.0, 1000.0])))
+    res = simulate(system, DURATION, SolverOptions(progress=False, sample_rate_hz=1 / STEP))
+    t = r["time"]
+    at_event = np.isclose(t, 0.05)  # fmpy samples the output before it applies the input of that instant
+    for fmu_name, name in (("swash_angle_deg", "swash_angle_deg"), ("nut_force_n", "drive_force_n"),
+                           ("stiffness_n_per_m", "stiffness_n_per_m")):
+        ref = np.interp(t, res.time_s, res[name])
+        err = np.abs(r[fmu_name] - ref)[~at_event]
+        assert np.max(err) <= 1e-3 * np.max(np.abs(ref)), fmu_name
+    k = np.interp(t, res.time_s, res["stiffness_n_per_m"])
+    assert k[-1] > 1.05 * k[t < 0.05][-1]  # the piezo force raised the preload and so the stiffness

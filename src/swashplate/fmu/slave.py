@@ -59,8 +59,9 @@ class SwashplateMechanism(Fmi2Slave):
         self.friction = True
         for name, desc in INPUTS:
             self.register_variable(Real(name, causality=Fmi2Causality.input, description=desc))
-        for name, desc in OUTPUTS:
-            self.register_variable(Real(name, causality=Fmi2Causality.output, description=desc))
+        for name, desc in OUTPUTS:  # read through _output: outputs with direct feedthrough see the inputs now set
+            self.register_variable(Real(name, causality=Fmi2Causality.output, description=desc,
+                                        getter=lambda name=name: self._output(name)))
         self.register_variable(Real("initial_angle_deg", causality=Fmi2Causality.parameter,
                                     variability=Fmi2Variability.fixed,
                                     description="swash angle at rest at the start, deg"))
@@ -106,27 +107,39 @@ class SwashplateMechanism(Fmi2Slave):
         for attr, name in SIGNALS.items():
             setattr(self, attr, float(np.asarray(sig[name]).ravel()[-1]))
 
+    def _sync_inputs(self) -> None:
+        """Re-assemble with the inputs now set if they changed (state carried over; before the first step the
+        start is the rest state under the new inputs) and recompute the outputs at the current time."""
+        if self._system is None:
+            self.exit_initialization_mode()
+        held = self._inputs()
+        if held == self._held:
+            return
+        self._system = self._assemble(held)
+        self._held = held
+        if self._steps_done == 0:
+            self._y = self._system.y0.copy()
+        self._publish(self._t)
+
+    def _output(self, name: str) -> float:
+        if self._system is not None:
+            self._sync_inputs()
+        return float(getattr(self, name))
+
     # ------------------------------------------------------------------------------------------ FMI calls
     def exit_initialization_mode(self):
         held = self._inputs()
         self._system = self._assemble(held)
         self._held = held
         self._y = self._system.y0.copy()
+        self._t = 0.0
         self._publish(0.0)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         from scipy.integrate import solve_ivp
 
-        held = self._inputs()
-        if self._system is None:  # an importer that skipped initialization mode
-            self.exit_initialization_mode()
-        if self._held != held:
-            if current_time == 0.0 and self._first_step_pending():
-                self._y = None
-            self._system = self._assemble(held)
-            self._held = held
-            if self._y is None:
-                self._y = self._system.y0.copy()
+        self._t = current_time
+        self._sync_inputs()
         system = self._system
         t_end = current_time + step_size
         sol = solve_ivp(system.rhs, (current_time, t_end), self._y, method="LSODA",
@@ -136,11 +149,9 @@ class SwashplateMechanism(Fmi2Slave):
             return False
         self._y = sol.y[:, -1].copy()
         self._steps_done += 1
+        self._t = t_end
         self._publish(t_end)
         return True
 
     _steps_done = 0
-
-    def _first_step_pending(self) -> bool:
-        """Before the first step, a changed input re-derives the starting equilibrium (rest under those inputs)."""
-        return self._steps_done == 0
+    _t = 0.0
