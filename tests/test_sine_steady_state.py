@@ -37,3 +37,14 @@ def test_settled_needs_successive_agreement():
     assert not _settled([(-3.0, -60.0), (-3.0 + 2 * tol_db, -60.0), (-3.0, -60.0)])
     assert not _settled([(-3.0, -60.0), (-3.0, -60.0 + 2 * tol_deg), (-3.0, -60.0)])
     assert _settled([(0.0, 179.95), (0.0, -179.95), (0.0, 179.95)])  # phase wraps at +-180
+
+
+def test_default_sine_test_integrator_is_compiled_and_agrees_with_lsoda(paper_params):
+    off, amp, f = math.radians(9.0), math.radians(1.0), 9.0
+    default = fq.sine_test(paper_params, "electromechanical", off, amp, f)
+    rosw = fq.sine_test(paper_params, "electromechanical", off, amp, f,
+                        SolverOptions(progress=False, method="ROS34PW2"))
+    lsoda = fq.sine_test(paper_params, "electromechanical", off, amp, f, QUIET)
+    assert (default.gain, default.phase_deg) == (rosw.gain, rosw.phase_deg)
+    assert abs(20 * math.log10(default.gain / lsoda.gain)) < 0.01
+    assert abs(default.phase_deg - lsoda.phase_deg) < 0.1

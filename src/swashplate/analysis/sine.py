@@ -21,6 +21,10 @@ from ..systems.signals import Signal
 
 __all__ = ["SinePoint", "fit_fundamental", "sine_test", "run_parallel", "sine_cost", "STEADY_TOL_DB", "STEADY_TOL_DEG"]
 
+#: Integrator of a sine test given no solver options: the compiled Rosenbrock-W backend, 5-30x faster than LSODA
+#: per point on both mechanisms, its answer within 0.001 dB / 0.01 deg of LSODA's (measured at 0.5, 5 and 40 Hz,
+#: 1 and 18 deg) — far inside the sine test's own 0.2 dB / 2 deg. Explicit options are used as given.
+SINE_TEST_METHOD = "ROS34PW2"
 #: Shortest transient discarded before fitting by the fixed-length test (s): several times the slowest
 #: closed-loop time constant.
 SETTLE_MIN_S = 0.4
@@ -89,6 +93,7 @@ def sine_test(
     error of about ``ρ / (1 - ρ)`` times the last difference: the tolerances are a tenth of the 0.2 dB / 2 deg
     the answer may differ from the fixed-length test by. ``steady_state=False``: the fixed-length test —
     ``max(3, SETTLE_MIN_S f)`` settling periods, then the fit over ``measure_periods`` (3 below 10 Hz, else 6).
+    ``options=None``: the compiled :data:`SINE_TEST_METHOD` (LSODA for a system without a compiled kernel).
     """
     import dataclasses
     import time
@@ -96,9 +101,10 @@ def sine_test(
     _check_mechanism(mechanism)
     period = 1.0 / frequency_hz
     rate = max(2000.0, 200.0 * frequency_hz)
-    base = options or SolverOptions(progress=False)
-    opts = dataclasses.replace(base, sample_rate_hz=rate, progress=False)
     system = _build(params, mechanism, Signal.sine(offset_rad, amplitude_rad, frequency_hz), offset_rad)
+    if options is None:
+        options = SolverOptions(progress=False, method=SINE_TEST_METHOD if system.kernel is not None else "LSODA")
+    opts = dataclasses.replace(options, sample_rate_hz=rate, progress=False)
     wall = time.perf_counter()
     if not steady_state:
         n_settle = max(3, math.ceil(SETTLE_MIN_S / period))

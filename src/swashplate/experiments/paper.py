@@ -268,7 +268,7 @@ def _bode(params, offset_deg: float, amplitude_deg: float, name: str) -> Experim
     from .frequency import bode_columns, bode_metrics, default_grid, run_bode
 
     run = run_bode(params, amplitudes_deg=(amplitude_deg,), offset_deg=offset_deg,
-                   freqs_hz=default_grid(0.5, 40.0, 10), options=_quiet(), workers=1, progress=False)
+                   freqs_hz=default_grid(0.5, 40.0, 10), options=None, workers=1, progress=False)
     met = bode_metrics(run)
     out = ExperimentOutput(name, PAPER[name].title)
     out.data = {"name": name, "run": run}
