@@ -57,7 +57,29 @@ def test_laminar_gaps_closed_form():
 
 def test_valves_and_cavitation_clamp():
     assert smooth_valve_flow(41e6, 42e6, 2e-9, 1e4) < 1e-12
-    assert smooth_valve_flow(43e6, 42e6, 2e-9, 1e4) == pytest.approx(2e-9 * 1e6, rel=1e-6)
+    assert smooth_valve_flow(43e6, 42e6, 2e-9, 1e4) == pytest.approx(2e-9 * (1e6 - 0.5e4), rel=1e-9)  # w/2 behind
     assert cavitation_factor(-1e5, 1e-3, 2e3) == 1.0  # filling is never blocked
     assert cavitation_factor(35e6, -1e-3, 2e3) == pytest.approx(1.0, abs=1e-4)
     assert cavitation_factor(-1e4, -1e-3, 2e3) < 0.01  # emptying stops near zero absolute pressure
+
+
+def test_closed_check_and_relief_valves_pass_exactly_zero_flow():
+    """Issue 11: the softplus law passed 4.2 L/min through the default check valve at Δp = 0, conducted when
+    reverse-biased, and passed 0.83 L/min through the relief valve at its cracking pressure."""
+    from swashplate.params import default_parameters
+
+    ci = default_parameters().circuit
+    w = ci.valve_smoothing_pa
+    for dp in (0.0, -1.0, -1e5, -30e6):  # check valve (cracking 0): closed at zero and reverse bias
+        assert smooth_valve_flow(dp, 0.0, ci.check_valve_gain_m3_s_per_pa, w) == 0.0
+    relief = ci.relief_pressure_pa - ci.charge_pressure_pa
+    assert smooth_valve_flow(relief, relief, ci.relief_gain_m3_s_per_pa, w) == 0.0
+    assert smooth_valve_flow(relief - 1.0, relief, ci.relief_gain_m3_s_per_pa, w) == 0.0
+    # smooth opening over the stated band w: quadratic inside, gradient G beyond (offset w/2), C1 at both ends
+    g = ci.check_valve_gain_m3_s_per_pa
+    assert smooth_valve_flow(0.5 * w, 0.0, g, w) == pytest.approx(g * 0.125 * w)
+    assert smooth_valve_flow(3 * w, 0.0, g, w) == pytest.approx(g * 2.5 * w)
+    h = 1e-3 * w
+    slope = (smooth_valve_flow(w + h, 0.0, g, w) - smooth_valve_flow(w - h, 0.0, g, w)) / (2 * h)
+    assert slope == pytest.approx(g, rel=1e-3)
+    assert smooth_valve_flow(h, 0.0, g, w) / h < 1e-2 * g

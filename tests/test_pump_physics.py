@@ -182,3 +182,30 @@ def test_chamber_block_rigid_oil_flow_is_the_kinematic_flow():
         delivered = q[np.sin(phis) > 0].sum()
         assert delivered == pytest.approx(kinematic_flow(np.array([phi]), z, A, Rp, g, omega)[0], rel=1e-4)
         assert out["displacement_flow"] == pytest.approx(q.sum(), abs=1e-4 * np.abs(q).sum())
+
+
+def test_valve_plate_line_to_line_timing_is_closed_at_the_dead_centres():
+    """Issue 11: with L_p + w = π (line-to-line) and no grooves the chamber touches both ports' edges at the dead
+    centres; the overlap there must be exactly zero (softplus edges left ~0.58 mm² open to both: A shorted to B)."""
+    vp = default_parameters().valve_plate
+    w = vp.window_angle_rad
+    args = (math.pi - w, w, vp.window_area_m2, 0.0, 0.0, vp.smoothing_rad)
+    t = vp.timing_offset_rad
+    for dc in (0.0, math.pi):
+        a, b = port_areas_geometric(dc + t, t, *args)
+        assert a == 0.0 and b == 0.0
+    # just past the dead centre the next port opens (smooth), the previous one stays shut; full area mid-port
+    a, b = port_areas_geometric(t + 2 * vp.smoothing_rad, t, *args)
+    assert b == 0.0 and 0.0 < a < 0.1 * vp.window_area_m2
+    assert port_areas_geometric(math.pi / 2 + t, t, *args)[0] == pytest.approx(vp.window_area_m2, rel=1e-12)
+
+
+def test_slipper_friction_counts_only_a_compressive_piston_force():
+    """Issue 11: f = μ N⁺ + c_s|ω|R; a tensile force (N < 0) gives no Coulomb friction (μ√(N²+1) counted it)."""
+    from swashplate.physics.pump import slipper_friction
+
+    mu, width = 0.05, 1.0
+    assert slipper_friction(-2000.0, 100.0, 0.04, mu, 0.0, width) == pytest.approx(0.0, abs=1e-12)
+    assert slipper_friction(2000.0, 100.0, 0.04, mu, 0.0, width) == pytest.approx(mu * 2000.0, rel=1e-9)
+    assert slipper_friction(0.0, 100.0, 0.04, mu, 0.0, width) == pytest.approx(mu * width * math.log(2.0))
+    assert slipper_friction(-2000.0, 100.0, 0.04, mu, 3.0, width) == pytest.approx(3.0 * 100.0 * 0.04)

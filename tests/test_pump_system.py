@@ -163,3 +163,13 @@ def test_cli_pump_writes_outputs_and_reports_errors(tmp_path, capsys):
     assert main(["pump", "--angle-deg", "25", "--out", str(bad)]) == 2
     assert "max_angle_rad" in capsys.readouterr().err
     assert not bad.exists()
+
+
+def test_volumetric_efficiency_without_leakage_is_compression_and_says_so():
+    """Issue 11: with leakage off η_v read 0.959 unexplained; its parts are now stated: no leakage loss, the
+    rest is compression of the chamber oil (carried back by the valve timing)."""
+    s = run_pump(default_parameters(), speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.12, options=FAST,
+                 leakage=False).summary
+    assert s["leakage_loss_fraction"] == 0.0
+    assert s["compression_loss_fraction"] == pytest.approx(1.0 - s["volumetric_efficiency"], abs=1e-12)
+    assert 0.01 < s["compression_loss_fraction"] < 0.1

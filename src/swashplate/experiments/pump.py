@@ -7,6 +7,12 @@ it over whole revolutions after the start-up transient. Conventions of the summa
   ``flow_ripple_pct`` and ``volumetric_efficiency`` refer to the delivering port (A for γ ≥ 0, B for γ < 0).
 * ``mean_delivery_pressure_mpa`` and ``pressure_ripple_mpa`` (peak-to-peak) refer to the delivering line.
 * moments: positive tends to increase the swash angle; ripple values are peak-to-peak.
+* ``volumetric_efficiency`` is the delivered over the geometric flow ``η_v = Q_out / (z A 2R tan|γ| n)``. It is not
+  a leakage figure: it also counts the oil compressed in the chambers and carried back by the valve timing (and
+  the volume the cavitation clamp adds), so it is below 1 with leakage off. Its parts are stated:
+  ``leakage_loss_fraction = Q̄_leak / Q_geo`` (mean chamber leakage over the geometric flow) and
+  ``compression_loss_fraction = 1 - η_v - leakage_loss_fraction`` (compression and everything else that is not
+  leakage).
 """
 
 from __future__ import annotations
@@ -62,6 +68,8 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     tr = ripple(result["shaft_torque_nm"], mask)
     d_angle = z * model.piston_area_m2 * 2 * model.pitch_radius_m * math.tan(abs(gamma))  # z A 2R tan|γ|
     q_theory = d_angle * n_hz
+    eta_v = qd.mean / q_theory if q_theory > 0 else None
+    leak_frac = float(np.mean(result["leakage_flow_m3_s"][mask])) / q_theory if q_theory > 0 else None
     spectra = {}
     f_min = 0.5 * n_hz
     for name, x in (
@@ -91,7 +99,9 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
         "swash_moment_max_nm": mr.maximum,
         "mean_shaft_torque_nm": tr.mean,
         "shaft_torque_ripple_nm": tr.peak_to_peak,
-        "volumetric_efficiency": qd.mean / q_theory if q_theory > 0 else None,
+        "volumetric_efficiency": eta_v,
+        "leakage_loss_fraction": leak_frac,
+        "compression_loss_fraction": 1.0 - eta_v - leak_frac if eta_v is not None else None,
         "analysis_window_s": [float(t[0]), float(t[-1])],
         "analysis_revolutions": round((t[-1] - t[0]) * n_hz),
         "settle_revs": settle_revs,

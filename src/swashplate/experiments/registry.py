@@ -227,7 +227,9 @@ _PUMP_METRICS = _m(
     ("swash_moment_max_nm", "N*m", "highest swash moment"),
     ("mean_shaft_torque_nm", "N*m", "mean shaft torque"),
     ("shaft_torque_ripple_nm", "N*m", "shaft torque peak to peak"),
-    ("volumetric_efficiency", "", "delivered / theoretical flow"),
+    ("volumetric_efficiency", "", "delivered / geometric flow (compression and leakage)"),
+    ("leakage_loss_fraction", "", "chamber leakage / geometric flow"),
+    ("compression_loss_fraction", "", "1 - volumetric efficiency - leakage loss: compression of the chamber oil"),
 )
 
 _SPEED = Option("speed_rpm", float, None, "pump shaft speed, rpm (default: circuit.shaft_speed_rad_s)", "rpm",

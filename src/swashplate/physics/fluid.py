@@ -19,6 +19,7 @@ from numba import njit
 
 __all__ = [
     "softplus",
+    "smooth_ramp",
     "sigmoid",
     "effective_bulk_modulus",
     "cavitation_factor",
@@ -129,11 +130,28 @@ def slipper_conductance(gap: float, r_inner: float, r_outer: float, viscosity: f
 
 
 @njit(cache=True)
-def smooth_valve_flow(dp: float, p_crack: float, gain: float, width: float) -> float:
-    """Pressure-relief or check valve: ``Q = G · softplus(Δp - p_crack, w)``, m³/s (``≥ 0``).
+def smooth_ramp(x: float, w: float) -> float:
+    """C¹ ramp with compact support: ``0`` for ``x ≤ 0``, ``x²/(2w)`` for ``0 < x < w``, ``x - w/2`` beyond.
 
-    The valve is closed below its cracking pressure and opens with the pressure-flow gradient ``G``
-    (m³/(s·Pa), the rated flow over the override pressure) above it; the corner is rounded over ``w`` Pa.
-    A check valve is the same with a small ``p_crack``.
+    Unlike :func:`softplus` it is *exactly* zero for ``x ≤ 0`` (a closed valve passes nothing); the corner is
+    rounded over ``[0, w]``, and beyond it the ramp runs ``w/2`` behind ``max(x, 0)``.
     """
-    return gain * softplus(dp - p_crack, width)
+    if x <= 0.0:
+        return 0.0
+    if x < w:
+        return 0.5 * x * x / w
+    return x - 0.5 * w
+
+
+@njit(cache=True)
+def smooth_valve_flow(dp: float, p_crack: float, gain: float, width: float) -> float:
+    """Pressure-relief or check valve: ``Q = G · r(Δp - p_crack, w)``, m³/s (``≥ 0``), ``r`` = :func:`smooth_ramp`.
+
+    The flow is exactly zero for ``Δp ≤ p_crack`` (closed, including reverse bias) and opens smoothly (C¹) over
+    the band ``p_crack < Δp < p_crack + w``, where the gradient grows linearly from 0 to the pressure-flow
+    gradient ``G`` (m³/(s·Pa), the rated flow over the override pressure); beyond the band
+    ``Q = G (Δp - p_crack - w/2)``. A check valve is the same with ``p_crack = 0``. (Linear poppet
+    characteristic with a quadratic opening band: Merritt, *Hydraulic Control Systems*, 1967, §3.5;
+    Jelali & Kroll, *Hydraulic Servo-systems*, 2003, §4.)
+    """
+    return gain * smooth_ramp(dp - p_crack, width)

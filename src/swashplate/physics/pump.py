@@ -67,11 +67,17 @@ the port's frame (port on ``[a, b]``, ``a = π/2 - L_p/2``, ``b = π/2 + L_p/2``
 
     o(ψ) = s(ψ + w/2 - a) - s(ψ - w/2 - a) - s(ψ + w/2 - b) + s(ψ - w/2 - b)                  (V1)
 
-with ``s = max(·, 0)``, smoothed by :func:`~swashplate.physics.fluid.softplus` of width ``ε`` (the stated
-port-smoothing width: the area differs from the sharp-edged one only within a few ``ε`` of an edge). The
+with ``s = max(·, 0)``, smoothed by :func:`~swashplate.physics.fluid.smooth_ramp` of width ``ε`` (the stated
+port-smoothing width), which is exactly zero for a negative argument: the opening edge's two terms use
+``s(·)``, the closing edge's two ``s(· + ε)``, so the chamber starts to open exactly when the window's edge
+reaches the port's opening edge and is exactly closed when it leaves the closing edge; each edge's opening
+runs ``ε/2`` behind (opening) or ahead of (closing) the sharp-edged one and is rounded over ``ε``. At
+line-to-line timing (``L_p + w = π``) the overlap with both ports is therefore exactly zero at the dead centres
+(with ``softplus`` edges both ports stayed ~0.58 mm² open there, short-circuiting A to B). The
 kidney area is ``A_w o/w``. A triangular (V) relief groove of length ``L_g`` before the opening edge ``a``
 (cut with depth and width growing linearly from its tip) adds ``a_g (c/L_g)²`` with ``c`` the window edge's
-penetration into the groove clamped to ``[0, L_g]``, faded out once the window is fully inside the port.
+penetration into the groove clamped to ``[0, L_g]`` (``smooth_ramp`` edges), faded out linearly over ``ε`` once the
+window's trailing edge has passed the port's opening edge.
 A user's own valve plate is a table ``angle_deg, area_suction_m2, area_delivery_m2`` over one revolution of
 ``φ_i`` (``delivery`` = port A, ``suction`` = port B), interpolated linearly and periodically.
 """
@@ -83,7 +89,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fluid import sigmoid, softplus
+from .fluid import smooth_ramp, softplus
 
 __all__ = [
     "piston_area",
@@ -94,6 +100,7 @@ __all__ = [
     "port_areas_geometric",
     "port_areas_table",
     "piston_force",
+    "slipper_friction",
     "moment_arm",
     "torque_arm",
     "kinematic_flow",
@@ -163,16 +170,16 @@ def port_area_geometric(
     b = 0.5 * math.pi + 0.5 * port_angle
     hw = 0.5 * window_angle
     o = (
-        softplus(psi + hw - a, eps)
-        - softplus(psi - hw - a, eps)
-        - softplus(psi + hw - b, eps)
-        + softplus(psi - hw - b, eps)
+        smooth_ramp(psi + hw - a, eps)
+        - smooth_ramp(psi - hw - a, eps)
+        - smooth_ramp(psi + hw - b + eps, eps)
+        + smooth_ramp(psi - hw - b + eps, eps)
     )
-    area = window_area * o / window_angle
+    area = window_area * max(o, 0.0) / window_angle  # max: rounding of the cancelling linear parts (~1e-20 m²)
     if groove_area > 0.0 and groove_angle > 0.0:
         lead = psi + hw
-        c = softplus(lead - (a - groove_angle), eps) - softplus(lead - a, eps)
-        fade = 1.0 - sigmoid(psi - hw - a, eps)
+        c = smooth_ramp(lead - (a - groove_angle), eps) - smooth_ramp(lead - a, eps)
+        fade = 1.0 - min(max((psi - hw - a) / eps, 0.0), 1.0)
         area += groove_area * (c / groove_angle) ** 2 * fade
     return area
 
@@ -227,6 +234,19 @@ def port_areas_table(phi_i: float, ang: np.ndarray, area_a: np.ndarray, area_b: 
         j = 0
     f = (th - a0) / (a1 - a0)
     return area_a[k] + f * (area_a[j] - area_a[k]), area_b[k] + f * (area_b[j] - area_b[k])
+
+
+@njit(cache=True)
+def slipper_friction(n_force: float, omega: float, radius: float, mu: float, viscous: float, width: float) -> float:
+    """Drag of one slipper on the swash plate ``f = μ N⁺ + c_s |ω| R``, N, with ``N⁺ = softplus(N, w)``.
+
+    Only a compressive piston force ``N > 0`` presses the slipper on the plate; a tensile one (``N < 0``, the
+    slipper held by its retainer) gives no Coulomb friction. ``N⁺`` is smoothed over the width ``w`` N
+    (``softplus``: ``w ln 2`` at ``N = 0``, ``w e^{-|N|/w}`` away from it), so the friction is smooth when the
+    force changes sign (Manring & Fales, *Hydraulic Control Systems*, 2019, §6; Ivantysyn & Ivantysynova 2001,
+    §4).
+    """
+    return mu * softplus(n_force, width) + viscous * abs(omega) * radius
 
 
 @njit(cache=True)

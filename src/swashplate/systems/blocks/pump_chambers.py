@@ -35,14 +35,15 @@ from ...physics.pump import (
     piston_kinematics,
     port_areas_geometric,
     port_areas_table,
+    slipper_friction,
     torque_arm,
 )
 from ..block import Block, Layout, Param, Var
 
 __all__ = ["chambers_spec", "pump_chambers", "SLIPPER_FORCE_SMOOTHING_N", "PRESSURE_ATOL_PA", "ANGLE_ATOL_RAD"]
 
-#: Width (N) of the smoothed |N| in the slipper friction mu sqrt(N^2 + w^2): keeps the friction smooth when a
-#: piston's axial force passes through zero.
+#: Width (N) of the smoothed N+ = softplus(N, w) in the slipper friction mu N+ (physics.pump.slipper_friction):
+#: keeps the friction smooth when a piston's axial force passes through zero; a tensile force gives none.
 SLIPPER_FORCE_SMOOTHING_N = 1.0
 #: Absolute tolerances: 100 Pa on a pressure (with rtol 1e-6: 35 Pa at 35 MPa), 0.1 urad on the shaft angle.
 PRESSURE_ATOL_PA = 1e2
@@ -126,7 +127,6 @@ def chambers_out(t, x, u, p, y):
     torque = p[P.shaft_viscous] * omega
     jadd = 0.0
     store = 0.0
-    w2 = SLIPPER_FORCE_SMOOTHING_N * SLIPPER_FORCE_SMOOTHING_N
     step = 2.0 * math.pi / z
     for i in range(z):
         phii = phi + step * i
@@ -157,7 +157,8 @@ def chambers_out(t, x, u, p, y):
         mi += -mass * acc * arm
         jadd += mass * arm * arm
         n_force = piston_force(pc, p_case, area, mass, acc)
-        fric = p[P.slipper_mu] * math.sqrt(n_force * n_force + w2) + p[P.slipper_viscous] * abs(omega) * radius
+        fric = slipper_friction(n_force, omega, radius, p[P.slipper_mu], p[P.slipper_viscous],
+                                SLIPPER_FORCE_SMOOTHING_N)
         mf -= p[P.pivot_offset] * fric * math.sin(phii) * sgn_w
         torque += n_force * torque_arm(phii, gamma, radius) + fric * radius * sgn_w
     y[Y.port_a_flow] = qa_t

@@ -6,8 +6,10 @@ valve), two cross-port relief valves (A->B, B->A), and two make-up check valves 
 
     (V_L / K(p_A)) dp_A/dt = Q_A - Q_load - Q_relief + Q_check,A          (and the mirror for B)
 
-``Q_load``, ``Q_relief`` positive from A to B, check flows positive into the line. The valves' corners are
-rounded over ``valve_smoothing`` Pa (``circuit.valve_smoothing_pa``). Inputs: the pump's flows into the ports
+``Q_load``, ``Q_relief`` positive from A to B, check flows positive into the line. Every valve
+(:func:`~swashplate.physics.fluid.smooth_valve_flow`) passes exactly zero flow when closed (Δp at or below its
+cracking pressure, reverse bias included) and opens over the band ``valve_smoothing`` Pa
+(``circuit.valve_smoothing_pa``) above it. Inputs: the pump's flows into the ports
 (``port_a``, ``port_b``); outputs: the line pressures and valve flows, which depend on the states only (no
 feedthrough: the chambers read the line pressures, the lines the chambers' flows, without an algebraic loop).
 """
@@ -16,7 +18,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ...physics.fluid import cavitation_factor, effective_bulk_modulus, orifice_flow, smooth_valve_flow, softplus
+from ...physics.fluid import cavitation_factor, effective_bulk_modulus, orifice_flow, smooth_valve_flow
 from ..block import Block, Layout, Param, Var
 from .pump_chambers import PRESSURE_ATOL_PA
 
@@ -60,7 +62,8 @@ def circuit_out(t, x, u, p, y):
     if p[P.load_valve] == 0.0:
         q_load = orifice_flow(dp, p[P.load_cd_area], p[P.density], p[P.orifice_transition])
     else:
-        q_load = p[P.load_gain] * (softplus(dp - p[P.load_setting], w) - softplus(-dp - p[P.load_setting], w))
+        q_load = (smooth_valve_flow(dp, p[P.load_setting], p[P.load_gain], w)
+                  - smooth_valve_flow(-dp, p[P.load_setting], p[P.load_gain], w))
     y[Y.line_a] = p_a
     y[Y.line_b] = p_b
     y[Y.load_flow] = q_load
