@@ -145,31 +145,58 @@ def exp_friction(params, settings: ReproSettings) -> ExperimentOutput:
 
 
 def exp_switching(params, settings: ReproSettings) -> ExperimentOutput:
-    """Figs 12-13: positive -> negative full-displacement switching, without and with compensation."""
-    from .switching import switching_comparison
+    """Figs 12-13: positive -> negative full-displacement switching, without and with compensation, with our
+    cascade and with the paper-like single PID in torque mode (no anti-windup, no end stops)."""
+    import math
+
+    from .switching import paper_like_controller, switching_comparison
 
     runs = switching_comparison(params, duration_s=0.15, options=_quiet())
+    paper_runs = switching_comparison(paper_like_controller(params), duration_s=0.15, options=_quiet())
     out = ExperimentOutput("switching", PAPER["switching"].title)
-    out.data = runs
+    out.data = {"cascade": runs, "paper_controller": paper_runs,
+                "stop_angle_deg": math.degrees(params.swash_plate.stop_angle_rad)}
     cols = {"time_s": runs["with_compensation"].result.time_s}
-    for k, r in runs.items():
-        for s in ("swash_angle_deg", "nut_deflection_m", "stiffness_n_per_m", "preload_n", "piezo_voltage_v"):
-            cols[f"{s}_{k}"] = r.result[s]
+    for arch, rr in (("", runs), ("paper_controller_", paper_runs)):
+        for k, r in rr.items():
+            for s in ("swash_angle_deg", "nut_deflection_m", "stiffness_n_per_m", "preload_n", "piezo_voltage_v"):
+                cols[f"{arch}{s}_{k}"] = r.result[s]
     out.tables["switching"] = cols
     off, on = runs["without_compensation"].metrics, runs["with_compensation"].metrics
+    poff, pon = paper_runs["without_compensation"].metrics, paper_runs["with_compensation"].metrics
     out.numbers.update(
         switching_overshoot_pct=off["overshoot_pct"], switching_overshoot_compensated_pct=on["overshoot_pct"],
         switching_settling_time_s=off["settling_time_s"], switching_settling_time_compensated_s=on["settling_time_s"],
+        switching_overshoot_paper_controller_pct=poff["overshoot_pct"],
+        switching_overshoot_paper_controller_compensated_pct=pon["overshoot_pct"],
+        switching_unloaded_time_s=off["time_with_one_nut_half_unloaded_s"],
+        switching_unloaded_time_compensated_s=on["time_with_one_nut_half_unloaded_s"],
+        switching_ripple_vibration_mdeg=off["plate_vibration_mdeg"],
+        switching_ripple_vibration_compensated_mdeg=on["plate_vibration_mdeg"],
         switching_metrics={"without_compensation": off, "with_compensation": on},
+        switching_metrics_paper_controller={"without_compensation": poff, "with_compensation": pon},
     )
-    why = ("the position loop measures the swash angle; the nut's contact deflection (tens of um) is 0.01 deg at "
-           "the plate, and the drive's mechanical modes sit at hundreds of Hz to kHz: stiffness cannot make 30 %")
+    why = ("saturation and windup, not stiffness: the paper-like single PID in torque mode (current clamp, no "
+           f"anti-windup, no stops) overshoots {poff['overshoot_pct']:.1f} % / {pon['overshoot_pct']:.1f} % "
+           "without / with compensation; our cascade (speed clamp, back-calculation) 0 %. At plausible stiffness "
+           "the nut's deflection is tens of um (~0.01 deg at the plate) and the drive's modes sit at hundreds of Hz")
     out.rows += [
         Comparison("switching overshoot, no compensation", "31.8", off["overshoot_pct"], "% of 36 deg",
-                   "+18 -> -18 deg against the pump at 35 MPa, 1500 rpm", why),
+                   "+18 -> -18 deg against the pump at 35 MPa, 1500 rpm, cascade", why),
         Comparison("switching overshoot, compensated", "1.9", on["overshoot_pct"], "% of 36 deg", "same, law on"),
+        Comparison("switching overshoot, paper-like single PID, no / with compensation", "31.8 / 1.9",
+                   f"{poff['overshoot_pct']:.1f} / {pon['overshoot_pct']:.1f}", "% of 36 deg",
+                   "one position PID driving the current command, 15 Hz crossover, no anti-windup, stops off",
+                   "the compensation barely changes it: the overshoot is windup, which the piezo cannot touch"),
         Comparison("switching settling time (2 %), no compensation / compensated", "shorter with compensation",
                    f"{off['settling_time_s'] * 1e3:.1f} / {on['settling_time_s'] * 1e3:.1f}", "ms", "same runs"),
+        Comparison("time with a nut half unloaded, no compensation / compensated", "-",
+                   f"{off['time_with_one_nut_half_unloaded_s'] * 1e3:.1f} / "
+                   f"{on['time_with_one_nut_half_unloaded_s'] * 1e3:.1f}", "ms",
+                   "what the piezo preload physically changes: |F_d| > 2^1.5 F_pre"),
+        Comparison("steady ripple vibration of the plate, no compensation / compensated", "-",
+                   f"{off['plate_vibration_mdeg']:.2f} / {on['plate_vibration_mdeg']:.2f}", "mdeg rms",
+                   f"above 100 Hz over the last 50 ms, dominant {on['plate_vibration_hz']:.0f} Hz"),
         Comparison("peak nut contact deflection, no compensation / compensated", "-",
                    f"{off['peak_nut_deflection_m'] * 1e6:.1f} / {on['peak_nut_deflection_m'] * 1e6:.1f}", "um",
                    "what the piezo preload physically changes"),

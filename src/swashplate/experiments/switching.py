@@ -15,7 +15,7 @@ from ..systems.pump import SwashInput, pump_model
 from ..systems.signals import Signal
 from .step import StepRun, check_angle, excess_variation
 
-__all__ = ["run_switching", "switching_comparison"]
+__all__ = ["run_switching", "switching_comparison", "paper_like_controller", "stop_metrics", "vibration_metrics"]
 
 
 def run_switching(
@@ -115,6 +115,13 @@ def vibration_metrics(time_s, angle_deg, nut_deflection_m, window_s: float = VIB
         f, amp = spectrum(t[sel], ac)
         out[key.rsplit("_", 1)[0] + "_hz"] = fundamental(f, amp, f_min_hz=1.0 / window_s)
     return out
+
+
+def paper_like_controller(params):
+    """The paper's model as its overshoot suggests it was built: one swash-angle PID driving the current command
+    (torque mode), designed for the same crossover, clamped at the peak current, no anti-windup, no end stops."""
+    return params.replaced(**{"controller.architecture": "pid_current", "controller.anti_windup": False,
+                              "swash_plate.end_stops": False})
 
 
 def options_rate(options: SolverOptions | None) -> float:

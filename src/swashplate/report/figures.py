@@ -140,6 +140,9 @@ def switching_figure(runs: dict):
     for a in ax.flat:
         a.grid(alpha=0.3)
         a.legend(fontsize=7, loc="best")
-    fig.suptitle("Positive -> negative full-displacement switching, pump at work (paper Figs 12-13)")
+    from .paper_values import SWITCHING_OVERSHOOT_COMPENSATED_PCT, SWITCHING_OVERSHOOT_PCT
+
+    fig.suptitle("Positive -> negative full-displacement switching, pump at work (paper Figs 12-13: overshoot "
+                 f"{SWITCHING_OVERSHOOT_PCT} % without, {SWITCHING_OVERSHOOT_COMPENSATED_PCT} % with compensation)")
     fig.tight_layout()
     return fig

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from . import paper_values as pv
 from .figures import angle_panel, plt
 
 __all__ = ["bode_figure", "valve_step_figure"]
@@ -33,6 +34,9 @@ def bode_figure(run, title: str | None = None):
             ax_g.semilogx(sw.frequency_hz, sw.gain_db, mk, color=c, mfc="none", ms=6, label=lab)
             ax_p.semilogx(sw.frequency_hz, sw.phase_deg, mk, color=c, mfc="none", ms=6)
     ax_g.axhline(-3.0, color="k", ls="--", lw=0.8, label="-3 dB")
+    for m, f_paper in (("electromechanical", pv.CUTOFF_EM_HZ), ("valve", pv.CUTOFF_VALVE_HZ)):
+        if m in run.mechanisms:
+            ax_g.axvline(f_paper, color=_COLORS[m], ls=":", lw=1.2, label=f"paper: {_LABELS[m]} cutoff {f_paper} Hz")
     ax_g.set_ylabel("gain (dB, re DC)")
     ax_p.set_ylabel("phase (deg)")
     ax_p.set_xlabel("frequency (Hz)")
