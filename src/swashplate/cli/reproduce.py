@@ -21,6 +21,10 @@ def reproduce_cmd(
     pso_seeds: Annotated[int, typer.Option("--pso-seeds", help="Seeds per PSO variant in the comparison.")] = 10,
     workers: Annotated[int, typer.Option("--workers", help="Parallel processes (default: up to 2).")] = 0,
     only: Annotated[str, typer.Option("--only", help="Comma-separated experiment names (default: all).")] = "",
+    calibrated: Annotated[bool, typer.Option("--calibrated/--no-calibrated",
+                                             help="Also run the step, Bode and switching experiments on the "
+                                                  "calibrated values (params/paper_calibrated.toml over the "
+                                                  "config); their numbers go beside ours.")] = True,
     config: ConfigOpt = None,
 ) -> None:
     """Reproduce the paper: hysteresis identification (Figs 3-5, Table 2), piezo force control (Fig. 6), step
@@ -48,11 +52,16 @@ def reproduce_cmd(
     if unknown:
         raise ConfigError(f"--only {unknown[0]}: no such experiment; choose from {', '.join(EXPERIMENTS)}")
     settings = ReproSettings(seed=seed, pso_seeds=pso_seeds)
-    total = len(names) if names else len(EXPERIMENTS)
+    from ..experiments.reproduce import CALIBRATED_EXPERIMENTS
+    from ..params import apply_calibration
+
+    cal = apply_calibration(params) if calibrated else None
+    chosen = names or tuple(EXPERIMENTS)
+    total = len(chosen) + (sum(n in CALIBRATED_EXPERIMENTS for n in chosen) if cal is not None else 0)
     with tqdm(total=total, desc="experiments", unit="exp") as bar:
         outputs, summary, wall = run_reproduction(
             params, settings, workers=workers or None, progress=lambda n: (bar.set_postfix_str(n), bar.update()),
-            only=names or None,
+            only=names or None, calibrated=cal,
         )
     record = run_record(params, seed=seed, pso_seeds=pso_seeds, experiments=list(names) or "all")
     page = build_report(outputs, summary, config=params.source, seed=seed, differences=differences(summary), wall_time_s=wall)

@@ -29,6 +29,7 @@ class Comparison:
     unit: str
     how: str
     differs: str = ""
+    calibrated: float | str | None = None  # the same quantity on the calibrated parameter set, when it ran
 
 
 @dataclass

@@ -26,7 +26,15 @@ SUMMARY_KEYS = (
     "switching_settling_time_compensated_s",
     "pso_fitness_standard",
     "pso_fitness_improved",
+    "switching_overshoot_paper_controller_pct",
+    "switching_overshoot_paper_controller_compensated_pct",
+    "switching_unloaded_time_s",
+    "switching_unloaded_time_compensated_s",
+    "switching_ripple_vibration_mdeg",
+    "switching_ripple_vibration_compensated_mdeg",
 )
+#: The experiments rerun on the calibrated parameter set (the others do not depend on the calibrated values).
+CALIBRATED_EXPERIMENTS = ("step_comparison", "bode_large", "bode_small", "switching")
 
 def differences(summary: dict) -> dict[str, str]:
     """Where and why our results differ from the paper's, with this run's numbers in the text."""
@@ -45,12 +53,18 @@ def differences(summary: dict) -> dict[str, str]:
                          "depends on the test amplitude, which the paper does not state"),
         "valve_cutoff_hz": "rate-limited by the valve's flow at this amplitude (see the small-signal section)",
         "switching_overshoot_pct": (
-            "not reproduced: the swash angle is measured and the cascade controller (current and speed loops, as "
-            "servo drives have) damps the move; the paper's 31.8 % most likely reflects its controller"),
+            "not reproduced with our cascade (speed clamp + back-calculation anti-windup): 0 %. The paper-like single "
+            f"PID in torque mode without anti-windup and without stops gives {f('switching_overshoot_paper_controller_pct')} %: "
+            "the overshoot comes from current saturation and integrator windup"),
         "switching_overshoot_compensated_pct": (
-            "stiffness cannot make the difference: the nut's contact deflection is "
-            f"{off.get('peak_nut_deflection_m', float('nan')) * 1e6:.0f} um without and "
+            "stiffness cannot make the difference: the paper-like controller overshoots "
+            f"{f('switching_overshoot_paper_controller_compensated_pct')} % with compensation; the nut's contact "
+            f"deflection is {off.get('peak_nut_deflection_m', float('nan')) * 1e6:.0f} um without and "
             f"{on.get('peak_nut_deflection_m', float('nan')) * 1e6:.0f} um with compensation (0.01 deg at the plate)"),
+        "switching_unloaded_time_compensated_s": (
+            f"what the piezo does: a nut half unloaded {f('switching_unloaded_time_s')} s without, "
+            f"{f('switching_unloaded_time_compensated_s')} s with compensation; plate ripple vibration "
+            f"{f('switching_ripple_vibration_mdeg')} -> {f('switching_ripple_vibration_compensated_mdeg')} mdeg"),
         "switching_settling_time_compensated_s": (
             f"{f('switching_settling_time_s')} s without, {f('switching_settling_time_compensated_s')} s with: "
             "practically unchanged, for the same reason"),
@@ -69,35 +83,7 @@ def ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def default_workers() -> int:
-    return max(1, min(2, os.cpu_count() or 1))
-
-
-def run_reproduction(params, settings: ReproSettings, workers: int | None = None, progress=None,
-                     only: tuple[str, ...] | None = None) -> tuple[list[ExperimentOutput], dict, float]:
-    """Run the experiments; return their outputs (in the registry's order), the summary dict and the wall time."""
-    names = list(PAPER)  # the registry's order: longest first, so the pool finishes early
-    if only:
-        names = [n for n in names if n in only]
-    workers = default_workers() if workers is None else workers
-    t0 = time.perf_counter()
-    results: dict[str, ExperimentOutput] = {}
-    if workers <= 1:
-        for n in names:
-            results[n] = run_paper_experiment(n, params, settings)
-            if progress:
-                progress(n)
-    else:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_sigint) as pool:
-            futs = {pool.submit(run_paper_experiment, n, params, settings): n for n in names}
-            for f in as_completed(futs):
-                n = futs[f]
-                results[n] = f.result()
-                if progress:
-                    progress(n)
-    wall = time.perf_counter() - t0
-    outputs = [results[n] for n in names]
+def _collect(outputs) -> tuple[dict, dict]:
     summary: dict = {k: None for k in SUMMARY_KEYS}
     details: dict = {}
     for out in outputs:
@@ -106,6 +92,64 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
                 summary[k] = v
             else:
                 details[k] = v
+    return summary, details
+
+
+def _attach_calibrated(out: ExperimentOutput, cal: ExperimentOutput) -> None:
+    """Put the calibrated run's value of each comparison row beside ours (matched by the row's quantity)."""
+    import dataclasses
+
+    by_q = {r.quantity: r.ours for r in cal.rows}
+    out.rows[:] = [dataclasses.replace(r, calibrated=by_q.get(r.quantity)) for r in out.rows]
+
+
+def default_workers() -> int:
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def run_reproduction(params, settings: ReproSettings, workers: int | None = None, progress=None,
+                     only: tuple[str, ...] | None = None,
+                     calibrated=None) -> tuple[list[ExperimentOutput], dict, float]:
+    """Run the experiments; return their outputs (in the registry's order), the summary dict and the wall time.
+
+    ``calibrated``: a second parameter set (``params.calibrated_parameters()``) on which
+    :data:`CALIBRATED_EXPERIMENTS` run again; its numbers go to ``summary["calibrated"]`` (same keys) and beside
+    ours in the report's rows. None: not run."""
+    names = list(PAPER)  # the registry's order: longest first, so the pool finishes early
+    if only:
+        names = [n for n in names if n in only]
+    jobs = [(n, "assumed") for n in names]
+    if calibrated is not None:
+        jobs += [(n, "calibrated") for n in names if n in CALIBRATED_EXPERIMENTS]
+    sets = {"assumed": params, "calibrated": calibrated}
+    workers = default_workers() if workers is None else workers
+    t0 = time.perf_counter()
+    results: dict[tuple[str, str], ExperimentOutput] = {}
+    if workers <= 1:
+        for job in jobs:
+            results[job] = run_paper_experiment(job[0], sets[job[1]], settings)
+            if progress:
+                progress(job[0])
+    else:
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_sigint) as pool:
+            futs = {pool.submit(run_paper_experiment, n, sets[which], settings): (n, which) for n, which in jobs}
+            for f in as_completed(futs):
+                job = futs[f]
+                results[job] = f.result()
+                if progress:
+                    progress(job[0])
+    wall = time.perf_counter() - t0
+    outputs = [results[(n, "assumed")] for n in names]
+    summary, details = _collect(outputs)
+    if calibrated is not None:
+        cal_outputs = {n: results[(n, "calibrated")] for n in names if (n, "calibrated") in results}
+        cal_summary, _ = _collect(list(cal_outputs.values()))
+        summary["calibrated"] = {k: (cal_summary.get(k) if k in cal_summary and cal_summary.get(k) is not None
+                                     else summary.get(k)) for k in SUMMARY_KEYS}
+        summary["calibrated"]["config"] = calibrated.source + " + paper_calibrated.toml"
+        for n, out in cal_outputs.items():
+            _attach_calibrated(results[(n, "assumed")], out)
     summary["seed"] = settings.seed
     summary["pso_seeds"] = settings.pso_seeds
     summary["config"] = params.source

@@ -34,6 +34,8 @@ __all__ = [
     "SECTIONS",
     "load_parameters",
     "default_parameters",
+    "calibrated_parameters",
+    "apply_calibration",
     "parse_parameters",
     "template_text",
     "template_with_values",
@@ -216,6 +218,19 @@ def template_text() -> str:
 def default_parameters() -> Parameters:
     """The paper's worked example."""
     return parse_parameters(tomllib.loads(template_text()), source="paper.toml")
+
+
+def calibrated_parameters() -> Parameters:
+    """The paper's example with the calibrated overlay ``paper_calibrated.toml`` applied (its header says how it
+    was fitted: ``swashplate calibrate``, improved PSO over the assumed lever, loop and valve values)."""
+    return apply_calibration(default_parameters())
+
+
+def apply_calibration(params: Parameters) -> Parameters:
+    """``params`` with the values of the calibrated overlay ``paper_calibrated.toml`` put in."""
+    overlay = tomllib.loads(resources.files(__package__).joinpath("paper_calibrated.toml").read_text(encoding="utf-8"))
+    changes = {f"{sec}.{k}": v for sec, table in overlay.items() for k, v in table.items()}
+    return params.replaced(**changes)
 
 
 def load_parameters(path: str | os.PathLike | None = None) -> Parameters:

@@ -31,6 +31,18 @@ SUMMARY_ROWS = {
                                             "same, piezo stiffness compensation on"),
     "switching_settling_time_s": ("switching settling time without compensation", "longer", "s", "2 % band"),
     "switching_settling_time_compensated_s": ("switching settling time with compensation", "shorter", "s", "2 % band"),
+    "switching_overshoot_paper_controller_pct": ("switching overshoot, paper-like single PID, no compensation",
+                                                 "31.8", "% of 36 deg",
+                                                 "one PID -> current command, no anti-windup, no stops"),
+    "switching_overshoot_paper_controller_compensated_pct": ("switching overshoot, paper-like single PID, "
+                                                             "compensated", "1.9", "% of 36 deg", "same, law on"),
+    "switching_unloaded_time_s": ("time with a nut half unloaded, no compensation", "-", "s",
+                                  "|F_d| > 2^1.5 F_pre, cascade"),
+    "switching_unloaded_time_compensated_s": ("time with a nut half unloaded, compensated", "-", "s", "same"),
+    "switching_ripple_vibration_mdeg": ("steady ripple vibration of the plate, no compensation", "-", "mdeg rms",
+                                        "above 100 Hz, last 50 ms"),
+    "switching_ripple_vibration_compensated_mdeg": ("steady ripple vibration of the plate, compensated", "-",
+                                                    "mdeg rms", "same"),
     "pso_fitness_standard": ("PSO fitness, standard", "0.0454", "-", "median over seeds"),
     "pso_fitness_improved": ("PSO fitness, improved", "0.0215", "-", "median over seeds"),
 }
@@ -78,13 +90,16 @@ def build_report(outputs, summary: dict, *, config: str, seed: int, differences:
         + (f", in {wall_time_s:.0f} s of wall time" if wall_time_s else "")
         + ". Every number below was computed in this run; the paper's values are quoted from its text.</p>",
         "<h2 id='summary'>Summary: the paper's results beside ours</h2>",
-        "<table id='summary-table'><thead><tr><th>quantity</th><th>paper</th><th>ours</th><th>unit</th>"
+        "<table id='summary-table'><thead><tr><th>quantity</th><th>paper</th><th>ours (assumed values)</th>"
+        "<th>ours (calibrated values)</th><th>unit</th>"
         "<th>how ours was obtained</th><th>where and why we differ</th></tr></thead><tbody>",
     ]
+    cal = summary.get("calibrated") or {}
     for key, (q, paper, unit, how) in SUMMARY_ROWS.items():
         parts.append(
             f"<tr data-key='{key}'><td>{html.escape(q)}</td><td class='num'>{html.escape(paper)}</td>"
-            f"<td class='num'>{_fmt(summary.get(key))}</td><td>{html.escape(unit)}</td><td>{html.escape(how)}</td>"
+            f"<td class='num'>{_fmt(summary.get(key))}</td><td class='num'>{_fmt(cal.get(key)) if cal else '-'}</td>"
+            f"<td>{html.escape(unit)}</td><td>{html.escape(how)}</td>"
             f"<td>{html.escape(differences.get(key, ''))}</td></tr>"
         )
     parts.append("</tbody></table>")
@@ -95,12 +110,14 @@ def build_report(outputs, summary: dict, *, config: str, seed: int, differences:
         for stem, blobs in out.figures.items():
             parts.append(_img(blobs["png"], f"{out.title}: {stem}"))
         if out.rows:
-            parts.append("<table class='rows'><thead><tr><th>quantity</th><th>paper</th><th>ours</th><th>unit</th>"
-                         "<th>how</th><th>difference</th></tr></thead><tbody>")
+            parts.append("<table class='rows'><thead><tr><th>quantity</th><th>paper</th><th>ours</th>"
+                         "<th>ours, calibrated</th><th>unit</th><th>how</th><th>difference</th></tr></thead><tbody>")
             for r in out.rows:
+                c = getattr(r, "calibrated", None)
                 parts.append(
                     f"<tr><td>{html.escape(r.quantity)}</td><td class='num'>{html.escape(r.paper)}</td>"
-                    f"<td class='num'>{html.escape(_fmt(r.ours))}</td><td>{html.escape(r.unit)}</td>"
+                    f"<td class='num'>{html.escape(_fmt(r.ours))}</td>"
+                    f"<td class='num'>{html.escape(_fmt(c)) if c is not None else '-'}</td><td>{html.escape(r.unit)}</td>"
                     f"<td>{html.escape(r.how)}</td><td>{html.escape(r.differs)}</td></tr>"
                 )
             parts.append("</tbody></table>")
