@@ -34,6 +34,16 @@ def test_summary_has_every_key_computed(reproduction):
     assert s["em_phase_margin_deg"] > s["valve_phase_margin_deg"]
     assert s["pso_fitness_improved"] >= s["pso_fitness_reference"] * (1 - 1e-12)
     assert s["pso_fitness_standard"] >= s["pso_fitness_reference"] * (1 - 1e-12)
+    # the calibrated column: the same keys, computed on paper_calibrated.toml (the lever and loop values moved)
+    cal = s["calibrated"]
+    assert set(SUMMARY_KEYS) <= set(cal)
+    assert all(isinstance(cal[k], float) for k in SUMMARY_KEYS)
+    assert cal["em_response_time_s"] != s["em_response_time_s"]
+    assert cal["pso_fitness_improved"] == s["pso_fitness_improved"]  # not rerun: it does not depend on them
+    # issue 13: the paper-like controller's windup makes the overshoot; our cascade does not overshoot
+    assert s["switching_overshoot_paper_controller_pct"] >= 15.0
+    assert s["switching_overshoot_pct"] <= 1.0
+    assert s["switching_unloaded_time_compensated_s"] <= 0.7 * s["switching_unloaded_time_s"]
 
 
 def test_every_figure_has_png_svg_and_data(reproduction):
@@ -56,7 +66,7 @@ def test_same_seed_gives_the_same_numbers(reproduction, tmp_path):
     full = json.loads((reproduction / "summary.json").read_text())
     out = tmp_path / "again"
     assert main(["reproduce", "--out", str(out), "--pso-seeds", "3", "--seed", "7", "--only",
-                 "hysteresis,friction,switching", "--workers", "1"]) == 0
+                 "hysteresis,friction,switching", "--workers", "1", "--no-calibrated"]) == 0
     again = json.loads((out / "summary.json").read_text())
     for k in ("pso_fitness_standard", "pso_fitness_improved", "switching_overshoot_pct",
               "switching_settling_time_compensated_s", "friction_overshoot_pct"):
@@ -64,7 +74,7 @@ def test_same_seed_gives_the_same_numbers(reproduction, tmp_path):
     # rerunning into the same folder replaces this run's files and touches nothing else (issue 12: nothing lost)
     (out / "notes.txt").write_text("mine")
     assert main(["reproduce", "--out", str(out), "--pso-seeds", "3", "--seed", "7", "--only", "friction",
-                 "--workers", "1"]) == 0
+                 "--workers", "1", "--no-calibrated"]) == 0
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["friction", "hysteresis", "switching"]
     assert (out / "notes.txt").read_text() == "mine"
     assert list(json.loads((out / "summary.json").read_text())["experiment_wall_times_s"]) == ["friction"]
