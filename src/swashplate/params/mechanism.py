@@ -140,7 +140,8 @@ class ControllerParams:
     architecture: str = spec("-", "cascade (position PID -> speed PI -> current PI), pid_current (one position PID "
                              "driving the current command: torque mode), pid_voltage (one PID driving the voltage)",
                              choices=("cascade", "pid_current", "pid_voltage"))
-    anti_windup: bool = spec("-", "back-calculation anti-windup on every integrator (false: integrators wind up)")
+    anti_windup: bool = spec("-", "back-calculation anti-windup on the position controller's integrator (false: it "
+                             "winds up); the drive's speed and current loops always have it")
     position_feedback: str = spec("-", "what the position loop measures: the swash angle, or the motor encoder "
                                   "through the screw lead (the chain's deflection invisible to it)",
                                   choices=("swash_angle", "motor_encoder"))

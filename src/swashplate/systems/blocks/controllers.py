@@ -20,6 +20,9 @@ def _gain(name):
 
 
 def _aw(params):
+    """``controller.anti_windup`` governs the position-level integrator (the cascade's position PID or the single
+    PID); the drive's own speed and current loops always have it, as servo drives do (their anti_windup parameter
+    can still be set by name)."""
     return 1.0 if params.controller.anti_windup else 0.0
 
 
@@ -82,7 +85,7 @@ SPEED_PI_LAYOUT = Layout(
     inputs=(Var("speed_cmd", "rad/s"), Var("speed", "rad/s")),
     outputs=(Var("current_cmd", "A"),),
     params=(Param("kp", "A*s/rad", _gain("speed_kp")), Param("ti", "s", _gain("speed_ti_s")),
-            Param("limit", "A", "motor.peak_current_a"), Param("anti_windup", "1", _aw)),
+            Param("limit", "A", "motor.peak_current_a"), Param("anti_windup", "1", lambda pr: 1.0)),
 )
 XS, US, YS, PS = SPEED_PI_LAYOUT.indices()
 
@@ -109,7 +112,7 @@ CURRENT_PI_LAYOUT = Layout(
     outputs=(Var("voltage", "V"),),
     params=(Param("kp", "V/A", _gain("current_kp")), Param("ti", "s", _gain("current_ti_s")),
             Param("limit", "V", "motor.max_voltage_v"), Param("back_emf", "V*s/rad", "motor.back_emf_v_s_per_rad"),
-            Param("anti_windup", "1", _aw)),
+            Param("anti_windup", "1", lambda pr: 1.0)),
 )
 XC, UC, YC, PC = CURRENT_PI_LAYOUT.indices()
 
