@@ -153,16 +153,17 @@ def exp_switching(params, settings: ReproSettings) -> ExperimentOutput:
     from .switching import paper_like_controller, switching_comparison
 
     runs = switching_comparison(params, duration_s=0.15, options=_quiet())
-    paper_runs = switching_comparison(paper_like_controller(params), duration_s=0.15, options=_quiet())
+    # its peak comes at ~0.15 s: a longer window so that the overshoot is the response's peak, not the window's end
+    paper_runs = switching_comparison(paper_like_controller(params), duration_s=0.25, options=_quiet())
     out = ExperimentOutput("switching", PAPER["switching"].title)
     out.data = {"cascade": runs, "paper_controller": paper_runs,
                 "stop_angle_deg": math.degrees(params.swash_plate.stop_angle_rad)}
-    cols = {"time_s": runs["with_compensation"].result.time_s}
-    for arch, rr in (("", runs), ("paper_controller_", paper_runs)):
+    for stem, rr in (("switching", runs), ("switching_paper_controller", paper_runs)):
+        cols = {"time_s": rr["with_compensation"].result.time_s}
         for k, r in rr.items():
             for s in ("swash_angle_deg", "nut_deflection_m", "stiffness_n_per_m", "preload_n", "piezo_voltage_v"):
-                cols[f"{arch}{s}_{k}"] = r.result[s]
-    out.tables["switching"] = cols
+                cols[f"{s}_{k}"] = r.result[s]
+        out.tables[stem] = cols
     off, on = runs["without_compensation"].metrics, runs["with_compensation"].metrics
     poff, pon = paper_runs["without_compensation"].metrics, paper_runs["with_compensation"].metrics
     out.numbers.update(
