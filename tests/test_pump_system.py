@@ -173,3 +173,13 @@ def test_volumetric_efficiency_without_leakage_is_compression_and_says_so():
     assert s["leakage_loss_fraction"] == 0.0
     assert s["compression_loss_fraction"] == pytest.approx(1.0 - s["volumetric_efficiency"], abs=1e-12)
     assert 0.01 < s["compression_loss_fraction"] < 0.1
+
+
+def test_ripple_statistics_do_not_depend_on_the_sample_rate():
+    """Issue 11: flow_ripple_pct was max - min of the sampled output (1.53 % at 20 kHz, 2.27 % at 200 kHz); it
+    is now computed from the solver's dense output at a stated resolution per revolution."""
+    runs = [run_pump(default_parameters(), speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.12,
+                     options=SolverOptions(progress=False, sample_rate_hz=hz)).summary for hz in (20_000, 200_000)]
+    for key in ("flow_ripple_pct", "pressure_ripple_mpa", "shaft_torque_ripple_nm", "swash_moment_ripple_nm"):
+        assert runs[0][key] == pytest.approx(runs[1][key], rel=2e-3), key
+    assert "dense output" in runs[0]["ripple_sampling"] and "32768 points per revolution" in runs[0]["ripple_sampling"]

@@ -7,6 +7,12 @@ it over whole revolutions after the start-up transient. Conventions of the summa
   ``flow_ripple_pct`` and ``volumetric_efficiency`` refer to the delivering port (A for γ ≥ 0, B for γ < 0).
 * ``mean_delivery_pressure_mpa`` and ``pressure_ripple_mpa`` (peak-to-peak) refer to the delivering line.
 * moments: positive tends to increase the swash angle; ripple values are peak-to-peak.
+* ripple statistics (means, peak-to-peak, min/max of flow, pressure, moment and torque) do not depend on the
+  output sample rate: :func:`run_pump` evaluates the solver's dense output at ``RIPPLE_POINTS_PER_REV`` points
+  per revolution, uniform in time between the exact whole-revolution crossings of the analysis window (found by
+  linear interpolation of the sampled shaft angle); ``ripple_sampling`` in the summary states it. (The max - min
+  of the sampled trace read 1.53 % at 20 kHz and 2.27 % at 200 kHz on the same run.) Spectra use the sampled
+  trace over the same whole revolutions.
 * ``volumetric_efficiency`` is the delivered over the geometric flow ``η_v = Q_out / (z A 2R tan|γ| n)``. It is not
   a leakage figure: it also counts the oil compressed in the chambers and carried back by the valve timing (and
   the volume the cavitation clamp adds), so it is below 1 with leakage off. Its parts are stated:
@@ -27,10 +33,33 @@ from ..errors import ConfigError
 from ..solve import SimulationResult, SolverOptions, simulate
 from ..systems.pump import PumpModel, SwashInput, pump_model, pump_system
 
-__all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_system_with_jacobian", "SETTLE_REVS"]
+__all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_system_with_jacobian", "revolution_resampling", "SETTLE_REVS",
+           "RIPPLE_POINTS_PER_REV"]
 
 #: Revolutions discarded as start-up transient before ripple statistics.
 SETTLE_REVS = 2
+#: Dense-output points per shaft revolution for the ripple statistics (2^15: 1.2 us at 1500 rpm, so the
+#: valve-plate flow spikes, ~0.1 ms wide, are resolved to well under 1 % of their height).
+RIPPLE_POINTS_PER_REV = 32768
+
+
+def revolution_resampling(angle_index: int, settle_revs: float, points_per_rev: int = RIPPLE_POINTS_PER_REV):
+    """``resample(t, Y) -> times`` for :func:`~swashplate.solve.simulate`: ``points_per_rev`` points per
+    revolution, uniform in time from the first whole revolution after ``settle_revs`` to the last complete one
+    (crossing times interpolated linearly in the sampled shaft angle ``Y[angle_index]``); none if the shaft
+    angle does not increase (the summary then falls back to the sampled trace)."""
+
+    def resample(t, y):
+        phi = np.asarray(y[angle_index], dtype=float)
+        revs = (phi - phi[0]) / (2 * math.pi)
+        start, end = math.ceil(settle_revs - 1e-9), math.floor(revs[-1] + 1e-9)
+        if end - start < 1 or np.any(np.diff(revs) <= 0):
+            return np.zeros(0)
+        t0, t1 = np.interp([start, end], revs, t)
+        n = (end - start) * points_per_rev
+        return t0 + (t1 - t0) * np.arange(n) / n
+
+    return resample
 
 
 @dataclass(frozen=True)
@@ -61,15 +90,23 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     deliver_b = gamma < 0
     q_out = result["port_b_flow_m3_s"] if deliver_b else result["port_a_flow_m3_s"]
     p_del = result["line_b_pressure_pa"] if deliver_b else result["delivery_pressure_pa"]
-    qa = ripple(result["delivery_flow_m3_s"], mask)
-    qd = ripple(q_out, mask)
-    pr = ripple(p_del, mask)
-    mr = ripple(result["swash_moment_nm"], mask)
-    tr = ripple(result["shaft_torque_nm"], mask)
+    dense = result.metadata.get("resampled")
+    if dense is not None and len(dense["time_s"]):
+        sig, smask = dense["signals"], None
+        sampling = (f"solver dense output, {len(dense['time_s']) // max(round((t[-1] - t[0]) * n_hz), 1)} points "
+                    "per revolution, uniform in time over whole revolutions")
+    else:
+        sig, smask = result.signals, mask
+        sampling = f"sampled trace, {1 / (result.time_s[1] - result.time_s[0]):.6g} Hz"
+    qa = ripple(sig["delivery_flow_m3_s"], smask)
+    qd = ripple(sig["port_b_flow_m3_s"] if deliver_b else sig["port_a_flow_m3_s"], smask)
+    pr = ripple(sig["line_b_pressure_pa"] if deliver_b else sig["delivery_pressure_pa"], smask)
+    mr = ripple(sig["swash_moment_nm"], smask)
+    tr = ripple(sig["shaft_torque_nm"], smask)
     d_angle = z * model.piston_area_m2 * 2 * model.pitch_radius_m * math.tan(abs(gamma))  # z A 2R tan|γ|
     q_theory = d_angle * n_hz
     eta_v = qd.mean / q_theory if q_theory > 0 else None
-    leak_frac = float(np.mean(result["leakage_flow_m3_s"][mask])) / q_theory if q_theory > 0 else None
+    leak_frac = ripple(sig["leakage_flow_m3_s"], smask).mean / q_theory if q_theory > 0 else None
     spectra = {}
     f_min = 0.5 * n_hz
     for name, x in (
@@ -102,6 +139,7 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
         "volumetric_efficiency": eta_v,
         "leakage_loss_fraction": leak_frac,
         "compression_loss_fraction": 1.0 - eta_v - leak_frac if eta_v is not None else None,
+        "ripple_sampling": sampling,
         "analysis_window_s": [float(t[0]), float(t[-1])],
         "analysis_revolutions": round((t[-1] - t[0]) * n_hz),
         "settle_revs": settle_revs,
@@ -185,7 +223,9 @@ def run_pump(
         leakage=leakage,
     )
     system = pump_system_with_jacobian(model, options)
-    result = simulate(system, duration_s, options or SolverOptions(progress=False), description="pump")
+    resample = revolution_resampling(system.state_names.index("pump.shaft_angle"), settle_revs)
+    result = simulate(system, duration_s, options or SolverOptions(progress=False), description="pump",
+                      resample=resample)
     summary, spectra = summarise_pump(model, result, settle_revs)
     summary.update(requested_pressure_mpa=pressure, pressure_from=pressure_from, speed_from=speed_from)
     return PumpRun(model=model, result=result, summary=summary, spectra=spectra)

@@ -66,8 +66,14 @@ def simulate(
     *,
     t_start_s: float = 0.0,
     description: str | None = None,
+    resample=None,
 ) -> SimulationResult:
-    """Integrate ``system`` over ``[t_start_s, t_start_s + duration_s]`` and return sampled signals."""
+    """Integrate ``system`` over ``[t_start_s, t_start_s + duration_s]`` and return sampled signals.
+
+    ``resample(t_out, Y) -> times``, if given, is called with the sampled states after the solve; the solver's
+    dense output is evaluated at the times it returns (within the run) and the outputs there are stored in
+    ``result.metadata["resampled"]`` (``{"time_s": times, "signals": {...}}``), independent of the sample rate.
+    """
     options = options or SolverOptions()
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise SolverError(f"duration {duration_s!r} s: must be a positive finite number of seconds")
@@ -85,6 +91,7 @@ def simulate(
     segs = _segments(t0, t1, system.breakpoints)
     Y = np.empty((len(y), n_samples))
     filled = np.zeros(n_samples, dtype=bool)
+    dense = []  # (a, b, sol) of each segment, kept only when resampling
     nfev = njev = steps = 0
     nrej: int | None = 0
     wall0 = time.perf_counter()
@@ -112,6 +119,8 @@ def simulate(
                     f"{system.name}: {options.method} failed at t = {t_fail:.6g} s ({r.message}); "
                     "try --method Radau or a tighter rtol, or check the parameters for a non-physical value"
                 )
+            if resample is not None:
+                dense.append((a, b, r.sol))
             mask = (t_out >= a) & (t_out <= b)
             if mask.any():
                 Y[:, mask] = r.sol(t_out[mask])
@@ -151,6 +160,9 @@ def simulate(
         rtol=options.rtol,
         rejected_steps=nrej,
     )
+    metadata = dict(system.metadata)
+    if resample is not None:
+        metadata["resampled"] = _resampled(system, dense, np.asarray(resample(t_out, Y), dtype=float))
     return SimulationResult(
         name=system.name,
         time_s=t_out,
@@ -159,5 +171,20 @@ def simulate(
         states=Y,
         state_names=system.state_names,
         stats=stats,
-        metadata=dict(system.metadata),
+        metadata=metadata,
     )
+
+
+def _resampled(system: OdeSystem, dense: list, times: np.ndarray) -> dict:
+    """The outputs of ``system`` at ``times`` from the segments' dense outputs ``(a, b, sol)``."""
+    Yd = np.empty((len(system.y0), len(times)))
+    done = np.zeros(len(times), dtype=bool)
+    for a, b, sol in dense:
+        m = (times >= a) & (times <= b) & ~done
+        if m.any():
+            Yd[:, m] = sol(times[m])
+            done |= m
+    if not done.all():
+        raise SolverError(f"{system.name}: resampling times outside the run [{dense[0][0]:.6g}, {dense[-1][1]:.6g}] s")
+    return {"time_s": times, "signals": dict(system.outputs(times, Yd))}
+
