@@ -128,5 +128,10 @@ def test_shipped_examples_bases_and_values_are_plausible():
     with warnings.catch_warnings():
         warnings.simplefilter("error", PlausibilityWarning)
         for path in sorted((ROOT / "examples").glob("*.toml")):
+            if not path.name.startswith("study_"):  # a parameter file (hopsan_inline.toml): all plausible
+                from swashplate.params import load_parameters
+
+                load_parameters(path)
+                continue
             spec = load_spec(path)
             assert spec.cases

@@ -84,6 +84,11 @@ class CircuitParams:
     relief_pressure_pa: float = spec("Pa", "cross-port relief valve setting (A->B and B->A)", lo=0, lo_open=True)
     relief_gain_m3_s_per_pa: float = spec("m^3/(s*Pa)", "relief valve pressure-flow gradient", lo=0, lo_open=True)
     valve_smoothing_pa: float = spec("Pa", "corner rounding of the valve characteristics", lo=0, lo_open=True)
+    kind: str = spec("-", "'closed' (lines A/B, load, relief, check valves) or 'open' (tank -> B, A -> orifice -> C -> K_v load -> 0 Pa)",
+                     choices=("closed", "open"))
+    suction_conductance_m3_s_per_pa: float = spec("m^3/(s*Pa)", "kind = 'open': laminar conductance suction tank -> line B", lo=0, lo_open=True)
+    line_conductance_m3_s_per_pa: float = spec("m^3/(s*Pa)", "kind = 'open': laminar orifice line A -> load node C", lo=0, lo_open=True)
+    load_flow_coefficient_m3_s_per_sqrt_pa: float = spec("m^3/(s*Pa^0.5)", "kind = 'open': load orifice q = K_v sqrt(p_C)", lo=0, lo_open=True)
 
 
 #: TOML table name -> section, in file order.

@@ -198,7 +198,7 @@ RANGES: dict[str, tuple[float, float, float, float]] = {
     "fluid.orifice_transition_pa": (1.0, 100.0, 1e6, 1e7),
     "circuit.shaft_speed_rad_s": (0.0, 10.0, 450.0, 1200.0),
     "circuit.line_volume_m3": (1e-7, 1e-5, 0.01, 0.1),
-    "circuit.case_pressure_pa": (1e3, 5e4, 5e5, 2e6),
+    "circuit.case_pressure_pa": (0.0, 0.0, 5e5, 2e6),  # 0: pressures referenced to a 0 Pa tank (gauge), as in Hopsan
     "circuit.charge_pressure_pa": (1e4, 5e4, 5e6, 1e7),
     "circuit.check_valve_gain_m3_s_per_pa": (1e-12, 1e-10, 1e-6, 1e-4),
     "circuit.delivery_pressure_pa": (1e5, 1e6, 5e7, 1e8),
@@ -206,6 +206,9 @@ RANGES: dict[str, tuple[float, float, float, float]] = {
     "circuit.relief_pressure_pa": (1e5, 1e6, 6e7, 1.5e8),
     "circuit.relief_gain_m3_s_per_pa": (1e-13, 1e-11, 1e-6, 1e-4),
     "circuit.valve_smoothing_pa": (1.0, 100.0, 1e6, 1e7),
+    "circuit.suction_conductance_m3_s_per_pa": (1e-12, 1e-9, 1e-4, 1e-2),
+    "circuit.line_conductance_m3_s_per_pa": (1e-13, 1e-10, 1e-4, 1e-2),
+    "circuit.load_flow_coefficient_m3_s_per_sqrt_pa": (1e-11, 1e-9, 1e-5, 1e-3),
     # valve-controlled baseline
     "valve.natural_frequency_hz": (0.1, 5.0, 500.0, 1e4),
     "valve.damping_ratio": (0.01, 0.3, 1.5, 5.0),

@@ -26,6 +26,7 @@ from ..physics.pump import geometric_displacement, piston_area
 from .block import Block
 from .blocks.flow_volumes import CONNECTIONS as VOLUME_CONNECTIONS
 from .blocks.flow_volumes import flow_volumes
+from .blocks.open_circuit import OPEN_CIRCUIT, open_circuit
 from .blocks.pump_chambers import pump_chambers
 from .blocks.pump_circuit import pump_circuit
 from .blocks.pump_sources import shaft_speed, swash_source, swash_value
@@ -170,7 +171,10 @@ def pump_model(
     load_setting = max(p_set - ci.charge_pressure_pa - q_size / ci.load_valve_gain_m3_s_per_pa, 0.0)
     chambers = pump_chambers(params, area=area, v0=pu.dead_volume_m3 + area * R * math.tan(gmax), leakage=g_leak,
                              table=table)
-    circuit = pump_circuit(params, load_cd_area=load_cda, load_setting=load_setting)
+    if ci.kind == "open":
+        circuit = open_circuit(params, load_setting=p_set - ci.charge_pressure_pa)
+    else:
+        circuit = pump_circuit(params, load_cd_area=load_cda, load_setting=load_setting)
     return PumpModel(
         z=z,
         chambers=chambers,
@@ -206,6 +210,8 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
     for i in range(model.z):
         phii = (shaft_angle_rad + 2 * math.pi * i / model.z - timing) % (2 * math.pi)
         x_ch[1 + i] = p_a if phii < math.pi else p_b
+    if model.circuit.spec is OPEN_CIRCUIT:  # load node C just below the delivery line
+        return x_ch, np.array([p_a, p_b, p_a - 0.004 * (p_a - p_lo)])
     return x_ch, np.array([p_a, p_b])
 
 
