@@ -44,6 +44,19 @@ def _show_library_warnings_as_lines() -> None:
     warnings.simplefilter("default", SwashplateWarning)
 
 
+#: multiprocessing's resource tracker (a process of its own) warns about "leaked semaphores" when an interrupted
+#: run's workers are stopped: a second stderr line after the one that says what happened. It inherits this filter.
+_TRACKER_FILTER = "ignore::UserWarning:multiprocessing.resource_tracker"
+
+
+def _quiet_resource_tracker() -> None:
+    import os
+
+    current = os.environ.get("PYTHONWARNINGS", "")
+    if _TRACKER_FILTER not in current:
+        os.environ["PYTHONWARNINGS"] = f"{current},{_TRACKER_FILTER}" if current else _TRACKER_FILTER
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI; return its exit code.
 
@@ -53,6 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     from .interrupt import Interrupted, handle_signals, message
 
+    _quiet_resource_tracker()
     _register_subcommands()
     import warnings
 
