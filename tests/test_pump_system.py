@@ -49,11 +49,14 @@ def test_ideal_pump_flow_and_ripple_approach_kinematics(z):
     assert s["flow_ripple_fundamental_hz"] == pytest.approx(kinematic_ripple_order(z) * 25.0)
 
 
-def test_ripple_excess_shrinks_with_port_smoothing():
-    r1 = run_pump(ideal(9, 0.25), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12, options=FAST)
-    r2 = run_pump(ideal(9, 0.1), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12, options=FAST)
+def test_ripple_excess_stays_small_whatever_the_port_smoothing():
+    """Since the valve plate's edges no longer overlap at dead centre (issue 11: the smoothed edges used to leave both
+    ports ~0.58 mm^2 open, shorting A to B, an excess that grew with the smoothing width), the flow ripple stays
+    within 0.2 point of the kinematic non-uniformity for a 0.1 deg and a 0.25 deg edge alike."""
     kin = kinematic_ripple(9) * 100
-    assert (r2.summary["flow_ripple_pct"] - kin) < 0.6 * (r1.summary["flow_ripple_pct"] - kin)
+    for eps_deg in (0.1, 0.25):
+        r = run_pump(ideal(9, eps_deg), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12, options=FAST)
+        assert kin <= r.summary["flow_ripple_pct"] < kin + 0.2, eps_deg
 
 
 def test_mass_conservation_integrated():
