@@ -10,7 +10,7 @@ import pytest
 from swashplate.analysis.linearize import LINEARIZATION_OFF, linearize
 from swashplate.errors import ConfigError
 from swashplate.solve import SolverOptions, simulate
-from swashplate.systems.block import Block, Layout, Param, Var
+from swashplate.systems.block import Block, Layout, Param, Var, from_section
 from swashplate.systems.blocks.friction import dahl_nut
 from swashplate.systems.compose import compose, to_ode_system
 from swashplate.systems.mechanism import LEGACY_OUTPUTS, equilibrium_state, mechanism_system
@@ -35,6 +35,41 @@ def test_layout_indices_and_packing_come_from_the_declaration(paper_params):
     assert p.tolist() == [paper_params.double_nut.nut_mass_kg, 3.0]
     with pytest.raises(ValueError, match="no source"):
         lay.pack(paper_params)
+
+
+def test_from_section_takes_the_unit_from_the_field_and_refuses_typos(paper_params):
+    lay = Layout("demo", params=(*from_section("swash_plate", lever="lever_m", kinematics_code="kinematics"),
+                                 Param("k", "N/m"), *from_section("double_nut", mass="nut_mass_kg")))
+    assert [(q.name, q.unit, q.source) for q in lay.params] == [
+        ("lever", "m", "swash_plate.lever_m"), ("kinematics_code", "1", "swash_plate.kinematics"), ("k", "N/m", None),
+        ("mass", "kg", "double_nut.nut_mass_kg")]
+    assert lay.pack(paper_params, k=2.0, kinematics_code=0.0).tolist() == [
+        paper_params.swash_plate.lever_m, 0.0, 2.0, paper_params.double_nut.nut_mass_kg]
+    with pytest.raises(ValueError, match="no field 'lever'"):
+        from_section("swash_plate", lever="lever")
+    with pytest.raises(ValueError, match="no parameter section 'swashplate'"):
+        from_section("swashplate", lever="lever_m")
+
+
+def test_every_block_parameter_read_from_a_section_has_that_fields_unit():
+    """Also the ones still written as Param(name, unit, "section.field"): a unit typed by hand must agree."""
+    import dataclasses
+    import importlib
+    import pkgutil
+
+    import swashplate.systems.blocks as blocks
+    from swashplate.params import SECTIONS
+
+    seen = 0
+    for m in pkgutil.iter_modules(blocks.__path__):
+        for lay in vars(importlib.import_module(f"{blocks.__name__}.{m.name}")).values():
+            for q in lay.params if isinstance(lay, Layout) else ():
+                if isinstance(q.source, str):
+                    section, fld = q.source.split(".")
+                    unit = {f.name: f.metadata["unit"] for f in dataclasses.fields(SECTIONS[section])}[fld]
+                    assert q.unit == ("1" if unit == "-" else unit), (lay.kind, q.name)
+                    seen += 1
+    assert seen > 80
 
 
 def test_composition_names_states_inputs_and_tolerances(paper_params):

@@ -7,6 +7,8 @@ from in a :class:`~swashplate.params.Parameters` set). From that layout come
 * the index constants its kernels use (``X, U, Y, P = LAYOUT.indices()``: namedtuples of ints that numba folds
   into compile-time constants, so ``x[X.current]`` costs what ``x[0]`` costs and no slot is ever counted by hand);
 * the packing of a parameter set into the block's vector ``p`` (:meth:`BlockSpec.pack`);
+  parameters read straight from one section are declared together by :func:`from_section`, their units taken
+  from the section's field metadata (``from_section("swash_plate", lever="lever_m")``);
 * the qualified names of its signals once it is placed in a system (``"drive.current"``).
 
 The layout and its kernels make a :class:`BlockSpec` (``LAYOUT.spec(output_kernel, rhs_kernel)``); a factory
@@ -26,6 +28,7 @@ whether ``outputs`` reads ``u``; the composition orders the output evaluations b
 
 from __future__ import annotations
 
+import dataclasses
 from collections import namedtuple
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -33,8 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError
+from ..params import SECTIONS
 
-__all__ = ["Var", "Param", "Layout", "BlockSpec", "Block", "block_output"]
+__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output"]
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,22 @@ class Param:
     unit: str
     source: str | Callable | None = None
     doc: str = ""
+
+
+def from_section(section: str, /, **fields: str) -> tuple[Param, ...]:
+    """Parameters read from one section of the parameter set, ``name="field"`` each, in that order:
+    ``from_section("swash_plate", lever="lever_m")`` is ``(Param("lever", "m", "swash_plate.lever_m"),)``.
+    The unit is the field's own (its :func:`~swashplate.params._schema.spec` metadata; ``"-"`` becomes ``"1"``),
+    so it is written once, in the section; an unknown section or field fails at import."""
+    if section not in SECTIONS:
+        raise ValueError(f"from_section: no parameter section {section!r}")
+    units = {f.name: f.metadata.get("unit", "") for f in dataclasses.fields(SECTIONS[section])}
+    out = []
+    for name, fld in fields.items():
+        if fld not in units:
+            raise ValueError(f"from_section: section {section!r} has no field {fld!r} (for parameter {name!r})")
+        out.append(Param(name, "1" if units[fld] in ("-", "") else units[fld], f"{section}.{fld}"))
+    return tuple(out)
 
 
 def _index(kind: str, names: tuple[str, ...]):

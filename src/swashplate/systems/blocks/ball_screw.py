@@ -20,7 +20,7 @@ from ...physics.ball_screw import (
     torsional_stiffness,
 )
 from ...physics.drivetrain import screw_conversion_factor
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["BALL_SCREW", "ball_screw", "linear_chain"]
 
@@ -33,15 +33,12 @@ LAYOUT = Layout(
              Var("piezo_force", "N"), Var("chain_deflection", "m")),
     params=(
         Param("k1", "m/rad", lambda pr: screw_conversion_factor(pr.ball_screw.lead_m)),
-        Param("shear_modulus", "Pa", "ball_screw.shear_modulus_pa"),
-        Param("youngs_modulus", "Pa", "ball_screw.youngs_modulus_pa"),
-        Param("nominal_diameter", "m", "ball_screw.nominal_diameter_m"),
-        Param("root_diameter", "m", "ball_screw.root_diameter_m"),
-        Param("bearing_to_nut", "m", "ball_screw.bearing_to_nut_at_centre_m"),
-        Param("axial_damping", "N*s/m", "ball_screw.axial_damping_n_s_per_m"),
+        *from_section("ball_screw", shear_modulus="shear_modulus_pa", youngs_modulus="youngs_modulus_pa",
+                      nominal_diameter="nominal_diameter_m", root_diameter="root_diameter_m",
+                      bearing_to_nut="bearing_to_nut_at_centre_m", axial_damping="axial_damping_n_s_per_m"),
         Param("hertz", "N/m^1.5", lambda pr: hertz_constant(pr.double_nut.catalogue_rigidity_n_per_m,
                                                            pr.double_nut.dynamic_load_rating_n)),
-        Param("base_preload", "N", "double_nut.base_preload_n"),
+        *from_section("double_nut", base_preload="base_preload_n"),
     ),
 )
 X, U, Y, P = LAYOUT.indices()

@@ -10,7 +10,7 @@ from __future__ import annotations
 from numba import njit
 
 from ...control.cascade import gains_from_bandwidths, pid_law, single_pid_gains
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["POSITION_PID", "SINGLE_PID", "SPEED_PI", "CURRENT_PI", "position_pid", "single_pid", "speed_pi", "current_pi"]
 
@@ -34,7 +34,7 @@ POSITION_PID_LAYOUT = Layout(
     outputs=(Var("speed_cmd", "rad/s"),),
     params=(Param("kp", "rad/s/rad", _gain("position_kp")), Param("ti", "s", _gain("position_ti_s")),
             Param("td", "s", _gain("position_td_s")), Param("tf", "s", _gain("derivative_filter_s")),
-            Param("limit", "rad/s", "motor.max_speed_rad_s"), Param("anti_windup", "1", _aw)),
+            *from_section("motor", limit="max_speed_rad_s"), Param("anti_windup", "1", _aw)),
 )
 XP, UP, YP, PP = POSITION_PID_LAYOUT.indices()
 
@@ -85,7 +85,7 @@ SPEED_PI_LAYOUT = Layout(
     inputs=(Var("speed_cmd", "rad/s"), Var("speed", "rad/s")),
     outputs=(Var("current_cmd", "A"),),
     params=(Param("kp", "A*s/rad", _gain("speed_kp")), Param("ti", "s", _gain("speed_ti_s")),
-            Param("limit", "A", "motor.peak_current_a"), Param("anti_windup", "1", lambda pr: 1.0)),
+            *from_section("motor", limit="peak_current_a"), Param("anti_windup", "1", lambda pr: 1.0)),
 )
 XS, US, YS, PS = SPEED_PI_LAYOUT.indices()
 
@@ -111,7 +111,7 @@ CURRENT_PI_LAYOUT = Layout(
     inputs=(Var("current_cmd", "A"), Var("current", "A"), Var("speed", "rad/s")),
     outputs=(Var("voltage", "V"),),
     params=(Param("kp", "V/A", _gain("current_kp")), Param("ti", "s", _gain("current_ti_s")),
-            Param("limit", "V", "motor.max_voltage_v"), Param("back_emf", "V*s/rad", "motor.back_emf_v_s_per_rad"),
+            *from_section("motor", limit="max_voltage_v", back_emf="back_emf_v_s_per_rad"),
             Param("anti_windup", "1", lambda pr: 1.0)),
 )
 XC, UC, YC, PC = CURRENT_PI_LAYOUT.indices()

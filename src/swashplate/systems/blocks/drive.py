@@ -15,7 +15,7 @@ from numba import njit
 
 from ...physics.drivetrain import preload_drag_coefficient, screw_conversion_factor, screw_friction_torque
 from ...physics.motor import armature_current_rate
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["MOTOR_DRIVE", "motor_drive"]
 
@@ -33,21 +33,16 @@ LAYOUT = Layout(
     outputs=(Var("current", "A"), Var("motor_speed", "rad/s"), Var("screw_speed", "rad/s"),
              Var("motor_torque", "N*m"), Var("coupling_torque", "N*m"), Var("coupling_twist", "rad")),
     params=(
-        Param("rotor_inertia", "kg*m^2", "motor.rotor_inertia_kg_m2"),
-        Param("torque_constant", "N*m/A", "motor.torque_constant_nm_per_a"),
-        Param("back_emf", "V*s/rad", "motor.back_emf_v_s_per_rad"),
-        Param("resistance", "ohm", "motor.resistance_ohm"),
-        Param("inductance", "H", "motor.inductance_h"),
-        Param("motor_damping", "N*m*s/rad", "motor.viscous_damping_nm_s_per_rad"),
-        Param("coupling_stiffness", "N*m/rad", "coupling.torsional_stiffness_nm_per_rad"),
-        Param("coupling_damping", "N*m*s/rad", "coupling.damping_nm_s_per_rad"),
+        *from_section("motor", rotor_inertia="rotor_inertia_kg_m2", torque_constant="torque_constant_nm_per_a",
+                      back_emf="back_emf_v_s_per_rad", resistance="resistance_ohm", inductance="inductance_h",
+                      motor_damping="viscous_damping_nm_s_per_rad"),
+        *from_section("coupling", coupling_stiffness="torsional_stiffness_nm_per_rad",
+                      coupling_damping="damping_nm_s_per_rad"),
         Param("k1", "m/rad", lambda pr: screw_conversion_factor(pr.ball_screw.lead_m)),
-        Param("lead", "m", "ball_screw.lead_m"),
-        Param("screw_inertia", "kg*m^2", "ball_screw.screw_inertia_kg_m2"),
-        Param("screw_damping", "N*m*s/rad", "ball_screw.viscous_damping_nm_s_per_rad"),
-        Param("coulomb_torque", "N*m", "ball_screw.coulomb_torque_nm"),
+        *from_section("ball_screw", lead="lead_m", screw_inertia="screw_inertia_kg_m2",
+                      screw_damping="viscous_damping_nm_s_per_rad", coulomb_torque="coulomb_torque_nm"),
         Param("preload_drag", "1", _drag),
-        Param("coulomb_smoothing", "rad/s", "ball_screw.coulomb_smoothing_rad_s"),
+        *from_section("ball_screw", coulomb_smoothing="coulomb_smoothing_rad_s"),
     ),
 )
 X, U, Y, P = LAYOUT.indices()

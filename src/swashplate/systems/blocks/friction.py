@@ -14,7 +14,7 @@ from __future__ import annotations
 from numba import njit
 
 from ...physics.friction import dahl_state_rate, lugre_force, lugre_state_rate
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["LUGRE_NUT", "DAHL_NUT", "lugre_nut", "dahl_nut"]
 
@@ -27,12 +27,9 @@ LAYOUT = Layout(
     "lugre_nut",
     **_IO,
     params=(
-        Param("sigma0", "N/m", "friction.bristle_stiffness_n_per_m"),
-        Param("sigma1", "N*s/m", "friction.bristle_damping_n_s_per_m"),
-        Param("sigma2", "N*s/m", "friction.viscous_n_s_per_m"),
-        Param("coulomb", "N", "friction.coulomb_n"),
-        Param("static", "N", "friction.static_n"),
-        Param("stribeck_velocity", "m/s", "friction.stribeck_velocity_m_s"),
+        *from_section("friction", sigma0="bristle_stiffness_n_per_m", sigma1="bristle_damping_n_s_per_m",
+                      sigma2="viscous_n_s_per_m", coulomb="coulomb_n", static="static_n",
+                      stribeck_velocity="stribeck_velocity_m_s"),
         Param("enabled", "1", lambda pr: 1.0),
     ),
 )
@@ -64,11 +61,7 @@ LUGRE_NUT = LAYOUT.spec(lugre_out, lugre_rhs, doc="LuGre friction on the nut (Eq
 DAHL_LAYOUT = Layout(
     "dahl_nut",
     **_IO,
-    params=(
-        Param("sigma0", "N/m", "friction.bristle_stiffness_n_per_m"),
-        Param("sigma2", "N*s/m", "friction.viscous_n_s_per_m"),
-        Param("coulomb", "N", "friction.coulomb_n"),
-    ),
+    params=from_section("friction", sigma0="bristle_stiffness_n_per_m", sigma2="viscous_n_s_per_m", coulomb="coulomb_n"),
 )
 XD, UD, YD, PD = DAHL_LAYOUT.indices()
 

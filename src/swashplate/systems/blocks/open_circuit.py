@@ -22,8 +22,9 @@ import math
 from numba import njit
 
 from ...physics.fluid import cavitation_factor, effective_bulk_modulus, orifice_flow
-from ..block import Block, Layout, Param, Var
-from .pump_chambers import PRESSURE_ATOL_PA
+from ..block import Block, Layout, Param, Var, from_section
+from .pump_chambers import FLUID_PARAMS, PRESSURE_ATOL_PA
+from .pump_circuit import relief_setting
 
 __all__ = ["OPEN_CIRCUIT", "open_circuit"]
 
@@ -36,20 +37,13 @@ LAYOUT = Layout(
              Var("check_flow_a", "m^3/s"), Var("check_flow_b", "m^3/s"), Var("node_c", "Pa"),
              Var("line_flow", "m^3/s")),
     params=(
-        Param("line_volume", "m^3", "circuit.line_volume_m3"),
-        Param("charge_pressure", "Pa", "circuit.charge_pressure_pa"),
-        Param("suction_conductance", "m^3/(s*Pa)", "circuit.suction_conductance_m3_s_per_pa"),
-        Param("line_conductance", "m^3/(s*Pa)", "circuit.line_conductance_m3_s_per_pa"),
-        Param("load_kv", "m^3/(s*Pa^0.5)", "circuit.load_flow_coefficient_m3_s_per_sqrt_pa"),
+        *from_section("circuit", line_volume="line_volume_m3", charge_pressure="charge_pressure_pa",
+                      suction_conductance="suction_conductance_m3_s_per_pa",
+                      line_conductance="line_conductance_m3_s_per_pa",
+                      load_kv="load_flow_coefficient_m3_s_per_sqrt_pa"),
         Param("load_setting", "Pa"),
-        Param("relief_setting", "Pa", lambda pr: pr.circuit.relief_pressure_pa - pr.circuit.charge_pressure_pa),
-        Param("density", "kg/m^3", "fluid.density_kg_m3"),
-        Param("bulk_modulus", "Pa", "fluid.bulk_modulus_pa"),
-        Param("air_fraction", "1", "fluid.air_fraction"),
-        Param("air_reference_pressure", "Pa", "fluid.air_reference_pressure_pa"),
-        Param("polytropic_index", "1", "fluid.polytropic_index"),
-        Param("cavitation_pressure", "Pa", "fluid.cavitation_pressure_pa"),
-        Param("orifice_transition", "Pa", "fluid.orifice_transition_pa"),
+        Param("relief_setting", "Pa", relief_setting),
+        *FLUID_PARAMS,
     ),
 )
 X, U, Y, P = LAYOUT.indices()

@@ -28,7 +28,7 @@ from ...control.stiffness_compensation import (
     stack_force_limit,
 )
 from ...physics.piezo import hysteresis_rate, polynomial
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["PIEZO_AMPLIFIER", "PIEZO_STACK", "COMPENSATION_LAW", "FORCE_LOOP", "piezo_blocks",
            "PIEZO_CONNECTIONS", "RELAX_RATE_PER_S", "MIN_TRACKING_TIME_S", "MIN_INTEGRAL_GAIN"]
@@ -44,9 +44,9 @@ AMP_LAYOUT = Layout(
     "piezo_amplifier",
     inputs=(Var("voltage_cmd", "V"), Var("voltage", "V")),
     outputs=(Var("rate", "V/s"), Var("current", "A")),
-    params=(Param("time_constant", "s", "stiffness_compensation.amplifier_time_constant_s"),
-            Param("max_current", "A", "stiffness_compensation.amplifier_current_a"),
-            Param("capacitance", "F", "piezo.capacitance_f")),
+    params=(*from_section("stiffness_compensation", time_constant="amplifier_time_constant_s",
+                          max_current="amplifier_current_a"),
+            *from_section("piezo", capacitance="capacitance_f")),
 )
 XA, UA, YA, PA = AMP_LAYOUT.indices()
 
@@ -107,13 +107,11 @@ LAW_LAYOUT = Layout(
     outputs=(Var("force_ref", "N"), Var("load_estimate", "N")),
     params=(
         Param("enabled", "1"),
-        Param("base_preload", "N", "double_nut.base_preload_n"),
+        *from_section("double_nut", base_preload="base_preload_n"),
         Param("ratio", "1", delivered_force_ratio),
         Param("deliverable", "N", lambda pr: delivered_force_ratio(pr) * stack_force_limit(pr)),
-        Param("margin", "1", "stiffness_compensation.engagement_margin"),
-        Param("move_threshold", "rad", "stiffness_compensation.move_threshold_rad"),
-        Param("move_fraction", "1", "stiffness_compensation.move_force_fraction"),
-        Param("filter_time", "s", "stiffness_compensation.load_filter_time_s"),
+        *from_section("stiffness_compensation", margin="engagement_margin", move_threshold="move_threshold_rad",
+                      move_fraction="move_force_fraction", filter_time="load_filter_time_s"),
     ),
 )
 XL, UL, YL, PL = LAW_LAYOUT.indices()
@@ -146,10 +144,8 @@ LOOP_LAYOUT = Layout(
     outputs=(Var("voltage_cmd", "V"),),
     params=tuple(Param(f"model_{n}", unit) for n, unit, _ in _THETA) + (
         Param("enabled", "1"),
-        Param("kp", "V/N", "stiffness_compensation.force_kp_v_per_n"),
-        Param("ki", "V/(N*s)", "stiffness_compensation.force_ki_v_per_n_s"),
-        Param("min_voltage", "V", "piezo.min_voltage_v"),
-        Param("max_voltage", "V", "piezo.max_voltage_v"),
+        *from_section("stiffness_compensation", kp="force_kp_v_per_n", ki="force_ki_v_per_n_s"),
+        *from_section("piezo", min_voltage="min_voltage_v", max_voltage="max_voltage_v"),
     ) + AMP_LAYOUT.params,
 )
 XF, UF, YF, PF = LOOP_LAYOUT.indices()

@@ -38,9 +38,10 @@ from ...physics.pump import (
     slipper_friction,
     torque_arm,
 )
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
-__all__ = ["chambers_spec", "pump_chambers", "SLIPPER_FORCE_SMOOTHING_N", "PRESSURE_ATOL_PA", "ANGLE_ATOL_RAD"]
+__all__ = ["chambers_spec", "pump_chambers", "SLIPPER_FORCE_SMOOTHING_N", "PRESSURE_ATOL_PA", "ANGLE_ATOL_RAD",
+           "FLUID_PARAMS"]
 
 #: Width (N) of the smoothed N+ = softplus(N, w) in the slipper friction mu N+ (physics.pump.slipper_friction):
 #: keeps the friction smooth when a piston's axial force passes through zero; a tensile force gives none.
@@ -48,6 +49,11 @@ SLIPPER_FORCE_SMOOTHING_N = 1.0
 #: Absolute tolerances: 100 Pa on a pressure (with rtol 1e-6: 35 Pa at 35 MPa), 0.1 urad on the shaft angle.
 PRESSURE_ATOL_PA = 1e2
 ANGLE_ATOL_RAD = 1e-7
+
+#: The fluid's properties, as the chambers and both circuits read them (params/pump.py FluidParams).
+FLUID_PARAMS = from_section("fluid", density="density_kg_m3", bulk_modulus="bulk_modulus_pa", air_fraction="air_fraction",
+                            air_reference_pressure="air_reference_pressure_pa", polytropic_index="polytropic_index",
+                            cavitation_pressure="cavitation_pressure_pa", orifice_transition="orifice_transition_pa")
 
 HEAD = Layout(
     "pump_chambers",
@@ -60,33 +66,20 @@ HEAD = Layout(
              Var("moment", "N*m"), Var("shaft_torque", "N*m"), Var("reflected_inertia", "kg*m^2"),
              Var("shaft_angle", "rad")),
     params=(
-        Param("z", "1", "pump.piston_count"),
+        *from_section("pump", z="piston_count"),
         Param("area", "m^2"),
-        Param("radius", "m", "pump.pitch_radius_m"),
+        *from_section("pump", radius="pitch_radius_m"),
         Param("v0", "m^3"),
-        Param("mass", "kg", "pump.piston_mass_kg"),
-        Param("case_pressure", "Pa", "circuit.case_pressure_pa"),
-        Param("slipper_mu", "1", "pump.slipper_friction_coefficient"),
-        Param("slipper_viscous", "N*s/m", "pump.slipper_viscous_n_s_per_m"),
-        Param("pivot_offset", "m", "pump.pivot_offset_m"),
-        Param("shaft_viscous", "N*m*s/rad", "pump.shaft_viscous_nm_s_per_rad"),
+        *from_section("pump", mass="piston_mass_kg"),
+        *from_section("circuit", case_pressure="case_pressure_pa"),
+        *from_section("pump", slipper_mu="slipper_friction_coefficient", slipper_viscous="slipper_viscous_n_s_per_m",
+                      pivot_offset="pivot_offset_m", shaft_viscous="shaft_viscous_nm_s_per_rad"),
         Param("leakage", "m^3/(s*Pa)"),
         Param("table", "1", lambda pr: 1.0 if pr.valve_plate.kind == "table" else 0.0),
-        Param("port_angle", "rad", "valve_plate.port_angle_rad"),
-        Param("window_angle", "rad", "valve_plate.window_angle_rad"),
-        Param("window_area", "m^2", "valve_plate.window_area_m2"),
-        Param("groove_angle", "rad", "valve_plate.groove_angle_rad"),
-        Param("groove_area", "m^2", "valve_plate.groove_area_m2"),
-        Param("timing", "rad", "valve_plate.timing_offset_rad"),
-        Param("port_smoothing", "rad", "valve_plate.smoothing_rad"),
-        Param("cd", "1", "valve_plate.discharge_coefficient"),
-        Param("density", "kg/m^3", "fluid.density_kg_m3"),
-        Param("bulk_modulus", "Pa", "fluid.bulk_modulus_pa"),
-        Param("air_fraction", "1", "fluid.air_fraction"),
-        Param("air_reference_pressure", "Pa", "fluid.air_reference_pressure_pa"),
-        Param("polytropic_index", "1", "fluid.polytropic_index"),
-        Param("cavitation_pressure", "Pa", "fluid.cavitation_pressure_pa"),
-        Param("orifice_transition", "Pa", "fluid.orifice_transition_pa"),
+        *from_section("valve_plate", port_angle="port_angle_rad", window_angle="window_angle_rad",
+                      window_area="window_area_m2", groove_angle="groove_angle_rad", groove_area="groove_area_m2",
+                      timing="timing_offset_rad", port_smoothing="smoothing_rad", cd="discharge_coefficient"),
+        *FLUID_PARAMS,
         Param("n_table", "1"),
     ),
 )

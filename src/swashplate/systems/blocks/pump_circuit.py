@@ -19,10 +19,16 @@ from __future__ import annotations
 from numba import njit
 
 from ...physics.fluid import cavitation_factor, effective_bulk_modulus, orifice_flow, smooth_valve_flow
-from ..block import Block, Layout, Param, Var
-from .pump_chambers import PRESSURE_ATOL_PA
+from ..block import Block, Layout, Param, Var, from_section
+from .pump_chambers import FLUID_PARAMS, PRESSURE_ATOL_PA
 
-__all__ = ["PUMP_CIRCUIT", "pump_circuit"]
+__all__ = ["PUMP_CIRCUIT", "pump_circuit", "relief_setting"]
+
+
+def relief_setting(params) -> float:
+    """The relief valves' setting (Pa) as both circuits' kernels use it: ``circuit.relief_pressure_pa`` less
+    ``circuit.charge_pressure_pa``."""
+    return params.circuit.relief_pressure_pa - params.circuit.charge_pressure_pa
 
 LAYOUT = Layout(
     "pump_circuit",
@@ -31,23 +37,15 @@ LAYOUT = Layout(
     outputs=(Var("line_a", "Pa"), Var("line_b", "Pa"), Var("load_flow", "m^3/s"), Var("relief_flow", "m^3/s"),
              Var("check_flow_a", "m^3/s"), Var("check_flow_b", "m^3/s")),
     params=(
-        Param("line_volume", "m^3", "circuit.line_volume_m3"),
-        Param("charge_pressure", "Pa", "circuit.charge_pressure_pa"),
-        Param("check_gain", "m^3/(s*Pa)", "circuit.check_valve_gain_m3_s_per_pa"),
+        *from_section("circuit", line_volume="line_volume_m3", charge_pressure="charge_pressure_pa",
+                      check_gain="check_valve_gain_m3_s_per_pa"),
         Param("load_valve", "1", lambda pr: 0.0 if pr.circuit.load_kind == "orifice" else 1.0),
         Param("load_cd_area", "m^2"),
         Param("load_setting", "Pa"),
-        Param("load_gain", "m^3/(s*Pa)", "circuit.load_valve_gain_m3_s_per_pa"),
-        Param("relief_setting", "Pa", lambda pr: pr.circuit.relief_pressure_pa - pr.circuit.charge_pressure_pa),
-        Param("relief_gain", "m^3/(s*Pa)", "circuit.relief_gain_m3_s_per_pa"),
-        Param("valve_smoothing", "Pa", "circuit.valve_smoothing_pa"),
-        Param("density", "kg/m^3", "fluid.density_kg_m3"),
-        Param("bulk_modulus", "Pa", "fluid.bulk_modulus_pa"),
-        Param("air_fraction", "1", "fluid.air_fraction"),
-        Param("air_reference_pressure", "Pa", "fluid.air_reference_pressure_pa"),
-        Param("polytropic_index", "1", "fluid.polytropic_index"),
-        Param("cavitation_pressure", "Pa", "fluid.cavitation_pressure_pa"),
-        Param("orifice_transition", "Pa", "fluid.orifice_transition_pa"),
+        *from_section("circuit", load_gain="load_valve_gain_m3_s_per_pa"),
+        Param("relief_setting", "Pa", relief_setting),
+        *from_section("circuit", relief_gain="relief_gain_m3_s_per_pa", valve_smoothing="valve_smoothing_pa"),
+        *FLUID_PARAMS,
     ),
 )
 X, U, Y, P = LAYOUT.indices()

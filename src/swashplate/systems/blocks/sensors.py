@@ -13,7 +13,7 @@ from numba import njit
 
 from ...physics.drivetrain import screw_conversion_factor
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_from_nut
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["MOTOR_ENCODER", "motor_encoder"]
 
@@ -23,7 +23,7 @@ LAYOUT = Layout(
     outputs=(Var("angle", "rad"),),
     params=(
         Param("k1", "m/rad", lambda pr: screw_conversion_factor(pr.ball_screw.lead_m)),
-        Param("lever", "m", "swash_plate.lever_m"),
+        *from_section("swash_plate", lever="lever_m"),
         Param("kinematics", "1", lambda pr: TANGENT if pr.swash_plate.kinematics == "tangent" else SMALL_ANGLE),
     ),
 )

@@ -19,7 +19,7 @@ from numba import njit
 
 from ...physics.drivetrain import smooth_sign
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_derivatives, angle_from_nut
-from ..block import Block, Layout, Param, Var
+from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["SWASH_PLATE", "MOMENT_SUM", "swash_plate", "moment_sum", "stop_penetration_bound"]
 
@@ -31,17 +31,13 @@ LAYOUT = Layout(
     outputs=(Var("angle", "rad"), Var("angle_deg", "deg"), Var("rate", "rad/s"), Var("nut_position", "m"),
              Var("nut_velocity", "m/s"), Var("lever_gain", "rad/m"), Var("stop_moment", "N*m")),
     params=(
-        Param("lever", "m", "swash_plate.lever_m"),
-        Param("inertia", "kg*m^2", "swash_plate.inertia_kg_m2"),
-        Param("damping", "N*m*s/rad", "swash_plate.viscous_damping_nm_s_per_rad"),
-        Param("coulomb_moment", "N*m", "swash_plate.coulomb_friction_nm"),
-        Param("coulomb_smoothing", "rad/s", "swash_plate.coulomb_smoothing_rad_s"),
+        *from_section("swash_plate", lever="lever_m", inertia="inertia_kg_m2", damping="viscous_damping_nm_s_per_rad",
+                      coulomb_moment="coulomb_friction_nm", coulomb_smoothing="coulomb_smoothing_rad_s"),
         Param("kinematics", "1", lambda pr: TANGENT if pr.swash_plate.kinematics == "tangent" else SMALL_ANGLE),
-        Param("nut_mass", "kg", "double_nut.nut_mass_kg"),
+        *from_section("double_nut", nut_mass="nut_mass_kg"),
         Param("end_stops", "1", lambda pr: 1.0 if pr.swash_plate.end_stops else 0.0),
-        Param("stop_angle", "rad", "swash_plate.stop_angle_rad"),
-        Param("stop_stiffness", "N*m/rad", "swash_plate.stop_stiffness_nm_per_rad"),
-        Param("stop_damping", "N*m*s/rad", "swash_plate.stop_damping_nm_s_per_rad"),
+        *from_section("swash_plate", stop_angle="stop_angle_rad", stop_stiffness="stop_stiffness_nm_per_rad",
+                      stop_damping="stop_damping_nm_s_per_rad"),
     ),
 )
 X, U, Y, P = LAYOUT.indices()

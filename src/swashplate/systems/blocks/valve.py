@@ -25,7 +25,7 @@ from ...physics.valve import (
     spool_acceleration,
     spool_opening,
 )
-from ..block import Layout, Param, Var
+from ..block import Layout, Param, Var, from_section
 
 __all__ = ["SERVO_VALVE", "CYLINDER", "PISTON_FORCE", "VALVE_POSITION_LOOP", "VALVE_LAYOUT", "CYLINDER_LAYOUT",
            "PISTON_LAYOUT", "LOOP_LAYOUT"]
@@ -37,10 +37,10 @@ VALVE_LAYOUT = Layout(
     inputs=(Var("spool_cmd", "1"), Var("pressure_a", "Pa"), Var("pressure_b", "Pa")),
     outputs=(Var("flow_a", "m^3/s"), Var("flow_b", "m^3/s"), Var("spool_position", "1")),
     params=(
-        Param("natural_frequency", "rad/s"), Param("damping_ratio", "1", "valve.damping_ratio"),
-        Param("flow_coefficient", "m^3/(s*Pa^0.5)"), Param("null_leakage", "m^3/(s*Pa)", "valve.null_leakage_m3_s_per_pa"),
-        Param("supply_pressure", "Pa", "valve.supply_pressure_pa"), Param("tank_pressure", "Pa", "valve.tank_pressure_pa"),
-        Param("transition", "Pa", "valve.transition_pa"),
+        Param("natural_frequency", "rad/s"), *from_section("valve", damping_ratio="damping_ratio"),
+        Param("flow_coefficient", "m^3/(s*Pa^0.5)"),
+        *from_section("valve", null_leakage="null_leakage_m3_s_per_pa", supply_pressure="supply_pressure_pa",
+                      tank_pressure="tank_pressure_pa", transition="transition_pa"),
     ),
 )
 XV, UV, YV, PV = VALVE_LAYOUT.indices()
@@ -73,11 +73,10 @@ CYLINDER_LAYOUT = Layout(
     outputs=(Var("pressure_a", "Pa"), Var("pressure_b", "Pa"), Var("load_pressure", "Pa"),
              Var("hydraulic_force", "N")),
     params=(
-        Param("area", "m^2"), Param("half_stroke", "m", "valve_cylinder.half_stroke_m"),
-        Param("dead_volume", "m^3", "valve_cylinder.dead_volume_m3"),
-        Param("bulk_modulus", "Pa", "valve_cylinder.bulk_modulus_pa"),
-        Param("leakage", "m^3/(s*Pa)", "valve_cylinder.internal_leakage_m3_s_per_pa"),
-        Param("cavitation_pressure", "Pa", "valve_cylinder.cavitation_pressure_pa"),
+        Param("area", "m^2"),
+        *from_section("valve_cylinder", half_stroke="half_stroke_m", dead_volume="dead_volume_m3",
+                      bulk_modulus="bulk_modulus_pa", leakage="internal_leakage_m3_s_per_pa",
+                      cavitation_pressure="cavitation_pressure_pa"),
     ),
 )
 XC, UC, YC, PC = CYLINDER_LAYOUT.indices()
@@ -115,12 +114,8 @@ PISTON_LAYOUT = Layout(
     "piston_force",
     inputs=(Var("hydraulic_force", "N"), Var("position", "m"), Var("velocity", "m/s")),
     outputs=(Var("force", "N"), Var("spring_force", "N")),
-    params=(
-        Param("spring_stiffness", "N/m", "valve_cylinder.spring_stiffness_n_per_m"),
-        Param("spring_preload", "N", "valve_cylinder.spring_preload_n"),
-        Param("spring_smoothing", "m", "valve_cylinder.spring_smoothing_m"),
-        Param("damping", "N*s/m", "valve_cylinder.viscous_damping_n_s_per_m"),
-    ),
+    params=from_section("valve_cylinder", spring_stiffness="spring_stiffness_n_per_m", spring_preload="spring_preload_n",
+                        spring_smoothing="spring_smoothing_m", damping="viscous_damping_n_s_per_m"),
 )
 XF, UF, YF, PF = PISTON_LAYOUT.indices()
 
@@ -140,8 +135,7 @@ LOOP_LAYOUT = Layout(
     states=(Var("integral", "1", atol=1e-7),),
     inputs=(Var("angle_cmd", "rad"), Var("angle", "rad")),
     outputs=(Var("spool_cmd", "1"),),
-    params=(Param("kp", "1/rad"), Param("ti", "s", "valve_controller.integral_time_s"),
-            Param("limit", "1", "valve_controller.max_command")),
+    params=(Param("kp", "1/rad"), *from_section("valve_controller", ti="integral_time_s", limit="max_command")),
 )
 XL, UL, YL, PL = LOOP_LAYOUT.indices()
 
