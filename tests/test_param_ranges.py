@@ -86,9 +86,9 @@ def _physical_float_fields():
 
 
 def test_every_physical_field_has_a_range_consistent_with_the_schema():
-    """A new physical field needs its entry in params/ranges.py (usual and plausible span, in SI)."""
+    """A new physical field needs its entry in params/ranges.toml (usual and plausible span, in SI)."""
     keys = dict(_physical_float_fields())
-    assert set(keys) <= set(RANGES), f"add to params/ranges.py: {sorted(set(keys) - set(RANGES))}"
+    assert set(keys) <= set(RANGES), f"add to params/ranges.toml: {sorted(set(keys) - set(RANGES))}"
     assert set(RANGES) <= set(keys), sorted(set(RANGES) - set(keys))
     for key, (p_lo, u_lo, u_hi, p_hi) in RANGES.items():
         assert p_lo <= u_lo <= u_hi <= p_hi, key

@@ -9,7 +9,8 @@ Each entry is ``(plausible_lo, usual_lo, usual_hi, plausible_hi)`` in the field'
 * inside it but outside ``[usual_lo, usual_hi]`` it is merely unusual: a :class:`PlausibilityWarning`
   (the CLI prints it as one ``warning:`` line) and the run goes on.
 
-Anchors: the catalogue and literature classes of ``parameters.md`` (docs/parameters.md); the bounds are wide on
+The table itself is data, ``ranges.toml`` beside this module (a new physical field gets its line there). Anchors:
+the catalogue and literature classes of ``parameters.md`` (docs/parameters.md); the bounds are wide on
 purpose (a decade or more around the anchors) so that a real machine is never refused, while the slips of
 10^3 to 10^6 that a wrong prefix gives are. Fields not listed are non-physical (optimiser settings, counts,
 choices) and keep only the schema's hard limits.
@@ -18,7 +19,9 @@ choices) and keep only the schema's hard limits.
 from __future__ import annotations
 
 import math
+import tomllib
 import warnings
+from importlib import resources
 
 from ..errors import ConfigError, SwashplateWarning
 
@@ -63,177 +66,21 @@ UNIT_SLIPS: dict[str, tuple[tuple[str, float], ...]] = {
     "m/s": (("mm/s", 1e-3),),
 }
 
-_INF = math.inf
+def _load_ranges() -> dict[str, tuple[float, float, float, float]]:
+    """``ranges.toml`` (beside this module; one table per parameter section, ``field = [four numbers]``)."""
+    data = tomllib.loads(resources.files(__package__).joinpath("ranges.toml").read_text(encoding="utf-8"))
+    table = {}
+    for section, fields in data.items():
+        for name, span in fields.items():
+            if len(span) != 4 or not all(isinstance(v, int | float) for v in span):
+                raise ImportError(f"params/ranges.toml: {section}.{name} must be [plausible_lo, usual_lo, usual_hi, "
+                                  "plausible_hi]")
+            table[f"{section}.{name}"] = tuple(float(v) for v in span)
+    return table
 
-#: "section.field" -> (plausible_lo, usual_lo, usual_hi, plausible_hi), SI.
-RANGES: dict[str, tuple[float, float, float, float]] = {
-    # motor: servo motors from 100 W to 50 kW
-    "motor.rotor_inertia_kg_m2": (1e-7, 1e-6, 1e-2, 1.0),
-    "motor.torque_constant_nm_per_a": (1e-3, 0.05, 10.0, 100.0),
-    "motor.back_emf_v_s_per_rad": (1e-3, 0.05, 10.0, 100.0),
-    "motor.resistance_ohm": (1e-3, 0.05, 50.0, 1000.0),
-    "motor.inductance_h": (1e-6, 1e-4, 0.1, 10.0),
-    "motor.viscous_damping_nm_s_per_rad": (0.0, 0.0, 0.1, 10.0),
-    "motor.max_voltage_v": (1.0, 12.0, 800.0, 2000.0),
-    "motor.peak_current_a": (0.01, 0.5, 300.0, 2000.0),
-    "motor.max_speed_rad_s": (1.0, 100.0, 1100.0, 2000.0),
-    "coupling.torsional_stiffness_nm_per_rad": (10.0, 500.0, 1e6, 1e7),
-    "coupling.damping_nm_s_per_rad": (0.0, 0.0, 5.0, 100.0),
-    # ball screw: 4 to 200 mm screws
-    "ball_screw.nominal_diameter_m": (0.004, 0.008, 0.1, 0.2),
-    "ball_screw.root_diameter_m": (0.003, 0.006, 0.1, 0.2),
-    "ball_screw.lead_m": (5e-4, 0.002, 0.05, 0.1),
-    "ball_screw.youngs_modulus_pa": (50e9, 150e9, 230e9, 500e9),
-    "ball_screw.shear_modulus_pa": (20e9, 60e9, 90e9, 300e9),
-    "ball_screw.screw_inertia_kg_m2": (1e-8, 1e-6, 1e-2, 0.1),
-    "ball_screw.viscous_damping_nm_s_per_rad": (0.0, 0.0, 0.1, 10.0),
-    "ball_screw.bearing_to_nut_at_centre_m": (0.005, 0.02, 2.0, 5.0),
-    "ball_screw.coulomb_torque_nm": (0.0, 0.0, 2.0, 50.0),
-    "ball_screw.preload_drag_coefficient": (0.0, 0.0, 0.5, 1.0),
-    "ball_screw.coulomb_smoothing_rad_s": (1e-4, 0.01, 10.0, 100.0),
-    "ball_screw.axial_damping_n_s_per_m": (0.0, 0.0, 1e5, 1e7),
-    "double_nut.catalogue_rigidity_n_per_m": (1e7, 5e7, 3e9, 1e10),
-    "double_nut.dynamic_load_rating_n": (100.0, 1000.0, 5e5, 1e7),
-    "double_nut.base_preload_n": (1.0, 10.0, 5e4, 1e6),
-    "double_nut.nut_mass_kg": (0.01, 0.1, 20.0, 100.0),
-    "piezo_preload.stack_stiffness_n_per_m": (1e5, 1e6, 2e9, 1e10),
-    "piezo_preload.blocking_force_n": (1.0, 10.0, 1e5, 2e5),
-    "piezo_preload.force_n": (0.0, 0.0, 1e5, 2e5),
-    # LuGre on the nut's guideway
-    "friction.bristle_stiffness_n_per_m": (1e3, 1e5, 1e9, 1e10),
-    "friction.bristle_damping_n_s_per_m": (0.0, 0.0, 1e5, 1e7),
-    "friction.viscous_n_s_per_m": (0.0, 0.0, 1e3, 1e5),
-    "friction.coulomb_n": (0.01, 1.0, 2000.0, 1e5),
-    "friction.static_n": (0.01, 1.0, 3000.0, 1e5),
-    "friction.stribeck_velocity_m_s": (1e-6, 1e-4, 0.05, 1.0),
-    "swash_plate.lever_m": (0.01, 0.03, 0.3, 1.0),
-    "swash_plate.inertia_kg_m2": (0.0, 1e-4, 1.0, 10.0),
-    "swash_plate.viscous_damping_nm_s_per_rad": (0.0, 0.0, 200.0, 1e4),
-    "swash_plate.coulomb_friction_nm": (0.0, 0.0, 200.0, 1e4),
-    "swash_plate.coulomb_smoothing_rad_s": (1e-5, 1e-3, 1.0, 10.0),
-    "swash_plate.max_angle_rad": (0.02, 0.1, 0.45, 0.6),
-    "swash_plate.stop_angle_rad": (0.02, 0.1, 0.5, 1.0),
-    "swash_plate.stop_stiffness_nm_per_rad": (1e3, 1e5, 1e9, 1e11),
-    "swash_plate.stop_damping_nm_s_per_rad": (0.0, 0.0, 1e5, 1e7),
-    "load.moment_nm": (-1e5, -5000.0, 5000.0, 1e5),
-    "load.amplitude_nm": (0.0, 0.0, 5000.0, 1e5),
-    "load.frequency_hz": (0.0, 0.0, 5000.0, 1e5),
-    "controller.current_bandwidth_hz": (1.0, 100.0, 1e4, 1e5),
-    "controller.speed_bandwidth_hz": (0.1, 5.0, 1000.0, 1e4),
-    "controller.speed_integral_time_s": (0.0, 0.0, 1.0, 100.0),
-    "controller.position_bandwidth_hz": (0.01, 0.5, 100.0, 1000.0),
-    "controller.position_integral_time_s": (0.0, 0.0, 10.0, 1000.0),
-    "controller.position_derivative_time_s": (0.0, 0.0, 0.1, 10.0),
-    "controller.derivative_filter_time_s": (1e-7, 1e-5, 0.05, 1.0),
-    "controller.single_pid_kp": (0.0, 0.0, 1e5, 1e7),  # A/rad or V/rad (0: designed)
-    "controller.single_pid_integral_time_s": (0.0, 0.0, 10.0, 1000.0),
-    "controller.single_pid_derivative_time_s": (0.0, 0.0, 0.1, 10.0),
-    "controller.single_pid_voltage_derivative_time_s": (0.0, 0.0, 0.1, 10.0),
-    "stiffness_compensation.engagement_margin": (1.0, 1.0, 5.0, 100.0),
-    "stiffness_compensation.load_filter_time_s": (1e-6, 1e-4, 0.5, 10.0),
-    "stiffness_compensation.move_threshold_rad": (1e-4, 0.005, 0.2, 0.6),
-    "stiffness_compensation.move_force_fraction": (0.0, 0.0, 1.0, 1.0),
-    "stiffness_compensation.force_kp_v_per_n": (0.0, 0.0, 1.0, 100.0),
-    "stiffness_compensation.force_ki_v_per_n_s": (0.0, 0.0, 1e4, 1e7),
-    "stiffness_compensation.amplifier_time_constant_s": (1e-8, 1e-6, 0.01, 1.0),
-    "stiffness_compensation.amplifier_current_a": (1e-3, 0.01, 50.0, 1000.0),
-    # piezo stack (PICMA class and larger); Bouc-Wen coefficients are fitted, so wide
-    "piezo.k1_n_per_v3": (-1.0, -0.01, 0.01, 1.0),
-    "piezo.k2_n_per_v2": (-100.0, -1.0, 1.0, 100.0),
-    "piezo.dp_n_per_v": (-1e4, -100.0, 100.0, 1e4),
-    "piezo.alpha_n_per_v": (0.0, 0.0, 100.0, 1e4),
-    "piezo.beta_per_v": (-100.0, -5.0, 5.0, 100.0),
-    "piezo.lambda_per_v": (-100.0, -5.0, 5.0, 100.0),
-    "piezo.min_voltage_v": (-1000.0, -200.0, 0.0, 0.0),
-    "piezo.max_voltage_v": (1.0, 10.0, 1000.0, 1000.0),
-    "piezo.capacitance_f": (1e-10, 1e-8, 1e-4, 1e-2),
-    "piezo_experiment.frequency_hz": (1e-3, 0.01, 200.0, 1000.0),
-    "piezo_experiment.amplitude_v": (1e-3, 1.0, 500.0, 1000.0),
-    "piezo_experiment.offset_v": (-1000.0, -200.0, 500.0, 1000.0),
-    "piezo_experiment.sample_rate_hz": (1.0, 20.0, 1e6, 1e7),
-    "piezo_experiment.noise_n": (0.0, 0.0, 100.0, 1e4),
-    "piezo_control.sample_rate_hz": (1.0, 100.0, 1e6, 1e7),
-    "piezo_control.kp_v_per_n": (0.0, 0.0, 1.0, 100.0),
-    "piezo_control.ki_v_per_n_s": (0.0, 0.0, 1e5, 1e7),
-    "piezo_control.kd_v_s_per_n": (0.0, 0.0, 0.01, 1.0),
-    "piezo_control.derivative_filter_s": (0.0, 0.0, 0.01, 1.0),
-    "piezo_control.sine_mean_n": (-1e5, -1e4, 1e4, 1e5),
-    "piezo_control.sine_amplitude_n": (0.0, 0.0, 1e4, 1e5),
-    "piezo_control.sine_frequency_hz": (1e-3, 0.1, 1000.0, 1e5),
-    "piezo_control.step_from_n": (-1e5, -1e4, 1e4, 1e5),
-    "piezo_control.step_to_n": (-1e5, -1e4, 1e4, 1e5),
-    "piezo_control.duration_s": (1e-4, 0.01, 10.0, 1000.0),
-    "piezo_control.sensor_noise_n": (0.0, 0.0, 100.0, 1e4),
-    # axial piston pump: 10 to 1000 cm3/rev
-    "pump.piston_diameter_m": (0.003, 0.008, 0.06, 0.2),
-    "pump.pitch_radius_m": (0.005, 0.02, 0.15, 0.5),
-    "pump.dead_volume_m3": (1e-8, 1e-6, 1e-4, 1e-2),
-    "pump.piston_mass_kg": (0.0, 0.0, 2.0, 20.0),  # 0: the inertia-free model of the tests
-    "pump.slipper_friction_coefficient": (0.0, 0.0, 0.05, 0.5),
-    "pump.slipper_viscous_n_s_per_m": (0.0, 0.0, 100.0, 1e4),
-    "pump.pivot_offset_m": (-0.1, -0.05, 0.05, 0.1),
-    "pump.shaft_viscous_nm_s_per_rad": (0.0, 0.0, 1.0, 100.0),
-    "pump.chamber_leakage_m3_s_per_pa": (0.0, 0.0, 1e-11, 1e-9),
-    "pump.piston_clearance_m": (1e-7, 2e-6, 5e-5, 1e-4),
-    "pump.piston_gap_length_m": (1e-3, 0.005, 0.1, 0.5),
-    "pump.piston_eccentricity": (0.0, 0.0, 1.0, 1.0),
-    "pump.slipper_gap_m": (0.0, 1e-6, 5e-5, 1e-4),
-    "pump.slipper_inner_radius_m": (5e-4, 0.002, 0.04, 0.1),
-    "pump.slipper_outer_radius_m": (1e-3, 0.004, 0.06, 0.2),
-    "valve_plate.port_angle_rad": (0.2, 1.5, 2.9, _PI),
-    "valve_plate.window_angle_rad": (0.01, 0.1, 0.6, _PI),
-    "valve_plate.window_area_m2": (1e-7, 1e-5, 1e-3, 1e-2),
-    "valve_plate.groove_angle_rad": (0.0, 0.0, 0.3, 0.5),
-    "valve_plate.groove_area_m2": (0.0, 0.0, 5e-5, 1e-3),
-    "valve_plate.timing_offset_rad": (-0.5, -0.15, 0.15, 0.5),
-    "valve_plate.smoothing_rad": (1e-5, 1e-4, 0.02, 0.05),
-    "valve_plate.discharge_coefficient": (0.05, 0.5, 0.9, 1.0),
-    "fluid.density_kg_m3": (500.0, 750.0, 1100.0, 2000.0),
-    "fluid.viscosity_pa_s": (1e-4, 1e-3, 0.5, 10.0),
-    "fluid.bulk_modulus_pa": (1e8, 5e8, 2.5e9, 1e12),  # above 5e9: a numerically rigid oil (tests)
-    "fluid.air_fraction": (0.0, 0.0, 0.05, 0.2),
-    "fluid.air_reference_pressure_pa": (1e3, 5e4, 1e6, 1e8),
-    "fluid.polytropic_index": (1.0, 1.0, 1.4, 1.4),
-    "fluid.cavitation_pressure_pa": (1.0, 100.0, 5e4, 1e6),
-    "fluid.orifice_transition_pa": (1.0, 100.0, 1e6, 1e7),
-    "circuit.shaft_speed_rad_s": (0.0, 10.0, 450.0, 1200.0),
-    "circuit.line_volume_m3": (1e-7, 1e-5, 0.01, 0.1),
-    "circuit.case_pressure_pa": (0.0, 0.0, 5e5, 2e6),  # 0: pressures referenced to a 0 Pa tank (gauge), as in Hopsan
-    "circuit.charge_pressure_pa": (1e4, 5e4, 5e6, 1e7),
-    "circuit.check_valve_gain_m3_s_per_pa": (1e-12, 1e-10, 1e-6, 1e-4),
-    "circuit.delivery_pressure_pa": (1e5, 1e6, 5e7, 1e8),
-    "circuit.load_valve_gain_m3_s_per_pa": (1e-13, 1e-11, 1e-6, 1e-4),
-    "circuit.relief_pressure_pa": (1e5, 1e6, 6e7, 1.5e8),
-    "circuit.relief_gain_m3_s_per_pa": (1e-13, 1e-11, 1e-6, 1e-4),
-    "circuit.valve_smoothing_pa": (1.0, 100.0, 1e6, 1e7),
-    "circuit.suction_conductance_m3_s_per_pa": (1e-12, 1e-9, 1e-4, 1e-2),
-    "circuit.line_conductance_m3_s_per_pa": (1e-13, 1e-10, 1e-4, 1e-2),
-    "circuit.load_flow_coefficient_m3_s_per_sqrt_pa": (1e-11, 1e-9, 1e-5, 1e-3),
-    # valve-controlled baseline
-    "valve.natural_frequency_hz": (0.1, 5.0, 500.0, 1e4),
-    "valve.damping_ratio": (0.01, 0.3, 1.5, 5.0),
-    "valve.rated_flow_m3_s": (1e-7, 1e-6, 0.01, 0.1),
-    "valve.rated_pressure_drop_pa": (1e4, 1e5, 2e7, 5e7),
-    "valve.null_leakage_m3_s_per_pa": (0.0, 0.0, 1e-11, 1e-9),
-    "valve.supply_pressure_pa": (1e5, 1e6, 4e7, 1e8),
-    "valve.tank_pressure_pa": (0.0, 0.0, 1e6, 5e6),
-    "valve.transition_pa": (1.0, 100.0, 1e6, 1e7),
-    "valve_cylinder.piston_diameter_m": (0.005, 0.01, 0.2, 0.5),
-    "valve_cylinder.rod_diameter_m": (0.0, 0.0, 0.15, 0.5),
-    "valve_cylinder.half_stroke_m": (1e-3, 5e-3, 0.2, 1.0),
-    "valve_cylinder.dead_volume_m3": (1e-8, 1e-6, 1e-3, 1e-2),
-    "valve_cylinder.bulk_modulus_pa": (1e8, 3e8, 2e9, 5e9),
-    "valve_cylinder.internal_leakage_m3_s_per_pa": (0.0, 0.0, 1e-11, 1e-9),
-    "valve_cylinder.piston_mass_kg": (0.0, 0.01, 20.0, 100.0),
-    "valve_cylinder.viscous_damping_n_s_per_m": (0.0, 0.0, 1e4, 1e6),
-    "valve_cylinder.spring_stiffness_n_per_m": (0.0, 1e3, 1e6, 1e8),
-    "valve_cylinder.spring_preload_n": (0.0, 0.0, 1e4, 1e5),
-    "valve_cylinder.spring_smoothing_m": (1e-7, 1e-5, 2e-3, 0.01),
-    "valve_cylinder.cavitation_pressure_pa": (1.0, 100.0, 5e4, 1e6),
-    "valve_controller.crossover_hz": (0.01, 0.5, 100.0, 1000.0),
-    "valve_controller.integral_time_s": (0.0, 0.0, 10.0, 1000.0),
-    "valve_controller.max_command": (0.0, 0.1, 1.0, 1.0),
-}
+
+#: "section.field" -> (plausible_lo, usual_lo, usual_hi, plausible_hi), SI: the data of ``ranges.toml``.
+RANGES: dict[str, tuple[float, float, float, float]] = _load_ranges()
 
 
 def _inside(value: float, lo: float, hi: float) -> bool:
