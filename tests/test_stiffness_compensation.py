@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from swashplate.control.stiffness_compensation import (
+    deliverable_force,
     delivered_force_ratio,
     invert_polynomial,
     preload_request,
@@ -43,6 +44,11 @@ def test_clamped_stack_delivers_its_share(paper_params):
     assert r == pytest.approx(k_loop / (k_loop + paper_params.piezo_preload.stack_stiffness_n_per_m))
     assert 0.2 < r < 0.6
     assert 1000 < stack_force_limit(paper_params) <= paper_params.piezo_preload.blocking_force_n
+    # the nonlinear Hertz loop stiffens with the preload: more than the linear share reaches the nut
+    assert r * stack_force_limit(paper_params) < deliverable_force(paper_params) < stack_force_limit(paper_params)
+    # a clearance of 15 um takes 1.5 kN of the stack's ~1.74 kN before any preload builds
+    tight = deliverable_force(paper_params.replaced(**{"double_nut.stack_clearance_m": 15e-6}))
+    assert 0.0 < tight < 0.2 * deliverable_force(paper_params)
 
 
 @pytest.fixture(scope="module")

@@ -14,9 +14,11 @@ what it can give. F_load is the nut load measured by a load cell in the nut asse
 filtered.
 
 **The stack inside the nut.** Table 2's Bouc-Wen model was identified with the stack on a force sensor (stiff:
-it measures the blocked force y). Clamped between the nut halves the stack works against the preload loop's
-stiffness k_loop (the two ball contacts in series, k_loop = k_N(F_pre,0) / 4) and delivers
-F_delivered = y k_loop / (k_loop + k_p) (parameters.md). The force loop controls y.
+it measures the blocked force y). Clamped between the nut halves the stack works against the preload loop, the
+two Hertzian ball contacts in series, after closing the clearance g of its seat; the force it delivers is the
+root of (y - F)/k_p - g = d(F) (physics/preload_loop.py), which linearised at the base preload is the share
+y k_loop / (k_loop + k_p), k_loop = k_N(F_pre,0) / 4. The force loop controls y; its reference is the y that
+delivers the requested preload increase, y_ref = F_req + k_p (g + d(F_req)).
 
 **Force loop** (the paper's Fig. 6 in continuous time): u = sat(u_ff + K_p e + I) with the inverse-polynomial
 feedforward k1 u_ff^3 + k2 u_ff^2 + d_p u_ff = y_ref + h_model (the model's hysteresis state runs alongside,
@@ -24,7 +26,7 @@ driven by the applied voltage: exact when plant = model), e = y_ref - y, back-ca
 amplifier is a first-order lag with a current limit, |du/dt| <= I_max / C; the plant and the model obey Eq 17.
 
 **Limits.** The voltage stays within [u_min, u_max] of the stack and the force within the blocking force; the
-deliverable preload increase is y(u_max) k_loop/(k_loop + k_p) (~0.7 kN with Table 2): the law can keep the nut
+deliverable preload increase is the force balance's root at y(u_max) (~0.77 kN with Table 2 at 565 N base preload): the law can keep the nut
 engaged only up to a load of 2^(3/2) (F_pre,0 + that) / margin. A higher preload also raises the screw's drag
 torque (HIWIN preload drag) and shortens its life; holding it only during moves limits both.
 """
@@ -33,18 +35,30 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..physics.ball_screw import catalogue_nut_stiffness
+from ..physics.ball_screw import hertz_constant
 from ..physics.piezo import polynomial
+from ..physics.preload_loop import delivered_force, linear_share
 
-__all__ = ["delivered_force_ratio", "invert_polynomial", "preload_request", "stack_force_limit"]
+__all__ = ["delivered_force_ratio", "deliverable_force", "invert_polynomial", "preload_request", "stack_force_limit"]
+
+
+def _loop(params) -> tuple[float, float, float, float]:
+    dn = params.double_nut
+    return (params.piezo_preload.stack_stiffness_n_per_m, dn.base_preload_n,
+            hertz_constant(dn.catalogue_rigidity_n_per_m, dn.dynamic_load_rating_n), dn.stack_clearance_m)
 
 
 def delivered_force_ratio(params) -> float:
-    """k_loop / (k_loop + k_p): the share of the stack's blocked force that reaches the preload."""
-    dn = params.double_nut
-    k_nut = catalogue_nut_stiffness(dn.catalogue_rigidity_n_per_m, dn.dynamic_load_rating_n, dn.base_preload_n)
-    k_loop = k_nut / 4.0  # two halves (each k_N / 2) in series
-    return k_loop / (k_loop + params.piezo_preload.stack_stiffness_n_per_m)
+    """k_loop / (k_loop + k_p): the share of a small stack force that reaches the preload (the force balance
+    linearised at the base preload; the model solves the nonlinear balance, :func:`deliverable_force`)."""
+    k_p, f0, c, _ = _loop(params)
+    return linear_share(k_p, f0, c)
+
+
+def deliverable_force(params) -> float:
+    """The largest preload increase the stack can deliver: the root of the clamped stack's force balance at
+    its largest force :func:`stack_force_limit` (physics/preload_loop.py), after its clearance."""
+    return delivered_force(stack_force_limit(params), *_loop(params))
 
 
 def stack_force_limit(params) -> float:

@@ -74,6 +74,9 @@ class DoubleNutParams:
     dynamic_load_rating_n: float = spec("N", "dynamic load rating C", lo=0, lo_open=True)
     base_preload_n: float = spec("N", "mechanical base preload F_pre,0 (piezo force adds to it)", lo=0, lo_open=True)
     nut_mass_kg: float = spec("kg", "mass of the nut assembly and slider", lo=0, lo_open=True)
+    stack_clearance_m: float = spec("m", "axial clearance between the piezo stack and its seat between the nut halves: "
+                                    "the stack's stroke closes it before it adds preload (0 = the stack sits tight)",
+                                    lo=0)
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,12 @@ class SwashPlateParams:
                                  hi=1.0)
     stop_stiffness_nm_per_rad: float = spec("N*m/rad", "contact stiffness of a stop", lo=0, lo_open=True)
     stop_damping_nm_s_per_rad: float = spec("N*m*s/rad", "contact damping of a stop (only while in contact)", lo=0)
+    backlash_m: float = spec("m", "total backlash of the nut/plate joint along the nut axis (0 = nut and plate as one "
+                             "rigid body; > 0 = two bodies joined by a contact with this dead band)", lo=0)
+    joint_stiffness_n_per_m: float = spec("N/m", "contact stiffness of the nut/plate joint (used when backlash_m > 0)",
+                                          lo=0, lo_open=True)
+    joint_damping_n_s_per_m: float = spec("N*s/m", "contact damping of the nut/plate joint, only while in contact "
+                                          "(used when backlash_m > 0)", lo=0)
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,9 @@
 
     mechanism + pump (systems/coupled.py) + piezo stack + force loop + law + amplifier (blocks/piezo.py)
 
-The stack's delivered force r max(y, 0), y = k1 u^3 + k2 u^2 + d_p u - h, feeds the screw's piezo force input
-(the preload is F_pre,0 + that), so the piezo sets the double nut's stiffness. With ``compensation=False`` the
+The stack's delivered force F, the root of (y - F)/k_p - g = d(F) against the Hertz loop (physics/preload_loop.py)
+for the blocked force y = k1 u^3 + k2 u^2 + d_p u - h, feeds the screw's piezo force input (the preload is
+F_pre,0 + F), so the piezo sets the double nut's stiffness. With ``compensation=False`` the
 voltage command is zero: the same plant, without the law.
 """
 

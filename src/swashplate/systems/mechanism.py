@@ -28,6 +28,8 @@ from .blocks.lumped_pump import lumped_pump
 from .blocks.sensors import motor_encoder
 from .blocks.sources import signal_source
 from .blocks.swash_plate import moment_sum, swash_plate
+from .blocks.swash_plate_backlash import SWASH_PLATE_BACKLASH, swash_plate_backlash
+from .blocks.swash_plate_backlash import initial_state as backlash_initial_state
 from .compose import System, compose
 from .signals import Signal
 
@@ -121,6 +123,9 @@ def legacy_aliases(system: System) -> dict[str, tuple[str, float]]:
         out["current_command_a" if "current.voltage" in names else "motor_voltage_v"] = ("position.command", 1.0)
     if "encoder.angle" in names:
         out["measured_angle_deg"] = ("encoder.angle", 180.0 / math.pi)
+    if "plate.joint_force" in names:  # the two-body plate (joint backlash)
+        out["joint_force_n"] = ("plate.joint_force", 1.0)
+        out["joint_deflection_m"] = ("plate.joint_deflection", 1.0)
     return out
 
 
@@ -162,7 +167,10 @@ def mechanism_system(params, *, command: Signal, load: Signal, piezo: Signal | N
     conns = [c for c in wiring if piezo is not None or not c.startswith("piezo.")]
     if lumped is not None:
         conns += list(LUMPED_CONNECTIONS)
-    return compose(blocks + list(extra_blocks), conns + list(extra_connections), name=name)
+    system = compose(blocks + list(extra_blocks), conns + list(extra_connections), name=name)
+    if params.swash_plate.backlash_m > 0.0:  # nut and plate as two bodies joined through the joint's dead band
+        system = system.replaced(swash_plate_backlash(params))
+    return system
 
 
 def equilibrium_state(system: System, gamma0: float, m0: float, f_pzt0: float) -> dict[str, float]:
@@ -175,6 +183,10 @@ def equilibrium_state(system: System, gamma0: float, m0: float, f_pzt0: float) -
     preload = screw.param("base_preload") + max(f_pzt0, 0.0)
     hertz = screw.param("hertz")
     f_d = -g1 * m0
+    two_body = plate.spec is SWASH_PLATE_BACKLASH
+    if two_body:  # the joint carries F_d: the nut sits b/2 + F_d/k beyond the plate's point of action
+        joint = backlash_initial_state(plate, gamma0, f_d)
+        x0 = joint["plate.nut_position"]
     k_lin = linear_chain(screw.p, x0)
     if f_d == 0.0:
         u0 = 0.0
@@ -199,8 +211,10 @@ def equilibrium_state(system: System, gamma0: float, m0: float, f_pzt0: float) -
         "screw.chain_deflection": u0,
         "plate.nut_position": x0,
     }
-    measured = angle_from_nut(x0, lever, kin)
-    if "encoder" in system._by_name:
+    if two_body:
+        state.update(joint)
+    measured = angle_from_nut(nut_from_angle(gamma0, lever, kin), lever, kin)
+    if "encoder" in system._by_name:  # it sees the motor, through the chain and the nut (the joint's play too)
         measured = angle_from_nut(x0 + u0 + drive.param("k1") * twist, lever, kin)
     state["position.filtered_angle"] = measured
     names = {b.name for b in system.blocks}

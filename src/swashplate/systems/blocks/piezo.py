@@ -5,10 +5,13 @@
   ``u' = clamp((u_cmd - u)/tau, +-I_max/C)``; outputs the voltage rate and the current ``C u'``.
 * :data:`PIEZO_STACK` — the stack (Eq 17): states the voltage u and the hysteresis h,
   ``h' = alpha u' - beta |u'| h - lambda u' |h|``; outputs the voltage, the blocked force
-  ``y = k1 u^3 + k2 u^2 + d_p u - h`` and the force delivered to the preload ``r max(y, 0)`` (r: the clamped
-  stack's delivered share). No feedthrough: its rate input drives the states only.
+  ``y = k1 u^3 + k2 u^2 + d_p u - h`` and the force delivered to the preload, the root F of the clamped stack's
+  force balance against the nonlinear Hertz loop, ``(y - F)/k_p - g = d(F)`` (physics/preload_loop.py; zero
+  until the stroke closes the stack's clearance g). No feedthrough: its rate input drives the states only.
 * :data:`COMPENSATION_LAW` — the law with its load filter: state the low-pass filtered |drive force| (the nut
-  load), inputs drive force, angle command, angle; output the stack force reference ``y_ref = F_req / r``.
+  load), inputs drive force, angle command, angle; output the stack force reference, the blocked force that
+  delivers the requested preload increase, ``y_ref = F_req + k_p (g + d(F_req))`` (the inverse of the stack's
+  force balance: at F_req = 0 the stack just touches its seat).
 * :data:`FORCE_LOOP` — the composite force loop: the inverse-polynomial feedforward on ``y_ref + h_model`` (the
   model's hysteresis state runs alongside, driven by the applied voltage rate: the amplifier's law on this
   loop's command) plus PI on ``y_ref - y`` with
@@ -21,13 +24,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...control.stiffness_compensation import (
-    delivered_force_ratio,
-    invert_polynomial,
-    preload_request,
-    stack_force_limit,
-)
+from ...control.stiffness_compensation import deliverable_force, invert_polynomial, preload_request
+from ...physics.ball_screw import hertz_constant
 from ...physics.piezo import hysteresis_rate, polynomial
+from ...physics.preload_loop import delivered_force, stack_force_for
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["PIEZO_AMPLIFIER", "PIEZO_STACK", "COMPENSATION_LAW", "FORCE_LOOP", "piezo_blocks",
@@ -72,12 +72,20 @@ PIEZO_AMPLIFIER = AMP_LAYOUT.spec(amplifier_out, doc="u' = clamp((u_cmd - u)/tau
 _THETA = (("k1", "N/V^3", "piezo.k1_n_per_v3"), ("k2", "N/V^2", "piezo.k2_n_per_v2"), ("dp", "N/V", "piezo.dp_n_per_v"),
           ("alpha", "N/V", "piezo.alpha_n_per_v"), ("beta", "1/V", "piezo.beta_per_v"),
           ("lam", "1/V", "piezo.lambda_per_v"))
+#: The preload loop the clamped stack works against (physics/preload_loop.py).
+_LOOP_PARAMS = (
+    *from_section("piezo_preload", stack_stiffness="stack_stiffness_n_per_m"),
+    *from_section("double_nut", base_preload="base_preload_n"),
+    Param("hertz", "N/m^1.5", lambda pr: hertz_constant(pr.double_nut.catalogue_rigidity_n_per_m,
+                                                       pr.double_nut.dynamic_load_rating_n)),
+    *from_section("double_nut", clearance="stack_clearance_m"),
+)
 STACK_LAYOUT = Layout(
     "piezo_stack",
     states=(Var("voltage", "V", atol=1e-4), Var("hysteresis", "N", atol=1e-3)),
     inputs=(Var("rate", "V/s"),),
     outputs=(Var("voltage", "V"), Var("stack_force", "N"), Var("delivered_force", "N")),
-    params=tuple(Param(*q) for q in _THETA) + (Param("ratio", "1", delivered_force_ratio),),
+    params=tuple(Param(*q) for q in _THETA) + _LOOP_PARAMS,
 )
 XP, UP, YP, PP = STACK_LAYOUT.indices()
 
@@ -87,7 +95,8 @@ def stack_out(t, x, u, p, y):
     ys = polynomial(x[XP.voltage], p[PP.k1], p[PP.k2], p[PP.dp]) - x[XP.hysteresis]
     y[YP.voltage] = x[XP.voltage]
     y[YP.stack_force] = ys
-    y[YP.delivered_force] = p[PP.ratio] * max(ys, 0.0)
+    y[YP.delivered_force] = delivered_force(ys, p[PP.stack_stiffness], p[PP.base_preload], p[PP.hertz],
+                                            p[PP.clearance])
 
 
 @njit(cache=True)
@@ -107,9 +116,8 @@ LAW_LAYOUT = Layout(
     outputs=(Var("force_ref", "N"), Var("load_estimate", "N")),
     params=(
         Param("enabled", "1"),
-        *from_section("double_nut", base_preload="base_preload_n"),
-        Param("ratio", "1", delivered_force_ratio),
-        Param("deliverable", "N", lambda pr: delivered_force_ratio(pr) * stack_force_limit(pr)),
+        *_LOOP_PARAMS,
+        Param("deliverable", "N", deliverable_force),
         *from_section("stiffness_compensation", margin="engagement_margin", move_threshold="move_threshold_rad",
                       move_fraction="move_force_fraction", filter_time="load_filter_time_s"),
     ),
@@ -123,7 +131,8 @@ def law_out(t, x, u, p, y):
     if p[PL.enabled] > 0.0:
         want = preload_request(f_load, u[UL.angle_cmd] - u[UL.angle], p[PL.base_preload], p[PL.deliverable],
                                p[PL.margin], p[PL.move_threshold], p[PL.move_fraction])
-        y[YL.force_ref] = want / p[PL.ratio]
+        y[YL.force_ref] = stack_force_for(want, p[PL.stack_stiffness], p[PL.base_preload], p[PL.hertz],
+                                          p[PL.clearance])
     else:
         y[YL.force_ref] = 0.0
     y[YL.load_estimate] = f_load
