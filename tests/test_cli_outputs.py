@@ -93,16 +93,56 @@ def _spawn(args, cwd):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def _is_tracker(cmd: str) -> bool:
+    """multiprocessing's resource tracker (not a worker). Matched on the module it runs: the workers' command
+    lines can contain 'multiprocessing.resource_tracker' too (a -W filter inherited through PYTHONWARNINGS)."""
+    return "from multiprocessing.resource_tracker import main" in cmd
+
+
+def _descendants(ps) -> dict[int, tuple[psutil.Process, str]]:
+    out = {}
+    try:
+        kids = ps.children(recursive=True)
+    except psutil.Error:
+        return out
+    for k in kids:
+        try:
+            out[k.pid] = (k, " ".join(k.cmdline()))
+        except psutil.Error:  # gone or a zombie meanwhile
+            pass
+    return out
+
+
 def _wait_for_children(proc, n, timeout):
+    """Every descendant seen until ``n`` distinct worker processes (resource tracker aside) have been seen, not
+    necessarily at one instant (a pool may recycle its workers). Fails with a clear message if the command has
+    already finished: then its workload was too short for the test."""
     ps = psutil.Process(proc.pid)
+    seen: dict[int, tuple[psutil.Process, str]] = {}
     t_end = time.time() + timeout
     while time.time() < t_end:
-        kids = [k for k in ps.children(recursive=True) if "resource_tracker" not in " ".join(k.cmdline())]
-        if len(kids) >= n:
-            return ps.children(recursive=True)
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(0.2)
-    pytest.fail(f"fewer than {n} worker processes after {timeout} s")
+        seen.update(_descendants(ps))
+        if sum(not _is_tracker(cmd) for _, cmd in seen.values()) >= n:
+            return seen
+        if proc.poll() is not None:
+            out, err = proc.communicate()
+            pytest.fail(f"the command finished (exit {proc.returncode}) before {n} worker processes were seen "
+                        f"({len(seen)} seen): its workload is too short for this test\n{err[-2000:]}")
+        time.sleep(0.05)
+    pytest.fail(f"fewer than {n} worker processes seen after {timeout} s: {[c for _, c in seen.values()]}")
+
+
+def _signal_and_wait(proc, seen, sig, timeout=10.0):
+    """Send ``sig`` to the command (its process only); return (stderr, seconds until it exited, every descendant
+    seen before the signal)."""
+    seen.update(_descendants(psutil.Process(proc.pid)))
+    t0 = time.time()
+    os.kill(proc.pid, sig)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    finally:
+        proc.kill()
+    return err, time.time() - t0, [k for k, _ in seen.values()]
 
 
 def _alive(procs):
@@ -118,22 +158,19 @@ def _alive(procs):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig, code, args, n_workers", [
-    (signal.SIGINT, 130, ["reproduce", "--only", "bode_large,bode_small", "--workers", "2", "--pso-seeds", "2"], 2),
-    (signal.SIGTERM, 143, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "8", "--workers", "2"],
-     2),
+    # long workloads (the whole reproduction; 60 Bode points per mechanism): the signal comes ~2 s after the
+    # workers are seen, so they cost no time, and the command cannot finish first however fast the code gets
+    (signal.SIGINT, 130, ["reproduce", "--workers", "2", "--pso-seeds", "2"], 2),
+    (signal.SIGTERM, 143, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "60", "--workers",
+                           "2"], 2),
 ], ids=["reproduce-sigint", "bode-sigterm"])
 def test_signal_stops_every_worker_exit_code_one_line_no_partial_output(tmp_path, sig, code, args, n_workers):
     out = tmp_path / "out"
     proc = _spawn([*args, "--out", str(out)], tmp_path)
-    kids = _wait_for_children(proc, n_workers, timeout=120)
+    seen = _wait_for_children(proc, n_workers, timeout=180)
     time.sleep(2.0)  # the workers are busy simulating
-    t0 = time.time()
-    os.kill(proc.pid, sig)
-    try:
-        _, err = proc.communicate(timeout=10)
-    finally:
-        proc.kill()
-    elapsed = time.time() - t0
+    assert proc.poll() is None, "the command finished before the signal: give it a longer workload"
+    err, elapsed, kids = _signal_and_wait(proc, seen, sig)
     assert proc.returncode == code, err
     assert elapsed < 5.0
     lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip() and "%|" not in ln]
@@ -144,23 +181,25 @@ def test_signal_stops_every_worker_exit_code_one_line_no_partial_output(tmp_path
     assert not out.exists() and _leftovers(tmp_path) == []
 
 
+def _long_study(tmp_path) -> Path:
+    """60 cases of a 1 s step: minutes of work on 2 workers (the signal comes seconds after they start)."""
+    spec = tmp_path / "s.toml"
+    targets = ", ".join(f"{4.0 + 0.2 * i:.1f}" for i in range(60))
+    spec.write_text('[study]\nexperiment = "step"\nmetrics = ["rise_time_s"]\n[experiment]\nduration_s = 1.0\n'
+                    f'[cases]\nmethod = "grid"\n[cases.parameters]\n"experiment.target_deg" = [{targets}]\n')
+    return spec
+
+
 @pytest.mark.slow
 def test_study_sigint_stops_the_dask_cluster(tmp_path):
-    spec = tmp_path / "s.toml"
-    spec.write_text('[study]\nexperiment = "step"\nmetrics = ["rise_time_s"]\n[experiment]\nduration_s = 0.2\n'
-                    '[cases]\nmethod = "grid"\n[cases.parameters]\n'
-                    '"experiment.target_deg" = [4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0]\n')
+    spec = _long_study(tmp_path)
     proc = _spawn(["study", str(spec), "--out", str(tmp_path / "st"), "--workers", "2", "--no-progress"], tmp_path)
-    kids = _wait_for_children(proc, 2, timeout=120)
+    seen = _wait_for_children(proc, 2, timeout=180)  # the two worker processes (the nannies run in-process)
     time.sleep(3.0)
-    t0 = time.time()
-    os.kill(proc.pid, signal.SIGINT)
-    try:
-        _, err = proc.communicate(timeout=10)
-    finally:
-        proc.kill()
+    assert proc.poll() is None, "the study finished before the signal: give it a longer workload"
+    err, elapsed, kids = _signal_and_wait(proc, seen, signal.SIGINT)
     assert proc.returncode == 130, err
-    assert time.time() - t0 < 5.0
+    assert elapsed < 5.0
     assert err.strip().splitlines()[-1].startswith("interrupted (SIGINT)")
     time.sleep(0.5)
     assert _alive(kids) == [], "orphaned Dask processes"

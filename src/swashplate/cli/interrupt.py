@@ -39,9 +39,11 @@ def message(signum: int) -> str:
 
 def _is_resource_tracker(proc) -> bool:
     """multiprocessing's resource tracker: it exits by itself with this process and cleans up after the workers
-    (killing it first would leak their semaphores and print its tracebacks)."""
+    (killing it first would leak their semaphores and print its tracebacks). Matched on the code it runs: a
+    worker's command line names the module too when a ``-W ...:multiprocessing.resource_tracker`` filter was
+    inherited (:func:`swashplate.cli._quiet_resource_tracker`), and a worker must not be spared."""
     try:
-        return "multiprocessing.resource_tracker" in " ".join(proc.cmdline())
+        return "from multiprocessing.resource_tracker import main" in " ".join(proc.cmdline())
     except Exception:
         return False
 
