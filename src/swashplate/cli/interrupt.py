@@ -4,7 +4,9 @@ While a command runs, :func:`handle_signals` replaces the two handlers. The firs
 process of this one (process pools, parallel sine tests, a study's embedded Dask cluster: SIGTERM, then SIGKILL
 after 1.5 s), ignores further signals and raises :class:`Interrupted` in the main thread, so staging folders are
 removed on the way out (:mod:`swashplate.cli.output`). A watchdog makes sure the process is gone within 5 s even if
-the unwinding blocks (a pool or cluster waiting for its dead workers): it removes the staging folders and exits.
+the unwinding blocks (a pool or cluster waiting for its dead workers): it removes the staging folders, kills what
+is left and exits. A process forked meanwhile (the parallel sine tests' pool) ignores SIGINT, which a terminal sends
+to the whole process group, and dies at once on SIGTERM, even inside compiled code.
 """
 
 from __future__ import annotations
@@ -20,7 +22,30 @@ from contextlib import contextmanager
 __all__ = ["Interrupted", "handle_signals", "stop_children", "message"]
 
 #: Seconds the main thread has to unwind after a signal before the watchdog exits the process.
-UNWIND_S = 2.5
+UNWIND_S = 2.0
+#: Seconds a worker has between SIGTERM and SIGKILL.
+GRACE_S = 1.0
+
+#: The pid whose command is running under :func:`handle_signals` (None: none).
+_OWNER: int | None = None
+
+
+def _forked_child_defaults() -> None:
+    """In a child forked while a command runs: SIGINT ignored (the owner stops its workers), SIGTERM the default
+    (immediate, even in a numba kernel that a Python-level handler would only see once it returns)."""
+    global _OWNER
+    if _OWNER is None:
+        return
+    _OWNER = None
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    except (ValueError, OSError):  # pragma: no cover - not the main thread of the child
+        pass
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forked_child_defaults)
 
 
 class Interrupted(BaseException):
@@ -48,8 +73,8 @@ def _is_resource_tracker(proc) -> bool:
         return False
 
 
-def stop_children(grace_s: float = 1.5) -> None:
-    """Terminate every descendant process, then kill what is left after ``grace_s``."""
+def stop_children(grace_s: float = GRACE_S) -> None:
+    """Terminate every descendant process, then kill what is left after ``grace_s`` (0: kill at once)."""
     try:
         import psutil
     except ModuleNotFoundError:  # pragma: no cover - psutil comes with distributed
@@ -58,12 +83,14 @@ def stop_children(grace_s: float = 1.5) -> None:
         kids = [k for k in psutil.Process().children(recursive=True) if not _is_resource_tracker(k)]
     except psutil.Error:
         return
-    for k in kids:
-        try:
-            k.terminate()
-        except psutil.Error:
-            pass
-    _, alive = psutil.wait_procs(kids, timeout=grace_s)
+    alive = kids
+    if grace_s > 0:
+        for k in kids:
+            try:
+                k.terminate()
+            except psutil.Error:
+                pass
+        _, alive = psutil.wait_procs(kids, timeout=grace_s)
     for k in alive:
         try:
             k.kill()
@@ -91,8 +118,9 @@ def handle_signals() -> Iterator[None]:
         if finished.wait(UNWIND_S):
             return
         _remove_staging()
-        stop_children(0.5)
-        sys.stderr.write(message(signum) + "\n")
+        stop_children(0)
+        bar_open = bool(getattr(getattr(sys.modules.get("tqdm"), "tqdm", None), "_instances", ()))
+        sys.stderr.write(("\n" if bar_open else "") + message(signum) + "\n")  # not glued to an unclosed bar
         sys.stderr.flush()
         os._exit(128 + signum)
 
@@ -109,10 +137,13 @@ def handle_signals() -> Iterator[None]:
         stop_children()
         raise Interrupted(signum)
 
+    global _OWNER
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    _OWNER = owner
     try:
         yield
     finally:
+        _OWNER = None
         finished.set()
         for s, h in old.items():
             signal.signal(s, h)
