@@ -117,7 +117,7 @@ BAD = [
     (GRID.replace('"overshoot_pct"', '"overshot"'), "study.metrics: 'overshot' is not a metric of 'step'; allowed:"),
     (GRID.replace('"swash_plate.lever_m"', '"swash_plate.lever"'), "cases.parameters.swash_plate.lever: no such"),
     (GRID.replace("0.08, 0.09", "-0.08, 0.09"), "cases.parameters.swash_plate.lever_m[0]"),
-    (GRID.replace('"step"', '"bode"'), "study.experiment = 'bode': allowed"),
+    (GRID.replace('"step"', '"bode_plot"'), "study.experiment = 'bode_plot': allowed"),
     (GRID.replace('method = "grid"', 'method = "sobol"'), "cases.method = 'sobol'"),
     (GRID.replace("duration_s = 0.1", "duration_s = -1.0"), "experiment.duration_s = -1.0"),
     (GRID.replace("duration_s = 0.1", "duratoin_s = 0.1"), "experiment.duratoin_s: unknown option"),

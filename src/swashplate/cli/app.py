@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
 import typer
+
+from ..errors import ConfigError
 
 app = typer.Typer(
     add_completion=False,
@@ -32,6 +35,8 @@ MethodOpt = Annotated[
 ]
 RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
 RateOpt = Annotated[float, typer.Option("--sample-rate-hz", help="Rate at which the trace is sampled (Hz).")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed (PSO, noise of the simulated rig): the same seed "
+                                                     "gives the same numbers.")]
 
 
 def solver_options(method: str, rtol: float, sample_rate_hz: float = 10_000.0):
@@ -42,19 +47,104 @@ def solver_options(method: str, rtol: float, sample_rate_hz: float = 10_000.0):
 
 
 def registry_option(experiment: str, name: str, prefix: str = ""):
-    """A command option declared by the experiment registry: its type, flag, and help (with unit and default)."""
+    """A command option declared by the experiment registry: its type, flag, and help (with unit and default).
+    A bool is the flag pair ``--name/--no-name``; a list takes the flag repeated or a comma list (None: the
+    registry's default, said in the help)."""
     from ..experiments.registry import EXPERIMENTS
 
     o = EXPERIMENTS[experiment].option[name]
+    text = f"{prefix}{o.help[0].lower()}{o.help[1:]}" if prefix else o.help
+    if o.kind is bool:
+        return Annotated[bool, typer.Option(f"{o.flag}/--no-{o.flag[2:]}", help=text)]
+    if o.kind is list:
+        shown = ", ".join(f"{v:g}" for v in o.default)
+        return Annotated[list[str] | None, typer.Option(o.flag, help=f"{text} [default: {shown}]")]
     kind = o.kind if o.default is not None else o.kind | None
-    return Annotated[kind, typer.Option(o.flag, help=f"{prefix}{o.doc}." if prefix else o.help)]
+    return Annotated[kind, typer.Option(o.flag, help=text)]
 
 
-def registry_defaults(experiment: str) -> dict:
-    """The registry's default of every option of ``experiment``, by name."""
+def _numbers(flag: str, values) -> list[float]:
+    """A list option's values: each a number or a comma list of numbers."""
+    out = []
+    for v in values:
+        for part in (p.strip() for p in str(v).split(",")):
+            if part:
+                try:
+                    out.append(float(part))
+                except ValueError:
+                    raise ConfigError(f"{flag} {part!r}: not a number (give e.g. 0.25,1,9)") from None
+    if not out:
+        raise ConfigError(f"{flag}: give at least one number")
+    return out
+
+
+@dataclass(frozen=True)
+class SolverFlags:
+    """The solver flags of a generated command (--method, --rtol, --sample-rate-hz); :meth:`options` validates."""
+
+    method: str
+    rtol: float
+    sample_rate_hz: float = 10_000.0
+
+    def options(self):
+        return solver_options(self.method, self.rtol, self.sample_rate_hz)
+
+
+def registry_command(experiment: str, *, solver: float | bool = False, prefix: dict[str, str] | None = None,
+                     skip: tuple[str, ...] = (), arguments: dict[str, str] | None = None):
+    """Register the decorated function as the CLI command of registry experiment ``experiment`` (its name is
+    ``Experiment.command``). The command's flags are the experiment's options, generated from the registry
+    (:func:`registry_option`: flag, type, default, help with unit), after the function's own parameters (``--out``)
+    and before ``--config`` and, with ``solver``, ``--method`` and ``--rtol`` (and ``--sample-rate-hz`` when
+    ``solver`` is a number: the trace's default sample rate, Hz; a command that writes no trace gives True). ``skip`` leaves options out (the command fixes them), ``arguments`` makes options
+    positional arguments (name -> help), ``prefix`` puts words before an option's help.
+
+    The function is called with its own parameters and ``options`` (by name, unchecked: a list option's comma
+    lists split; it checks them with ``Experiment.check_cli``), ``config`` and, with ``solver``, ``solver``
+    (:class:`SolverFlags`)."""
+    import functools
+    import inspect
+
     from ..experiments.registry import EXPERIMENTS
 
-    return {o.name: o.default for o in EXPERIMENTS[experiment].options}
+    e = EXPERIMENTS[experiment]
+    prefix, arguments = prefix or {}, arguments or {}
+    kw = inspect.Parameter.KEYWORD_ONLY
+    args = [inspect.Parameter(n, inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                              annotation=Annotated[Path, typer.Argument(help=h)]) for n, h in arguments.items()]
+    generated = [inspect.Parameter(o.name, kw, annotation=registry_option(experiment, o.name, prefix.get(o.name, "")),
+                                   default=None if o.kind is list else o.default)
+                 for o in e.options if o.name not in skip and o.name not in arguments]
+    common = [inspect.Parameter("config", kw, annotation=ConfigOpt, default=None)]
+    if solver is not False:
+        common += [inspect.Parameter("method", kw, annotation=MethodOpt, default="LSODA"),
+                   inspect.Parameter("rtol", kw, annotation=RtolOpt, default=1e-6)]
+    if solver is not True and solver is not False:
+        common.append(inspect.Parameter("sample_rate_hz", kw, annotation=RateOpt, default=float(solver)))
+    injected = ("options", "config", "solver")
+
+    def decorate(fn):
+        own = [p.replace(kind=kw) for p in inspect.signature(fn, eval_str=True).parameters.values()
+               if p.name not in injected]
+        params = [*args, *own, *generated, *common]
+
+        @functools.wraps(fn)
+        def command(**values):
+            options = {o.name: values.pop(o.name) for o in e.options if o.name in values}
+            for o in e.options:
+                if o.kind is list and o.name in options:
+                    options[o.name] = list(o.default) if options[o.name] is None else _numbers(o.flag, options[o.name])
+            if solver is not False:
+                values["solver"] = SolverFlags(values.pop("method"), values.pop("rtol"),
+                                               *([values.pop("sample_rate_hz")] if "sample_rate_hz" in values else []))
+            return fn(options=options, **values)
+
+        command.__signature__ = inspect.Signature(params)
+        command.__annotations__ = {p.name: p.annotation for p in params}
+        del command.__wrapped__  # typer reads the generated signature, not fn's
+        return app.command(e.command)(command)
+
+    return decorate
 
 
 def load_checked(config):

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, app, load_checked
+from .app import ConfigOpt, SeedOpt, app, load_checked
 from .checks import check_seed
 from .output import check_out_dir, staged_out
 
@@ -19,7 +19,7 @@ def calibrate_cmd(
                                                      "convergence.png.")],
     particles: Annotated[int, typer.Option("--particles", help="PSO swarm size.")] = 8,
     iterations: Annotated[int, typer.Option("--iterations", help="PSO iterations.")] = 6,
-    seed: Annotated[int, typer.Option("--seed", help="PSO seed.")] = 0,
+    seed: SeedOpt = 0,
     workers: Annotated[int, typer.Option("--workers", help="Parallel processes for the swarm.")] = 2,
     skip_overshoot: Annotated[bool, typer.Option("--skip-overshoot", help="Skip the switching-overshoot reach "
                                                                            "study (8 switching runs).")] = False,

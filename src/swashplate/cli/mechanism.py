@@ -11,32 +11,13 @@ import typer
 from ..errors import ConfigError
 from .app import (
     ConfigOpt,
-    MethodOpt,
-    RateOpt,
-    RtolOpt,
+    SolverFlags,
     app,
     load_checked,
-    registry_defaults,
-    registry_option,
-    solver_options,
+    registry_command,
 )
 from .checks import TRACE_SIGNALS, check_trace_memory
 from .output import check_out_dir, check_out_file, staged_out
-
-# options declared once, in the experiment registry (swashplate.experiments.registry)
-StepTarget = registry_option("step", "target_deg")
-StepFrom = registry_option("step", "from_deg")
-StepDuration = registry_option("step", "duration_s")
-StepSpeed = registry_option("step", "speed_rpm", "With --pump: ")
-StepPressure = registry_option("step", "pressure_mpa", "With --pump: ")
-StepPreRoll = registry_option("step", "pre_roll_s", "With --pump: ")
-SwFrom = registry_option("switching", "from_deg")
-SwTarget = registry_option("switching", "target_deg")
-SwDuration = registry_option("switching", "duration_s")
-SwSpeed = registry_option("switching", "speed_rpm")
-SwPressure = registry_option("switching", "pressure_mpa")
-STEP_DEFAULT = registry_defaults("step")
-SWITCHING_DEFAULT = registry_defaults("switching")
 
 
 @app.command("params")
@@ -90,27 +71,11 @@ def params_cmd(
     typer.echo(f"  nut-side mass m_eq         {m_eq:.3f} kg; rotor+screw reflected to the nut {j_refl:.1f} kg")
 
 
-@app.command("step")
+@registry_command("step", solver=10_000.0, prefix=dict.fromkeys(("speed_rpm", "pressure_mpa", "pre_roll_s", "pump_model"),
+                                               "With --pump: "))
 def step_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder (trace.csv, trace.mat, metrics.json, step.png).")],
-    target_deg: StepTarget = STEP_DEFAULT["target_deg"],
-    from_deg: StepFrom = STEP_DEFAULT["from_deg"],
-    duration_s: StepDuration = STEP_DEFAULT["duration_s"],
-    no_friction: Annotated[bool, typer.Option("--no-friction", help="Switch the LuGre nut friction off.")] = False,
-    pump: Annotated[
-        bool, typer.Option("--pump", help="Drive the per-chamber 9-piston pump: its moment is the load (one simulation).")
-    ] = False,
-    speed_rpm: StepSpeed = None,
-    pressure_mpa: StepPressure = None,
-    pre_roll_s: StepPreRoll = STEP_DEFAULT["pre_roll_s"],
-    pump_model: Annotated[
-        str, typer.Option("--pump-model", help="With --pump: 'chambers' (per-chamber, in the same simulation) or "
-                                               "'lumped' (mean moment + ripple fitted to a per-chamber run).")
-    ] = "chambers",
-    config: ConfigOpt = None,
-    method: MethodOpt = "LSODA",
-    rtol: RtolOpt = 1e-6,
-    sample_rate_hz: RateOpt = 10_000.0,
+    *, options: dict, config, solver: SolverFlags
 ) -> None:
     """Simulate a swash-angle step of the electromechanical mechanism and write its trace and metrics.
 
@@ -119,56 +84,39 @@ def step_cmd(
     Without --pump the load is the [load] section's moment; with --pump it is the pump's own moment.
     """
     from ..experiments.registry import EXPERIMENTS
-    from ..experiments.step import TRACE_COLUMNS, PumpLoad, check_step_request, run_step
-    from ..io import run_record, write_json
+    from ..experiments.step import TRACE_COLUMNS, check_step_request
+    from ..io import atomic_write, run_record, write_json
     from ..report.figures import render_figure
 
     check_out_dir(out)
     params = load_checked(config)
-    opts = solver_options(method, rtol, sample_rate_hz)
-    if not pump and (speed_rpm is not None or pressure_mpa is not None):
-        raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
+    opts = solver.options()
     exp = EXPERIMENTS["step"]
-    exp.check_cli(params, target_deg=target_deg, from_deg=from_deg, duration_s=duration_s, speed_rpm=speed_rpm,
-                  pressure_mpa=pressure_mpa, pre_roll_s=pre_roll_s)
-    check_step_request(params, target_deg, from_deg, duration_s)
-    check_trace_memory(duration_s + (pre_roll_s if pump else 0.0), sample_rate_hz, TRACE_SIGNALS)
-    run = run_step(
-        params,
-        target_deg=target_deg,
-        from_deg=from_deg,
-        duration_s=duration_s,
-        friction=not no_friction,
-        options=opts,
-        pump=PumpLoad(speed_rpm, pressure_mpa, pre_roll_s, pump_model) if pump else None,
-    )
+    o = exp.check_cli(params, **options)
+    pump = o["pump"]
+    if not pump and (o["speed_rpm"] is not None or o["pressure_mpa"] is not None):
+        raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
+    check_step_request(params, o["target_deg"], o["from_deg"], o["duration_s"])
+    check_trace_memory(o["duration_s"] + (o["pre_roll_s"] if pump else 0.0), solver.sample_rate_hz, TRACE_SIGNALS)
+    run = exp.run_data(params, o, opts)
+    m = exp.metrics_of(run, o)
     res = run.result
     png = render_figure(exp.figure_of(run))
     columns = TRACE_COLUMNS + [n for n in res.signals if n not in TRACE_COLUMNS]
-    metrics = dict(run.metrics)
-    metrics.update(
-        from_deg=from_deg,
-        target_deg=target_deg,
-        friction=not no_friction,
-        pump=pump,
-        config=params.source,
-        solver=res.stats.as_dict(),
-    )
+    metrics = {**m, "from_deg": o["from_deg"], "target_deg": o["target_deg"], "friction": o["friction"], "pump": pump,
+               "config": params.source, "solver": res.stats.as_dict()}
     with staged_out(out) as d:  # only this command's files move into --out
         res.to_csv(d / "trace.csv", columns)
         res.to_mat(d / "trace.mat", columns, {"config": params.source})
-        operating = {"pump": pump, "pump_model": pump_model if pump else None, "speed_rpm": speed_rpm,
-                     "pressure_mpa": pressure_mpa, "pre_roll_s": pre_roll_s if pump else None,
+        operating = {"pump": pump, "pump_model": o["pump_model"] if pump else None, "speed_rpm": o["speed_rpm"],
+                     "pressure_mpa": o["pressure_mpa"], "pre_roll_s": o["pre_roll_s"] if pump else None,
                      "circuit": params.as_dict()["circuit"] if pump else None}
         write_json(d / "metrics.json", metrics,
                    run_record(params, options=opts, stats=res.stats, operating_point=operating))
-        from ..io import atomic_write
-
         with atomic_write(d / "step.png", "wb") as fh:
             fh.write(png)
-    m = exp.metrics_of(run)
     typer.echo(
-        f"step {from_deg:g} -> {target_deg:g} deg: rise {m['rise_time_s'] * 1e3:.1f} ms, settling "
+        f"step {o['from_deg']:g} -> {o['target_deg']:g} deg: rise {m['rise_time_s'] * 1e3:.1f} ms, settling "
         f"{m['settling_time_s'] * 1e3:.1f} ms, overshoot {m['overshoot_pct']:.2f} %, steady-state error "
         f"{m['steady_state_error_deg']:.4f} deg, peak current {m['peak_current_a']:.2f} A, peak speed "
         f"{m['peak_speed_rad_s']:.0f} rad/s"
@@ -179,89 +127,69 @@ def step_cmd(
     )
 
 
-@app.command("friction")
+@registry_command("friction", solver=10_000.0)
 def friction_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder (friction.png, friction.csv, metrics.json).")],
-    target_deg: Annotated[float, typer.Option("--target-deg", help="Target swash angle (deg).")] = 18.0,
-    from_deg: Annotated[float, typer.Option("--from-deg", help="Initial swash angle (deg).")] = 0.0,
-    duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
-    config: ConfigOpt = None,
-    method: MethodOpt = "LSODA",
-    rtol: RtolOpt = 1e-6,
-    sample_rate_hz: RateOpt = 10_000.0,
+    *, options: dict, config, solver: SolverFlags
 ) -> None:
     """The paper's Fig. 11: the same step with the LuGre nut friction on and off, and their metrics."""
-    from ..experiments.step import friction_comparison
+    from ..experiments.registry import EXPERIMENTS
     from ..io import atomic_write, run_record, write_csv, write_json, write_mat
-    from ..report.figures import friction_figure, render_figure
+    from ..report.figures import render_figure
 
     check_out_dir(out)
     params = load_checked(config)
-    opts = solver_options(method, rtol, sample_rate_hz)
-    check_trace_memory(duration_s, sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
-    runs = friction_comparison(
-        params,
-        target_deg=target_deg,
-        from_deg=from_deg,
-        duration_s=duration_s,
-        options=opts,
-    )
-    png = render_figure(friction_figure(runs))
+    exp = EXPERIMENTS["friction"]
+    o = exp.check_cli(params, **options)
+    opts = solver.options()
+    check_trace_memory(o["duration_s"], solver.sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
+    runs = exp.run_data(params, o, opts)
+    m = exp.metrics_of(runs, o)
+    png = render_figure(exp.figure_of(runs))
     t = runs["with_friction"].result.time_s
     cols, units = {"time_s": t}, {"time_s": "s"}
     for key, run in runs.items():
         for sig in ("swash_angle_deg", "drive_force_n", "motor_current_a", "friction_force_n"):
             cols[f"{sig}_{key}"] = run.result[sig]
             units[f"{sig}_{key}"] = run.result.units.get(sig, "")
+    metrics = {k: {n[len(k) + 1:]: v for n, v in m.items() if n.startswith(k + "_")} for k in runs}
     with staged_out(out) as d:  # only this command's files move into --out
         write_csv(d / "friction.csv", cols)
         write_mat(d / "friction.mat", cols, units, {"config": params.source})
-        write_json(d / "metrics.json", {k: r.metrics for k, r in runs.items()},
+        write_json(d / "metrics.json", metrics,
                    run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()}))
         with atomic_write(d / "friction.png", "wb") as fh:
             fh.write(png)
-    for key, run in runs.items():
-        m = run.metrics
+    for key, mk in metrics.items():
         typer.echo(
-            f"{key:17s}: overshoot {m['overshoot_pct']:.3f} %, settling {m['settling_time_s'] * 1e3:.1f} ms, "
-            f"excess variation {m['excess_variation_deg']:.4f} deg"
+            f"{key:17s}: overshoot {mk['overshoot_pct']:.3f} %, settling {mk['settling_time_s'] * 1e3:.1f} ms, "
+            f"excess variation {mk['excess_variation_deg']:.4f} deg"
         )
     typer.echo(f"wrote {out}/friction.png, friction.csv, metrics.json")
 
 
-@app.command("switching")
+@registry_command("switching", solver=10_000.0, skip=("compensation",))
 def switching_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder (switching.png/svg, switching.csv, metrics.json).")],
-    from_deg: SwFrom = SWITCHING_DEFAULT["from_deg"],
-    target_deg: SwTarget = SWITCHING_DEFAULT["target_deg"],
-    duration_s: SwDuration = SWITCHING_DEFAULT["duration_s"],
-    speed_rpm: SwSpeed = None,
-    pressure_mpa: SwPressure = None,
-    config: ConfigOpt = None,
-    method: MethodOpt = "LSODA",
-    rtol: RtolOpt = 1e-6,
-    sample_rate_hz: RateOpt = 10_000.0,
+    *, options: dict, config, solver: SolverFlags
 ) -> None:
     """Paper Figs 12-13: full positive -> negative displacement switching against the pump's moment, without and
     with the piezo stiffness compensation (the piezo raising the double nut's preload in real time)."""
     from ..experiments.registry import EXPERIMENTS
-    from ..experiments.switching import switching_comparison
-    from ..io import run_record, write_csv, write_json, write_mat
+    from ..io import atomic_write, run_record, write_csv, write_json, write_mat
     from ..report.figures import render_figure, switching_figure
 
     check_out_dir(out)
     params = load_checked(config)
     exp = EXPERIMENTS["switching"]
-    exp.check_cli(params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
-                  pressure_mpa=pressure_mpa)
-    if from_deg == target_deg:
-        raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a switching needs two different angles")
-    check_trace_memory(duration_s + SWITCHING_DEFAULT["pre_roll_s"], sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
-    opts = solver_options(method, rtol, sample_rate_hz)
-    runs = switching_comparison(
-        params, from_deg=from_deg, target_deg=target_deg, duration_s=duration_s, speed_rpm=speed_rpm,
-        pressure_mpa=pressure_mpa, options=opts,
-    )
+    o = exp.check_cli(params, **options)
+    if o["from_deg"] == o["target_deg"]:
+        raise ConfigError(f"--target-deg = {o['target_deg']}: equals --from-deg; a switching needs two different angles")
+    check_trace_memory(o["duration_s"] + o["pre_roll_s"], solver.sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
+    opts = solver.options()
+    runs = {f"{'with' if on else 'without'}_compensation": exp.run_data(params, {**o, "compensation": on}, opts)
+            for on in (False, True)}
+    metrics = {k: exp.metrics_of(r, o) for k, r in runs.items()}
     fig = switching_figure(runs)
     blobs = {fmt: render_figure(fig, fmt) for fmt in ("png", "svg")}
     t = runs["with_compensation"].result.time_s
@@ -275,18 +203,14 @@ def switching_cmd(
     with staged_out(out) as d:  # only this command's files move into --out
         write_csv(d / "switching.csv", cols)
         write_mat(d / "switching.mat", cols, units, {"config": params.source})
-        operating = {"speed_rpm": speed_rpm, "pressure_mpa": pressure_mpa, "from_deg": from_deg,
-                     "target_deg": target_deg, "duration_s": duration_s, "circuit": params.as_dict()["circuit"]}
-        write_json(d / "metrics.json", {k: r.metrics for k, r in runs.items()},
+        operating = {k: o[k] for k in ("speed_rpm", "pressure_mpa", "from_deg", "target_deg", "duration_s")}
+        write_json(d / "metrics.json", metrics,
                    run_record(params, options=opts, stats={k: r.result.stats for k, r in runs.items()},
-                              operating_point=operating))
-        from ..io import atomic_write
-
+                              operating_point={**operating, "circuit": params.as_dict()["circuit"]}))
         for fmt, data in blobs.items():
             with atomic_write(d / f"switching.{fmt}", "wb") as fh:
                 fh.write(data)
-    for key, run in runs.items():
-        m = exp.metrics_of(run)
+    for key, m in metrics.items():
         typer.echo(
             f"{key:21s}: overshoot {m['overshoot_pct']:.2f} %, settling {m['settling_time_s'] * 1e3:.1f} ms, "
             f"peak nut deflection {m['peak_nut_deflection_m'] * 1e6:.1f} um, min stiffness "

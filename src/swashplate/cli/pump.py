@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .app import ConfigOpt, app, load_checked
+from .app import SolverFlags, load_checked, registry_command
 from .checks import TRACE_SIGNALS, check_trace_memory
 from .output import check_out_dir, staged_out
 
@@ -22,52 +22,39 @@ TRACE_HEAD = [
 ]
 
 
-@app.command("pump")
+@registry_command("pump", solver=20_000.0)
 def pump_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder (trace.csv, summary.json, flow/pressure/moment/spectra.png).")],
-    speed_rpm: Annotated[float | None, typer.Option(
-        "--speed-rpm", help="Shaft speed (rpm; default: circuit section, its speed table if set).")] = None,
-    pressure_mpa: Annotated[float | None, typer.Option(
-        "--pressure-mpa", help="Working (delivery) pressure, absolute (MPa; default: circuit section).")] = None,
-    angle_deg: Annotated[float, typer.Option("--angle-deg", help="Swash angle (deg); negative = over centre, line B delivers.")] = 18.0,
-    duration_s: Annotated[float, typer.Option("--duration-s", help="Simulated time (s).")] = 0.2,
-    config: ConfigOpt = None,
-    method: Annotated[str, typer.Option("--method", help="Integrator: LSODA (default), BDF, Radau, or Rodas4 (compiled; compiles once per model, then cached).")] = "LSODA",
-    rtol: Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")] = 1e-6,
-    sample_rate_hz: Annotated[float, typer.Option("--sample-rate-hz", help="Trace sample rate (Hz).")] = 20_000.0,
+    *, options: dict, config, solver: SolverFlags
 ) -> None:
     """Simulate the 9-piston pump (per-chamber model, closed circuit A/B) at a fixed swash angle.
 
     Statistics are over whole revolutions after 2 settling revolutions. Moments: positive tends to increase
     the swash angle. Flow out of port A is positive; over centre (negative angle) line B delivers.
     """
-    from ..experiments.pump import run_pump
     from ..experiments.registry import EXPERIMENTS
-    from ..io import run_record, write_csv, write_json
-    from ..report.pump_figures import render_pump_figures
-    from ..solve import SolverOptions
+    from ..io import atomic_write, run_record, write_csv, write_json
+    from ..report.figures import render_figures
 
     check_out_dir(out)
     params = load_checked(config)
-    opts = SolverOptions(method=method, rtol=rtol, sample_rate_hz=sample_rate_hz)
-    EXPERIMENTS["pump"].check_cli(params, speed_rpm=speed_rpm, pressure_mpa=pressure_mpa, angle_deg=angle_deg,
-                                  duration_s=duration_s)  # the registry's ranges, before the simulation
-    check_trace_memory(duration_s, sample_rate_hz, TRACE_SIGNALS)
-    run = run_pump(params, speed_rpm=speed_rpm, pressure_mpa=pressure_mpa, angle_deg=angle_deg, duration_s=duration_s, options=opts)
+    opts = solver.options()
+    exp = EXPERIMENTS["pump"]
+    o = exp.check_cli(params, **options)  # the registry's ranges, before the simulation
+    check_trace_memory(o["duration_s"], solver.sample_rate_hz, TRACE_SIGNALS)
+    run = exp.run_data(params, o, opts)
+    exp.metrics_of(run, o)
     res = run.result
     chambers = [f"chamber_pressure_{i + 1}_pa" for i in range(run.model.z)]
     names = TRACE_HEAD + chambers + [n for n in res.signals if n not in TRACE_HEAD and n not in chambers]
     columns = res.columns(names)
-    summary = dict(run.summary)
-    summary.update(config=params.source, duration_s=duration_s)
-    pngs = render_pump_figures(run)
+    summary = {**run.summary, "config": params.source, "duration_s": o["duration_s"]}
+    pngs = {f"{stem}.png": b["png"] for stem, b in render_figures(exp.figure_of(run), ("png",), dpi=110).items()}
     # everything computed: now write
     with staged_out(out) as d:  # only this command's files move into --out
         write_csv(d / "trace.csv", columns)
         res.to_mat(d / "trace.mat", names, {"config": params.source})
         write_json(d / "summary.json", summary, run_record(params, options=opts, stats=res.stats))
-        from ..io import atomic_write
-
         for fname, data in pngs.items():
             with atomic_write(d / fname, "wb") as fh:
                 fh.write(data)

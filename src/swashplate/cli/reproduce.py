@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .app import ConfigOpt, app, load_checked
+from .app import ConfigOpt, SeedOpt, app, load_checked
 from .checks import check_seed
 from .output import check_out_dir, staged_out
 
@@ -17,7 +17,7 @@ from .output import check_out_dir, staged_out
 def reproduce_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder: one sub-folder per experiment, summary.json, "
                                                      "report.html.")],
-    seed: Annotated[int, typer.Option("--seed", help="Random seed (noise of the simulated rig, PSO).")] = 0,
+    seed: SeedOpt = 0,
     pso_seeds: Annotated[int, typer.Option("--pso-seeds", help="Seeds per PSO variant in the comparison.")] = 10,
     workers: Annotated[int, typer.Option("--workers", help="Parallel processes (default: up to 2).")] = 0,
     only: Annotated[str, typer.Option("--only", help="Comma-separated experiment names (default: all).")] = "",

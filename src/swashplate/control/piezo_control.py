@@ -10,7 +10,8 @@
 * **feedback** u_PID: :class:`swashplate.control.pid.PID` on the force error of the last measured sample,
   e = y_ref,k−1 − y_meas,k−1 (the measurement taken at the previous sample is compared with the reference that
   sample aimed at: a one-sample computation delay, and zero error when feedforward is exact);
-* **open loop**: the anhysteretic inverse only (cubic k1u³ + k2u² + d_p u = y_ref, hysteresis ignored).
+* **open loop**: the anhysteretic inverse only (cubic k1u³ + k2u² + d_p u = y_ref, hysteresis ignored;
+  :func:`~swashplate.control.stiffness_compensation.invert_polynomial`, the one polynomial inverse).
 
 Modes: ``open_loop``, ``ff``, ``pid``, ``ff+pid``. :class:`CompositeController` has the per-step API
 ``step(y_ref, y_measured, dt) -> voltage`` for use inside other simulations (stiffness compensation);
@@ -23,33 +24,11 @@ import numpy as np
 
 from ..physics.piezo import hysteresis_step, inverse_bouc_wen, inverse_step, polynomial
 from .pid import PID
+from .stiffness_compensation import invert_polynomial
 
 __all__ = ["MODES", "CompositeController", "simulate_tracking", "voltage_for_reference"]
 
 MODES = ("open_loop", "ff", "pid", "ff+pid")
-
-
-def _poly_inverse(y, k1, k2, dp, u_min, u_max, u_guess):
-    """Solve k1u³ + k2u² + d_p u = y for u in [u_min, u_max] (bracketed Newton; saturates if unreachable)."""
-    lo, hi = u_min, u_max
-    flo, fhi = polynomial(lo, k1, k2, dp) - y, polynomial(hi, k1, k2, dp) - y
-    if flo >= 0:
-        return lo
-    if fhi <= 0:
-        return hi
-    u = min(max(u_guess, lo), hi)
-    for _ in range(100):
-        f = polynomial(u, k1, k2, dp) - y
-        if abs(f) < 1e-12 * (1 + abs(y)):
-            break
-        if f < 0:
-            lo = u
-        else:
-            hi = u
-        d = (3 * k1 * u + 2 * k2) * u + dp
-        un = u - f / d if d > 0 else 0.5 * (lo + hi)
-        u = un if lo < un < hi else 0.5 * (lo + hi)
-    return u
 
 
 class CompositeController:
@@ -92,7 +71,7 @@ class CompositeController:
         if self.mode in ("ff", "ff+pid"):
             u_ff, _ = inverse_step(y_ref, self.h, self.u, k1, k2, dp, a, b, lam, self.u_min, self.u_max)
         elif self.mode == "open_loop":
-            u_ff = _poly_inverse(y_ref, k1, k2, dp, self.u_min, self.u_max, self.u)
+            u_ff = invert_polynomial(y_ref, k1, k2, dp, self.u_min, self.u_max)
         else:
             u_ff = 0.0
         self.u_ff = u_ff

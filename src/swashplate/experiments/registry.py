@@ -2,11 +2,14 @@
 
 Two tables, read by every consumer (the CLI commands, ``reproduce``, ``study``, ``tune``):
 
-* :data:`EXPERIMENTS`: experiments a user runs with options: ``step``, ``switching``, ``frequency``, ``pump``.
+* :data:`EXPERIMENTS`: experiments a user runs with options: ``step``, ``switching``, ``frequency``, ``pump``,
+  ``friction``, ``valve_step``, ``bode``, ``piezo_experiment``, ``identify``, ``pso_compare``, ``piezo_control``.
   Each declares its options (:class:`Option`: name, type, SI unit, default, validation, help), its run
-  function ``run(params, options, solver) -> data``, its metrics (:class:`Metric`: name, unit, meaning) and its
-  figure function (in :mod:`swashplate.report`). :meth:`Experiment.metrics_of` takes the declared metrics out of
-  the data and raises when the run no longer produces one (a renamed metric is an error, never a NaN column).
+  function ``run(params, options, solver) -> data``, its metrics (:class:`Metric`: name, unit, meaning; the table
+  is data, ``metrics.toml`` beside this module) and its figure function (in :mod:`swashplate.report`).
+  :meth:`Experiment.metrics_of` takes the declared metrics out of the data and raises when the run no longer
+  produces one (a renamed metric is an error, never a NaN column). ``Experiment.command`` is the CLI command
+  generated from it (:func:`swashplate.cli.app.registry_command`: its flags, help and defaults are the options).
 * :data:`PAPER`: the paper's figures as ``swashplate reproduce`` runs them: a run function in
   :mod:`swashplate.experiments.paper` (data, tables, numbers, comparison rows), a figure function in
   :mod:`swashplate.report.paper_figures` and the summary numbers it declares.
@@ -19,13 +22,16 @@ from __future__ import annotations
 
 import importlib
 import math
+import tomllib
 from dataclasses import dataclass, field
+from importlib import resources
 from typing import Any
 
 from ..errors import ConfigError, SwashplateError
 
 __all__ = ["Option", "Metric", "Experiment", "PaperExperiment", "EXPERIMENTS", "PAPER", "ReproSettings",
-           "MetricMissingError", "metric_names", "check_option", "check_options", "check_metrics", "run_case"]
+           "MetricMissingError", "METRIC_GROUPS", "metric_group", "metric_names", "check_option", "check_options",
+           "check_metrics", "run_case"]
 
 
 class MetricMissingError(SwashplateError):
@@ -39,8 +45,9 @@ def _resolve(ref: str):
 
 @dataclass(frozen=True)
 class Option:
-    """One option of an experiment: type (float, bool, str or list of float), SI unit, default (None: from the
-    parameter file), allowed range or choices, and a one-line description. ``flag`` is its CLI spelling."""
+    """One option of an experiment: type (float, int, bool, str or list of float), SI unit, default (None: from
+    the parameter file), allowed range or choices, and a one-line description. ``flag`` is its CLI spelling (a
+    bool is the pair ``--name/--no-name``)."""
 
     name: str
     kind: type
@@ -59,14 +66,22 @@ class Option:
 
     @property
     def help(self) -> str:
-        """The CLI help line: the description, its unit and where the default comes from."""
-        return self.doc[0].upper() + self.doc[1:] + "."
+        """The CLI help line: the description, its unit and where the default comes from (and the choices)."""
+        text = self.doc[0].upper() + self.doc[1:] + "."
+        if self.choices and not all(c in self.doc for c in self.choices):
+            text += f" One of: {', '.join(self.choices)}."
+        return text
 
     def check(self, value, where: str, max_angle_deg: float | None = None):
         """Validate ``value``; return it normalised (float for numbers). Raises a one-line ConfigError."""
         if self.kind is bool:
             if not isinstance(value, bool):
                 raise ConfigError(f"{where} = {value!r}: must be true or false ({self.doc})")
+            return value
+        if self.kind is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"{where} = {value!r}: must be an integer ({self.doc})")
+            self._number(where, value, max_angle_deg)
             return value
         if self.kind is str:
             if not isinstance(value, str) or (self.choices and value not in self.choices):
@@ -81,13 +96,14 @@ class Option:
     def _number(self, where: str, value, max_angle_deg: float | None) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
             raise ConfigError(f"{where} = {value!r}: must be a finite number ({self.doc})")
-        value = float(value)
-        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
-            raise ConfigError(f"{where} = {value!r}: must be {'>' if self.lo_open else '>='} {self.lo:g} ({self.doc})")
-        if self.hi is not None and value > self.hi:
-            raise ConfigError(f"{where} = {value!r}: must be <= {self.hi:g} ({self.doc})")
+        given, value = value, float(value)  # bounds compared on the value as given (exact for big integers)
+        if self.lo is not None and (given < self.lo or (self.lo_open and given == self.lo)):
+            raise ConfigError(f"{where} = {given!r}: must be {'>' if self.lo_open else '>='} {self.lo:g} ({self.doc})")
+        if self.hi is not None and given > self.hi:
+            raise ConfigError(f"{where} = {given!r}: must be <= {self.hi if isinstance(self.hi, int) else f'{self.hi:g}'} "
+                              f"({self.doc})")
         if self.angle and max_angle_deg is not None and abs(value) > max_angle_deg + 1e-9:
-            raise ConfigError(f"{where} = {value!r}: must be within +-{max_angle_deg:.4g} deg "
+            raise ConfigError(f"{where} = {given!r}: must be within +-{max_angle_deg:.4g} deg "
                               "(swash_plate.max_angle_rad)")
         return value
 
@@ -97,6 +113,20 @@ class Metric:
     name: str
     unit: str
     doc: str
+
+
+def _metric_table() -> dict[str, tuple[Metric, ...]]:
+    data = tomllib.loads(resources.files(__package__).joinpath("metrics.toml").read_text(encoding="utf-8"))
+    return {group: tuple(Metric(name, *row) for name, row in rows.items()) for group, rows in data.items()}
+
+
+#: group -> its metrics, from ``metrics.toml``.
+METRIC_GROUPS: dict[str, tuple[Metric, ...]] = _metric_table()
+
+
+def metric_group(*groups: str) -> tuple[Metric, ...]:
+    """The metrics of ``groups`` of ``metrics.toml``, in order."""
+    return tuple(m for g in groups for m in METRIC_GROUPS[g])
 
 
 @dataclass(frozen=True)
@@ -109,8 +139,9 @@ class Experiment:
     metrics: tuple[Metric, ...]
     run: str  # "module:function"
     source: str  # "module:function" of the data's metric dict: data -> dict
-    figure: str | None = None  # "module:function" in swashplate.report: data -> matplotlib figure
+    figure: str | None = None  # "module:function" in swashplate.report: data -> figure (or {stem: figure})
     extra_metrics: str | None = None  # "module:function": options -> extra metric names (e.g. per sine frequency)
+    command: str | None = None  # the CLI command generated from this declaration (None: none)
 
     @property
     def option(self) -> dict[str, Option]:
@@ -139,6 +170,10 @@ class Experiment:
             raise ConfigError(f"experiment {self.name!r} has no figure")
         return _resolve(self.figure)(data)
 
+    def run_data(self, params, options: dict, solver):
+        """The run function's data for complete, checked ``options`` (see :func:`check_options`)."""
+        return _resolve(self.run)(params, options, solver)
+
     def check_cli(self, params=None, **values) -> dict:
         """Validate CLI values by option name (errors name the flag); returns them normalised."""
         gmax = math.degrees(params.swash_plate.max_angle_rad) if params is not None else None
@@ -166,93 +201,48 @@ class PaperExperiment:
     numbers: tuple[str, ...] = field(default=())
 
 
-def _m(*rows) -> tuple[Metric, ...]:
-    return tuple(Metric(*r) for r in rows)
-
-
-_STEP_METRICS = _m(
-    ("rise_time_s", "s", "10-90 % rise time"),
-    ("settling_time_s", "s", "time to stay within 2 % of the step"),
-    ("overshoot_pct", "%", "overshoot as a percentage of the step"),
-    ("steady_state_error_deg", "deg", "target minus the mean of the last 5 % of the trace"),
-    ("peak_time_s", "s", "time of the peak"),
-    ("peak_current_a", "A", "peak motor current"),
-    ("settled_within_trace", "", "the response settles within the trace"),
-    ("peak_speed_rad_s", "rad/s", "peak motor speed"),
-)
-_STEP_ONLY = _m(("peak_voltage_v", "V", "peak motor voltage"))
-_OSCILLATION = _m(
-    ("excess_variation_deg", "deg", "total variation beyond the net change (0 for a monotone response)"),
-    ("peak_nut_deflection_m", "m", "peak contact deflection of the double nut"),
-)
-_SWITCHING_ONLY = _m(
-    ("peak_chain_deflection_m", "m", "peak deflection of the feed chain"),
-    ("min_stiffness_n_per_m", "N/m", "minimum tangent stiffness of the feed chain"),
-    ("peak_piezo_force_n", "N", "peak stack force"),
-    ("peak_delivered_piezo_force_n", "N", "peak piezo force delivered into the nut"),
-    ("peak_piezo_voltage_v", "V", "peak |piezo voltage|"),
-    ("min_piezo_voltage_v", "V", "lowest piezo voltage"),
-    ("max_piezo_voltage_v", "V", "highest piezo voltage"),
-    ("peak_piezo_current_a", "A", "peak |piezo current|"),
-    ("time_with_one_nut_half_unloaded_s", "s", "time a nut half is unloaded (drive force > 2^1.5 preload)"),
-    ("overshoot_beyond_command_deg", "deg", "largest excursion beyond the commanded angle, in the move's direction"),
-    ("peak_abs_angle_deg", "deg", "largest |swash angle|"),
-    ("stop_hit", "", "1 if the plate reached its cradle stop (swash_plate.stop_angle_rad), else 0"),
-    ("vibration_window_s", "s", "window at the end of the run for the ripple vibration"),
-    ("plate_vibration_mdeg", "mdeg", "rms of the plate angle about its trend over the window"),
-    ("plate_vibration_hz", "Hz", "dominant frequency of that vibration"),
-    ("nut_vibration_um", "um", "rms of the double nut's contact deflection about its trend over the window"),
-    ("nut_vibration_hz", "Hz", "dominant frequency of the nut's vibration"),
-)
-_FREQUENCY_METRICS = _m(
-    ("cutoff_hz", "Hz", "closed-loop -3 dB frequency (re DC), linearised"),
-    ("phase_margin_deg", "deg", "phase margin of the loop broken at the position controller"),
-    ("gain_margin_db", "dB", "gain margin of the same loop"),
-    ("crossover_hz", "Hz", "gain crossover frequency"),
-    ("phase_crossover_hz", "Hz", "phase crossover frequency"),
-)
-_PUMP_METRICS = _m(
-    ("displacement_at_angle_cm3_per_rev", "cm^3/rev", "displacement at the swash angle"),
-    ("shaft_speed_rpm", "rpm", "mean shaft speed"),
-    ("mean_flow_l_min", "L/min", "mean delivery flow"),
-    ("theoretical_flow_l_min", "L/min", "z A 2R tan(gamma) n"),
-    ("flow_ripple_pct", "%", "flow ripple re the mean"),
-    ("flow_ripple_peak_to_peak_l_min", "L/min", "flow ripple peak to peak"),
-    ("flow_ripple_fundamental_hz", "Hz", "fundamental of the flow ripple"),
-    ("mean_delivery_pressure_mpa", "MPa", "mean delivery pressure"),
-    ("pressure_ripple_mpa", "MPa", "pressure ripple peak to peak"),
-    ("mean_swash_moment_nm", "N*m", "mean swash moment (positive increases the angle)"),
-    ("swash_moment_ripple_nm", "N*m", "swash moment peak to peak"),
-    ("swash_moment_min_nm", "N*m", "lowest swash moment"),
-    ("swash_moment_max_nm", "N*m", "highest swash moment"),
-    ("mean_shaft_torque_nm", "N*m", "mean shaft torque"),
-    ("shaft_torque_ripple_nm", "N*m", "shaft torque peak to peak"),
-    ("volumetric_efficiency", "", "delivered / geometric flow (compression and leakage)"),
-    ("leakage_loss_fraction", "", "chamber leakage / geometric flow"),
-    ("compression_loss_fraction", "", "1 - volumetric efficiency - leakage loss: compression of the chamber oil"),
-)
-
-_SPEED = Option("speed_rpm", float, None, "pump shaft speed, rpm (default: circuit.shaft_speed_rad_s)", "rpm",
-                lo=0, lo_open=True)
-_PRESSURE = Option("pressure_mpa", float, None, "working pressure, MPa (default: circuit.delivery_pressure_pa)",
-                   "MPa", lo=0, lo_open=True)
+_SPEED = Option("speed_rpm", float, None, "pump shaft speed, rpm (default: circuit.shaft_speed_rad_s, its speed "
+                "table if set)", "rpm", lo=0, lo_open=True)
+_PRESSURE = Option("pressure_mpa", float, None, "working (delivery) pressure, absolute, MPa (default: "
+                   "circuit.delivery_pressure_pa)", "MPa", lo=0, lo_open=True)
 _PRE_ROLL = Option("pre_roll_s", float, 0.04, "time the pump runs before the step (s)", "s", lo=0, hi=10)
 _DURATION = dict(kind=float, unit="s", lo=0, hi=100, lo_open=True)
+
+
+def _step_request(duration_s: float) -> tuple[Option, ...]:
+    """Target, start (at rest) and duration of a step from rest."""
+    return (Option("target_deg", float, 18.0, "target swash angle (deg)", "deg", angle=True),
+            Option("from_deg", float, 0.0, "initial swash angle, at rest (deg)", "deg", angle=True),
+            Option(name="duration_s", default=duration_s, doc="simulated time after the step (s)", **_DURATION))
+
+
+_SEED = Option("seed", int, 0, "random seed (PSO, noise)", lo=0, hi=2**63 - 1)
+_MEASURE = Option("measure", str, None, "fitness measure (default: pso.measure)",
+                  choices=("nrmse_range", "nrmse_std", "rmse", "nmae_range"))
+_PARTICLES = Option("particles", int, None, "swarm size (default: pso.n_particles)", lo=2)
+_ITERATIONS = Option("iterations", int, None, "PSO iterations (default: pso.n_iterations)", lo=1)
+_DATA = Option("data", str, "", "CSV record with columns time_s, voltage_v, force_n (empty: simulate the paper's "
+               "test)")
 
 _RUNNERS = ".runners"
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
     Experiment(
         "step", "swash-angle step of the electromechanical mechanism (paper Fig. 9)",
         (
-            Option("target_deg", float, 18.0, "target swash angle (deg)", "deg", angle=True),
-            Option("from_deg", float, 0.0, "initial swash angle, at rest (deg)", "deg", angle=True),
-            Option(name="duration_s", default=0.2, doc="simulated time after the step (s)", **_DURATION),
-            Option("friction", bool, True, "LuGre nut friction on"),
-            Option("pump", bool, False, "drive the per-chamber pump (its moment is the load)"),
+            *_step_request(0.2),
+            Option("friction", bool, True, "LuGre nut friction"),
+            Option("pump", bool, False, "drive the per-chamber 9-piston pump: its moment is the load (one simulation)"),
             _SPEED, _PRESSURE, _PRE_ROLL,
+            Option("pump_model", str, "chambers", "'chambers' (per-chamber, in the same simulation) or 'lumped' "
+                   "(mean moment + ripple fitted to a per-chamber run)", choices=("chambers", "lumped")),
         ),
-        _STEP_METRICS + _STEP_ONLY + _OSCILLATION,
-        f"{_RUNNERS}:run_step_case", f"{_RUNNERS}:run_metrics", "..report.figures:step_figure",
+        metric_group("response", "drive", "step_only", "oscillation"),
+        f"{_RUNNERS}:run_step_case", f"{_RUNNERS}:run_metrics", "..report.figures:step_figure", command="step",
+    ),
+    Experiment(
+        "friction", "the same step with the LuGre nut friction on and off (paper Fig. 11)", _step_request(0.2),
+        (), f"{_RUNNERS}:run_friction_case", f"{_RUNNERS}:friction_metrics", "..report.figures:friction_figure",
+        f"{_RUNNERS}:friction_metric_names", command="friction",
     ),
     Experiment(
         "switching",
@@ -264,8 +254,9 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
             Option(name="duration_s", default=0.15, doc="simulated time after the switch (s)", **_DURATION),
             _SPEED, _PRESSURE, _PRE_ROLL,
         ),
-        _STEP_METRICS + _OSCILLATION + _SWITCHING_ONLY,
+        metric_group("response", "drive", "oscillation", "switching_only"),
         f"{_RUNNERS}:run_switching_case", f"{_RUNNERS}:run_metrics", "..report.figures:step_figure",
+        command="switching",
     ),
     Experiment(
         "frequency",
@@ -277,18 +268,69 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
                    lo=0, hi=1000, lo_open=True),
             Option("amplitude_deg", float, 1.0, "sine-test amplitude (deg)", "deg", lo=0, hi=40, lo_open=True),
         ),
-        _FREQUENCY_METRICS,
+        metric_group("frequency"),
         f"{_RUNNERS}:run_frequency_case", f"{_RUNNERS}:dict_metrics", None, f"{_RUNNERS}:frequency_extra",
     ),
     Experiment(
         "pump", "the per-chamber pump at a fixed swash angle, speed and pressure (summary over whole revolutions)",
         (
             _SPEED, _PRESSURE,
-            Option("angle_deg", float, 18.0, "swash angle (deg)", "deg", angle=True),
+            Option("angle_deg", float, 18.0, "swash angle (deg); negative = over centre, line B delivers", "deg",
+                   angle=True),
             Option(name="duration_s", default=0.2, doc="simulated time (s)", **_DURATION),
         ),
-        _PUMP_METRICS,
-        f"{_RUNNERS}:run_pump_case", f"{_RUNNERS}:pump_metrics", "..report.pump_figures:flow_figure",
+        metric_group("pump"),
+        f"{_RUNNERS}:run_pump_case", f"{_RUNNERS}:pump_metrics", "..report.pump_figures:pump_figures", command="pump",
+    ),
+    Experiment(
+        "valve_step", "swash-angle step of the valve-controlled baseline (paper Fig. 9)",
+        _step_request(0.5),
+        metric_group("response", "valve_only"),
+        f"{_RUNNERS}:run_valve_case", f"{_RUNNERS}:run_metrics", "..report.frequency_figures:valve_step_figure",
+        command="valve-step",
+    ),
+    Experiment(
+        "bode", "frequency response of the mechanisms, linearised and sine-tested on the nonlinear model (Fig. 10)",
+        (
+            Option("mechanism", str, "both", "mechanism(s) to test", choices=("electromechanical", "valve", "both")),
+            Option("amplitude_deg", list, [0.25, 1.0, 9.0], "sine-test amplitudes (deg; repeat the flag or give a "
+                   "comma list)", "deg", lo=0, hi=40, lo_open=True),
+            Option("offset_deg", float, 9.0, "operating point / sine offset (deg)", "deg", angle=True),
+            Option("f_min_hz", float, 0.5, "lowest test frequency (Hz)", "Hz", lo=0, lo_open=True, hi=1000),
+            Option("f_max_hz", float, 60.0, "highest test frequency (Hz)", "Hz", lo=0, lo_open=True, hi=1000),
+            Option("points", int, 14, "number of log-spaced test frequencies", lo=2, hi=200),
+            Option("workers", int, 2, "parallel worker processes for the sine tests (1 inside a study)", lo=1,
+                   hi=256),
+        ),
+        (), f"{_RUNNERS}:run_bode_case", f"{_RUNNERS}:bode_flat_metrics", "..report.frequency_figures:bode_figure",
+        f"{_RUNNERS}:bode_metric_names", command="bode",
+    ),
+    Experiment(
+        "piezo_experiment", "the paper's identification test from the Table 2 model ([piezo_experiment])",
+        (Option("noise_n", float, None, "RMS force noise of the charge amplifier, N (default: "
+                "piezo_experiment.noise_n)", "N", lo=0), _SEED),
+        metric_group("piezo_experiment"), f"{_RUNNERS}:run_piezo_record", f"{_RUNNERS}:piezo_record_metrics",
+        command="piezo-experiment",
+    ),
+    Experiment(
+        "identify", "identify the asymmetric Bouc-Wen model (Eq 17) by PSO, certified by the exact reference fit",
+        (_DATA, Option("algorithm", str, "improved", "PSO variant: improved (the paper's, Eqs 20-21) or standard",
+                       choices=("improved", "standard")), _SEED, _MEASURE, _PARTICLES, _ITERATIONS),
+        metric_group("identify"), f"{_RUNNERS}:run_identify_case", f"{_RUNNERS}:identify_metrics",
+        "..report.piezo_figures:identify_figures", command="identify",
+    ),
+    Experiment(
+        "pso_compare", "standard vs improved PSO on one record: same budget and bounds, many seeds (Fig. 5)",
+        (_DATA, Option("seeds", int, 30, "number of seeds per algorithm (0..N-1)", lo=2, hi=10_000), _MEASURE,
+         _PARTICLES, _ITERATIONS),
+        metric_group("pso_compare"), f"{_RUNNERS}:run_pso_compare_case", f"{_RUNNERS}:pso_compare_metrics",
+        "..report.piezo_figures:pso_compare_figure", command="pso-compare",
+    ),
+    Experiment(
+        "piezo_control", "composite force control (Fig. 6): open loop / FF / PID / FF+PID, sine and step, nominal "
+        "and mismatch", (_SEED,),
+        (), f"{_RUNNERS}:run_piezo_control_case", f"{_RUNNERS}:piezo_control_metrics",
+        "..report.piezo_figures:control_figure", f"{_RUNNERS}:piezo_control_metric_names", command="piezo-control",
     ),
 )}
 

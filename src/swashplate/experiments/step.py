@@ -109,26 +109,40 @@ def run_step(
                                          t0=-pre, lumped_pump=lumped, pump_speed_rad_s=omega)
     else:
         from ..systems.coupled import build_coupled
-        from ..systems.pump import SwashInput, pump_model
 
-        model = pump_model(
-            params,
-            swash=SwashInput.constant(math.radians(from_deg)),
-            speed_rad_s=None if pump.speed_rpm is None else pump.speed_rpm * math.pi / 30.0,
-            delivery_pressure_pa=None if pump.pressure_mpa is None else pump.pressure_mpa * 1e6,
-        )
+        model = pump_held_at(params, from_deg, pump.speed_rpm, pump.pressure_mpa)
         system = build_coupled(params, inputs, model, initial_angle_rad=math.radians(from_deg), friction=friction,
                                t0=-pre)
     res = simulate(system, duration_s + pre, options, t_start_s=-pre,
                    description=f"step {from_deg:g} -> {target_deg:g} deg")
+    metrics = drive_metrics(res, from_deg, target_deg)
+    metrics["peak_voltage_v"] = float(np.max(np.abs(res["motor_voltage_v"][res.time_s >= 0.0])))
+    return StepRun(from_deg, target_deg, friction, res, metrics)
+
+
+def pump_held_at(params, angle_deg: float, speed_rpm: float | None, pressure_mpa: float | None):
+    """The per-chamber pump model with its swash input held at ``angle_deg`` (the coupled system drives it), at
+    ``speed_rpm`` and ``pressure_mpa`` (None: from [circuit])."""
+    from ..systems.pump import SwashInput, pump_model
+
+    return pump_model(
+        params,
+        swash=SwashInput.constant(math.radians(angle_deg)),
+        speed_rad_s=None if speed_rpm is None else speed_rpm * math.pi / 30.0,
+        delivery_pressure_pa=None if pressure_mpa is None else pressure_mpa * 1e6,
+    )
+
+
+def drive_metrics(res: SimulationResult, from_deg: float, target_deg: float) -> dict:
+    """The step metrics of the trace after t = 0 (:func:`~swashplate.analysis.step_metrics.step_metrics`) plus
+    peak motor speed, excess variation and peak nut deflection: what every mechanism step reports."""
     after = res.time_s >= 0.0
     metrics = step_metrics(res.time_s[after], res["swash_angle_deg"][after], from_deg, target_deg,
                            res["motor_current_a"][after])
     metrics["peak_speed_rad_s"] = float(np.max(np.abs(res["motor_speed_rad_s"][after])))
-    metrics["peak_voltage_v"] = float(np.max(np.abs(res["motor_voltage_v"][after])))
     metrics["excess_variation_deg"] = excess_variation(res["swash_angle_deg"][after])
     metrics["peak_nut_deflection_m"] = float(np.max(np.abs(res["nut_deflection_m"][after])))
-    return StepRun(from_deg, target_deg, friction, res, metrics)
+    return metrics
 
 
 def fit_lumped_pump(params, pump: PumpLoad, angle_deg: float):

@@ -6,14 +6,12 @@ import math
 
 import numpy as np
 
-from ..analysis.step_metrics import step_metrics
 from ..errors import ConfigError
 from ..solve import SolverOptions, simulate
 from ..systems.compensated import build_compensated
 from ..systems.electromechanical import MechanismInputs, load_moment_signal
-from ..systems.pump import SwashInput, pump_model
 from ..systems.signals import Signal
-from .step import StepRun, check_angle, excess_variation
+from .step import StepRun, check_angle, drive_metrics, pump_held_at
 
 __all__ = ["run_switching", "switching_comparison", "paper_like_controller", "stop_metrics", "vibration_metrics"]
 
@@ -39,23 +37,14 @@ def run_switching(
         raise ConfigError(f"--target-deg = {target_deg}: equals --from-deg; a switching needs two different angles")
     cmd = Signal.steps([-pre_roll_s, 0.0], [math.radians(from_deg), math.radians(target_deg)])
     inputs = MechanismInputs(cmd, load_moment_signal(params), Signal.constant(0.0))
-    model = pump_model(
-        params,
-        swash=SwashInput.constant(math.radians(from_deg)),
-        speed_rad_s=None if speed_rpm is None else speed_rpm * math.pi / 30.0,
-        delivery_pressure_pa=None if pressure_mpa is None else pressure_mpa * 1e6,
-    )
+    model = pump_held_at(params, from_deg, speed_rpm, pressure_mpa)
     system = build_compensated(params, inputs, model, compensation=compensation,
                                initial_angle_rad=math.radians(from_deg), t0=-pre_roll_s, model_scale=model_scale)
     label = "with" if compensation else "without"
     res = simulate(system, duration_s + pre_roll_s, options, t_start_s=-pre_roll_s,
                    description=f"switching {from_deg:g} -> {target_deg:g} deg, {label} compensation")
     after = res.time_s >= 0.0
-    m = step_metrics(res.time_s[after], res["swash_angle_deg"][after], from_deg, target_deg,
-                     res["motor_current_a"][after])
-    m["peak_speed_rad_s"] = float(np.max(np.abs(res["motor_speed_rad_s"][after])))
-    m["excess_variation_deg"] = excess_variation(res["swash_angle_deg"][after])
-    m["peak_nut_deflection_m"] = float(np.max(np.abs(res["nut_deflection_m"][after])))
+    m = drive_metrics(res, from_deg, target_deg)
     m["peak_chain_deflection_m"] = float(np.max(np.abs(res["chain_deflection_m"][after])))
     m["min_stiffness_n_per_m"] = float(np.min(res["stiffness_n_per_m"][after]))
     m["peak_piezo_force_n"] = float(np.max(res["piezo_stack_force_n"][after]))

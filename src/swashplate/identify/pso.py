@@ -40,22 +40,24 @@ VARIANTS = ("improved", "standard")
 
 @dataclass(frozen=True)
 class PsoSettings:
-    """Budget and schedule constants of one PSO run (see the module docstring for the equations)."""
+    """Budget and schedule constants of one PSO run (see the module docstring for the equations). Their values
+    (and their sources) live only in the ``[pso]`` section of the parameter file: :meth:`from_params`, or
+    :meth:`paper` for ``params/paper.toml``'s."""
 
-    variant: str = "improved"
-    n_particles: int = 40
-    n_iterations: int = 300
-    w_max: float = 0.9
-    w_min: float = 0.4
-    tanh_a: float = 3.0
-    c1_max: float = 2.5
-    c1_min: float = 0.5
-    c2_min: float = 0.5
-    c2_max: float = 2.5
-    standard_w: float = 0.7298
-    standard_c1: float = 1.49618
-    standard_c2: float = 1.49618
-    velocity_fraction: float = 0.2
+    variant: str
+    n_particles: int
+    n_iterations: int
+    w_max: float
+    w_min: float
+    tanh_a: float
+    c1_max: float
+    c1_min: float
+    c2_min: float
+    c2_max: float
+    standard_w: float
+    standard_c1: float
+    standard_c2: float
+    velocity_fraction: float
 
     def __post_init__(self):
         if self.variant not in VARIANTS:
@@ -68,6 +70,13 @@ class PsoSettings:
         kw = {n: getattr(pso, n) for n in names}
         kw.update({k: v for k, v in overrides.items() if v is not None})
         return cls(variant=variant, **kw)
+
+    @classmethod
+    def paper(cls, variant: str = "improved", **overrides) -> PsoSettings:
+        """Settings from the ``[pso]`` section of ``params/paper.toml``."""
+        from ..params import default_parameters
+
+        return cls.from_params(default_parameters().pso, variant, **overrides)
 
 
 @dataclass
@@ -110,7 +119,7 @@ def minimize(
     callback: Callable[[int, float], None] | None = None,
 ) -> PsoResult:
     """Minimise ``cost`` (swarm (n, d) → (n,)) over the box [lower, upper] with PSO (Eqs 18–21)."""
-    s = settings or PsoSettings()
+    s = settings or PsoSettings.paper()
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
     if lo.shape != hi.shape or lo.ndim != 1 or not np.all(hi > lo):

@@ -13,14 +13,24 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from ..io import atomic_write  # noqa: E402
 
-__all__ = ["save_figure", "render_figure", "ms", "angle_panel", "step_figure", "friction_figure", "switching_figure"]
+__all__ = ["save_figure", "render_figure", "render_figures", "ms", "angle_panel", "panel", "step_panels", "step_figure",
+           "friction_figure", "switching_figure"]
 
 
-def render_figure(fig, fmt: str = "png") -> bytes:
+def render_figure(fig, fmt: str = "png", dpi: int = 120) -> bytes:
     """The figure's bytes in ``fmt`` (rendered in memory, so nothing is written if rendering fails)."""
     buf = _io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=120, bbox_inches="tight")
+    fig.savefig(buf, format=fmt, dpi=dpi, bbox_inches="tight")
     return buf.getvalue()
+
+
+def render_figures(figures: dict, formats: tuple[str, ...] = ("png", "svg"), dpi: int = 120) -> dict[str, dict]:
+    """``{stem: figure}`` rendered: ``{stem: {fmt: bytes}}``; each figure closed after rendering."""
+    out = {}
+    for stem, fig in figures.items():
+        out[stem] = {fmt: render_figure(fig, fmt, dpi) for fmt in formats}
+        plt.close(fig)
+    return out
 
 
 def save_figure(fig, path: str | os.PathLike, formats: tuple[str, ...] = ("png",)) -> list[Path]:
@@ -57,34 +67,42 @@ def angle_panel(a, run, color: str | None = None) -> None:
     a.legend(loc="lower right")
 
 
+def panel(a, t, curves, ylabel: str, xlabel: str | None = None) -> None:
+    """``curves``: ``(values, label)`` or ``(values, label, style)`` plotted against ``t`` on ``a``, with the
+    y label (and x label), a legend and a grid."""
+    for values, label, *style in curves:
+        a.plot(t, values, *style, label=label)
+    a.set_ylabel(ylabel)
+    if xlabel:
+        a.set_xlabel(xlabel)
+    a.legend(loc="upper right", fontsize=8)
+    a.grid(alpha=0.3)
+
+
+def step_panels(run, panels, color: str | None = None):
+    """A step response's 2x2 figure: the angle panel, then three :func:`panel` s, ``(ylabel, curves)`` each
+    (curves as in :func:`panel`, values over the run's time in ms). Returns ``(fig, axes)``."""
+    t_ms = run.result.time_s * 1e3
+    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    angle_panel(ax[0, 0], run, color=color)
+    ax[0, 0].grid(alpha=0.3)
+    for a, (ylabel, curves), bottom in zip((ax[0, 1], ax[1, 0], ax[1, 1]), panels, (False, True, True), strict=True):
+        panel(a, t_ms, curves, ylabel, "time (ms)" if bottom else None)
+    return fig, ax
+
+
 def step_figure(run, title: str | None = None):
     """Swash angle vs command, motor speed and current, drive/friction force and chain stiffness."""
     r = run.result
-    t_ms = r.time_s * 1e3
-    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    angle_panel(ax[0, 0], run)
-    a = ax[0, 1]
-    a.plot(t_ms, r["motor_speed_rad_s"], label="motor speed (rad/s)")
-    a.plot(t_ms, r["speed_command_rad_s"], ":", label="speed command (rad/s)")
-    a.set_ylabel("rad/s")
-    a.legend(loc="upper right", fontsize=8)
-    a = ax[1, 0]
-    a.plot(t_ms, r["motor_current_a"], label="current (A)")
-    a.plot(t_ms, r["motor_voltage_v"] / 20.0, label="voltage / 20 (V)")
-    a.set_ylabel("A, V/20")
-    a.set_xlabel("time (ms)")
-    a.legend(loc="upper right", fontsize=8)
-    a = ax[1, 1]
-    a.plot(t_ms, r["drive_force_n"], label="drive force F_d (N)")
-    a.plot(t_ms, r["friction_force_n"], label="LuGre friction (N)")
-    a.set_ylabel("N")
-    a.set_xlabel("time (ms)")
-    a2 = a.twinx()
-    a2.plot(t_ms, r["stiffness_n_per_m"] / 1e6, "g:", label="K_T (N/um)")
+    fig, ax = step_panels(run, (
+        ("rad/s", ((r["motor_speed_rad_s"], "motor speed (rad/s)"),
+                   (r["speed_command_rad_s"], "speed command (rad/s)", ":"))),
+        ("A, V/20", ((r["motor_current_a"], "current (A)"), (r["motor_voltage_v"] / 20.0, "voltage / 20 (V)"))),
+        ("N", ((r["drive_force_n"], "drive force F_d (N)"), (r["friction_force_n"], "LuGre friction (N)"))),
+    ))
+    a2 = ax[1, 1].twinx()
+    a2.plot(r.time_s * 1e3, r["stiffness_n_per_m"] / 1e6, "g:", label="K_T (N/um)")
     a2.set_ylabel("chain stiffness K_T (N/um)", color="g")
-    a.legend(loc="upper right", fontsize=8)
-    for a in ax.flat:
-        a.grid(alpha=0.3)
     fig.suptitle(title or f"step {run.from_deg:g} -> {run.target_deg:g} deg ({'with' if run.friction else 'without'} friction)")
     fig.tight_layout()
     return fig

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from . import paper_values as pv
-from .figures import angle_panel, plt
+from .figures import plt, step_panels
 
 __all__ = ["bode_figure", "valve_step_figure"]
 
@@ -54,29 +54,13 @@ def bode_figure(run, title: str | None = None):
 def valve_step_figure(run, title: str | None = None):
     """Swash angle vs command, spool command and position, chamber pressures, forces."""
     r = run.result
-    t_ms = r.time_s * 1e3
-    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    angle_panel(ax[0, 0], run, color="tab:red")
-    a = ax[0, 1]
-    a.plot(t_ms, r["spool_command"], ":", label="spool command")
-    a.plot(t_ms, r["spool_position"], label="spool position")
-    a.set_ylabel("fraction of full opening")
-    a.legend(loc="upper right", fontsize=8)
-    a = ax[1, 0]
-    a.plot(t_ms, r["pressure_a_pa"] / 1e6, label="p_A")
-    a.plot(t_ms, r["pressure_b_pa"] / 1e6, label="p_B")
-    a.set_ylabel("MPa")
-    a.set_xlabel("time (ms)")
-    a.legend(loc="upper right", fontsize=8)
-    a = ax[1, 1]
-    a.plot(t_ms, r["hydraulic_force_n"], label="A (p_A - p_B) (N)")
-    a.plot(t_ms, r["spring_force_n"], label="centering spring (N)")
-    a.plot(t_ms, -r["load_force_n"], label="-moment / lever (N)")
-    a.set_ylabel("N")
-    a.set_xlabel("time (ms)")
-    a.legend(loc="upper right", fontsize=8)
-    for a in ax.flat:
-        a.grid(alpha=0.3)
+    fig, _ = step_panels(run, (
+        ("fraction of full opening", ((r["spool_command"], "spool command", ":"),
+                                      (r["spool_position"], "spool position"))),
+        ("MPa", ((r["pressure_a_pa"] / 1e6, "p_A"), (r["pressure_b_pa"] / 1e6, "p_B"))),
+        ("N", ((r["hydraulic_force_n"], "A (p_A - p_B) (N)"), (r["spring_force_n"], "centering spring (N)"),
+               (-r["load_force_n"], "-moment / lever (N)"))),
+    ), color="tab:red")
     fig.suptitle(title or f"valve-controlled step {run.from_deg:g} -> {run.target_deg:g} deg")
     fig.tight_layout()
     return fig

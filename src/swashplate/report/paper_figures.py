@@ -12,15 +12,9 @@ __all__ = ["render_all", "step_comparison_figure", "hysteresis_figures", "piezo_
 
 def render_all(figures: dict) -> dict[str, dict[str, bytes]]:
     """Each figure as PNG and SVG bytes (closed after rendering)."""
-    import matplotlib.pyplot as plt
+    from .figures import render_figures
 
-    from .figures import render_figure
-
-    out = {}
-    for stem, fig in figures.items():
-        out[stem] = {fmt: render_figure(fig, fmt) for fmt in ("png", "svg")}
-        plt.close(fig)
-    return out
+    return render_figures(figures)
 
 
 def hysteresis_figures(d: dict) -> dict:
@@ -89,10 +83,9 @@ def switching_cases_figure(d: dict):
 
 
 def pump_figures(run) -> dict:
-    from .pump_figures import flow_figure, moment_figure, pressure_figure, spectra_figure
+    from . import pump_figures as pf
 
-    return {"pump_flow": flow_figure(run), "pump_pressure": pressure_figure(run), "pump_moment": moment_figure(run),
-            "pump_spectra": spectra_figure(run)}
+    return {f"pump_{stem}": fig for stem, fig in pf.pump_figures(run).items()}
 
 
 def step_comparison_figure(runs: dict):

@@ -1,10 +1,7 @@
-"""Figures of the piezo work (matplotlib, Agg backend, PNG), each written atomically (temp file + rename)."""
+"""Figures of the piezo work (matplotlib, Agg backend, PNG), each written atomically by
+:func:`~swashplate.report.figures.save_figure` (re-exported here)."""
 
 from __future__ import annotations
-
-import os
-import tempfile
-from pathlib import Path
 
 import matplotlib
 
@@ -12,27 +9,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..io import public_mode  # noqa: E402
+from .figures import save_figure  # noqa: E402
 
-__all__ = ["save_figure", "convergence_figure", "loop_figure", "comparison_figure", "control_figure"]
-
-
-def save_figure(fig, path: str | os.PathLike) -> None:
-    """savefig to a temporary PNG beside ``path``, then rename into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.chmod(tmp, public_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        plt.close(fig)
+__all__ = ["save_figure", "convergence_figure", "loop_figure", "comparison_figure", "control_figure",
+           "identify_figures", "pso_compare_figure"]
 
 
 def convergence_figure(history, reference_fitness: float, title: str, definition: str):
@@ -98,3 +78,21 @@ def control_figure(result: dict):
         ax.set_xlabel("time (s)")
     axes[0, 0].legend(fontsize=8)
     return fig
+
+
+def identify_figures(data: dict) -> dict:
+    """The figures of an ``identify`` run (experiments.runners.run_identify_case): convergence and loop."""
+    res, meas = data["result"], data["measurement"]
+    arrays = res["_arrays"]
+    return {
+        "convergence": convergence_figure(arrays["history"], res["reference_fit"]["fitness"],
+                                          f"{data['algorithm']} PSO, seed {data['seed']}", res["fitness_definition"]),
+        "loop": loop_figure(meas.voltage_v, meas.force_n, arrays["model_force_n"], arrays["reference_force_n"],
+                            f"{meas.source}: measured vs identified"),
+    }
+
+
+def pso_compare_figure(data: dict):
+    """The figure of a ``pso-compare`` run: every seed's convergence curve of both variants."""
+    res = data["result"]
+    return comparison_figure(res["_curves"], res["reference_fitness"], res["threshold"], res["fitness_definition"])

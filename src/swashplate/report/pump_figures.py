@@ -1,12 +1,12 @@
 """Figures of a pump run (matplotlib, Agg): flow, pressure, swash moment and their spectra.
 
-Each ``*_figure`` returns a matplotlib figure; :func:`render_pump_figures` renders them all to PNG bytes in memory
-so a caller can compute everything before writing anything.
+Each ``*_figure`` returns a matplotlib figure; :func:`pump_figures` all of them by stem (the pump experiment's
+figure function in the registry; :func:`~swashplate.report.figures.render_figures` renders them in memory, so a
+caller can compute everything before writing anything).
 """
 
 from __future__ import annotations
 
-import io as _io
 import math
 
 import matplotlib
@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 
 from ..analysis.ripple import revolution_window  # noqa: E402
 
-__all__ = ["flow_figure", "pressure_figure", "moment_figure", "spectra_figure", "render_pump_figures"]
+__all__ = ["flow_figure", "pressure_figure", "moment_figure", "spectra_figure", "pump_figures"]
 
 
 def _window(run, n_revs: int = 2):
@@ -36,60 +36,47 @@ def _kinematic_overlay(ax, run, t, mask):
     ax.plot((t - t[0]) * 1e3, np.abs(q) * 6e4, "k--", lw=0.8, label="kinematic (ideal porting, rigid oil)")
 
 
-def flow_figure(run):
+def _window_figure(run, curves, title: str, ylabel: str, kinematic: bool = False):
+    """Result columns over the revolution window: ``curves`` = ``(column, scale, line width, label)`` each."""
     t, mask = _window(run)
-    res = run.result
     fig, ax = plt.subplots(figsize=(8, 3.8))
-    line_b = run.summary["delivering_line"] == "B"
-    q = res["port_b_flow_m3_s"] if line_b else res["port_a_flow_m3_s"]
-    ax.plot((t - t[0]) * 1e3, q[mask] * 6e4, lw=1.0, label=f"delivered flow (port {'B' if line_b else 'A'})")
-    _kinematic_overlay(ax, run, t, mask)
-    s = run.summary
-    ax.set_title(
-        f"flow: mean {abs(s['mean_flow_l_min']):.1f} L/min, ripple {s['flow_ripple_pct'] or 0:.1f} % p-p, "
-        f"{s['swash_angle_deg']:g} deg, {s['shaft_speed_rpm']:g} rpm"
-    )
+    for column, scale, lw, label in curves:
+        ax.plot((t - t[0]) * 1e3, run.result[column][mask] * scale, lw=lw, label=label)
+    if kinematic:
+        _kinematic_overlay(ax, run, t, mask)
+    ax.set_title(title)
     ax.set_xlabel("time in window (ms)")
-    ax.set_ylabel("flow (L/min)")
+    ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return fig
+
+
+def flow_figure(run):
+    s = run.summary
+    port = "B" if s["delivering_line"] == "B" else "A"
+    return _window_figure(
+        run, ((f"port_{port.lower()}_flow_m3_s", 6e4, 1.0, f"delivered flow (port {port})"),),
+        f"flow: mean {abs(s['mean_flow_l_min']):.1f} L/min, ripple {s['flow_ripple_pct'] or 0:.1f} % p-p, "
+        f"{s['swash_angle_deg']:g} deg, {s['shaft_speed_rpm']:g} rpm", "flow (L/min)", kinematic=True)
 
 
 def pressure_figure(run):
-    t, mask = _window(run)
-    res = run.result
-    fig, ax = plt.subplots(figsize=(8, 3.8))
-    ax.plot((t - t[0]) * 1e3, res["chamber_pressure_1_pa"][mask] / 1e6, lw=0.8, label="chamber 1")
-    ax.plot((t - t[0]) * 1e3, res["delivery_pressure_pa"][mask] / 1e6, lw=1.2, label="line A")
-    ax.plot((t - t[0]) * 1e3, res["line_b_pressure_pa"][mask] / 1e6, lw=1.2, label="line B")
     s = run.summary
-    ax.set_title(f"pressure: delivery {s['mean_delivery_pressure_mpa']:.2f} MPa, ripple {s['pressure_ripple_mpa']:.3f} MPa p-p")
-    ax.set_xlabel("time in window (ms)")
-    ax.set_ylabel("pressure (MPa, absolute)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return fig
+    return _window_figure(
+        run, (("chamber_pressure_1_pa", 1e-6, 0.8, "chamber 1"), ("delivery_pressure_pa", 1e-6, 1.2, "line A"),
+              ("line_b_pressure_pa", 1e-6, 1.2, "line B")),
+        f"pressure: delivery {s['mean_delivery_pressure_mpa']:.2f} MPa, ripple {s['pressure_ripple_mpa']:.3f} MPa p-p",
+        "pressure (MPa, absolute)")
 
 
 def moment_figure(run):
-    t, mask = _window(run)
-    res = run.result
-    fig, ax = plt.subplots(figsize=(8, 3.8))
-    tt = (t - t[0]) * 1e3
-    ax.plot(tt, res["swash_moment_nm"][mask], lw=1.2, label="total")
-    ax.plot(tt, res["swash_moment_pressure_nm"][mask], lw=0.8, label="pressure part")
-    ax.plot(tt, res["swash_moment_inertia_nm"][mask], lw=0.8, label="piston inertia part")
     s = run.summary
-    ax.set_title(
+    return _window_figure(
+        run, (("swash_moment_nm", 1.0, 1.2, "total"), ("swash_moment_pressure_nm", 1.0, 0.8, "pressure part"),
+              ("swash_moment_inertia_nm", 1.0, 0.8, "piston inertia part")),
         f"swash moment (+ increases the angle): mean {s['mean_swash_moment_nm']:.0f} N*m, "
-        f"ripple {s['swash_moment_ripple_nm']:.0f} N*m p-p"
-    )
-    ax.set_xlabel("time in window (ms)")
-    ax.set_ylabel("moment (N*m)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return fig
+        f"ripple {s['swash_moment_ripple_nm']:.0f} N*m p-p", "moment (N*m)")
 
 
 def spectra_figure(run, f_max_hz: float | None = None):
@@ -113,13 +100,8 @@ def spectra_figure(run, f_max_hz: float | None = None):
     return fig
 
 
-def render_pump_figures(run) -> dict[str, bytes]:
-    """PNG bytes of every pump figure, by file name."""
-    out = {}
-    for name, fn in (("flow", flow_figure), ("pressure", pressure_figure), ("moment", moment_figure), ("spectra", spectra_figure)):
-        fig = fn(run)
-        buf = _io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        out[f"{name}.png"] = buf.getvalue()
-    return out
+def pump_figures(run) -> dict:
+    """Every pump figure, by stem: flow, pressure, moment, spectra."""
+    return {"flow": flow_figure(run), "pressure": pressure_figure(run), "moment": moment_figure(run),
+            "spectra": spectra_figure(run)}
+

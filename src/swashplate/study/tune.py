@@ -50,11 +50,6 @@ DEFAULT_GAINS: dict[str, dict[str, tuple[float, float]]] = {
     },
 }
 
-_EXPERIMENT_OPTIONS = {
-    "step": {"target_deg": 18.0, "from_deg": 0.0, "duration_s": 0.2},
-    "switching": {"compensation": True, "from_deg": 18.0, "target_deg": -18.0, "duration_s": 0.15},
-}
-
 OVERSHOOT_WEIGHT_S_PER_PCT = 0.002
 VARIATION_WEIGHT_S_PER_DEG = 0.001
 UNSETTLED_PENALTY_S = 1.0
@@ -88,7 +83,7 @@ class TuneSettings:
     def options(self) -> dict:
         from .experiments import check_options
 
-        o = dict(_EXPERIMENT_OPTIONS[self.experiment])
+        o = {}  # the registry's defaults (experiments/registry.py), the duration as given
         if self.duration_s is not None:
             o["duration_s"] = float(self.duration_s)
         return check_options(self.experiment, o)

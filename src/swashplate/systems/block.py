@@ -38,7 +38,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..params import SECTIONS
 
-__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output"]
+__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output", "aliases"]
 
 
 @dataclass(frozen=True)
@@ -207,3 +207,9 @@ def block_output(block: Block, t: float, inputs: dict[str, float] | None = None,
     xx = block.x0 if x is None else np.asarray(x, dtype=float)
     sp.output_kernel(float(t), xx, u, block.p, y)
     return {v.name: float(y[k]) for k, v in enumerate(sp.outputs)}
+
+
+def aliases(**outputs: str) -> dict[str, tuple[str, float]]:
+    """Trace names for block outputs taken as they are (scale 1): ``aliases(motor_current_a="drive.current")``
+    is ``{"motor_current_a": ("drive.current", 1.0)}``, the ``name -> (output, scale)`` form systems publish."""
+    return {name: (output, 1.0) for name, output in outputs.items()}

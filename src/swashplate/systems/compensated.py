@@ -10,6 +10,7 @@ voltage command is zero: the same plant, without the law.
 
 from __future__ import annotations
 
+from .block import aliases
 from .blocks.piezo import PIEZO_CONNECTIONS, piezo_blocks
 from .compose import to_ode_system
 from .coupled import coupled_aliases, coupled_system
@@ -20,13 +21,9 @@ from .pump import PumpModel
 __all__ = ["build_compensated", "PIEZO_OUTPUTS", "PIEZO_ALIASES"]
 
 #: The piezo's signals: name -> (output, scale).
-PIEZO_ALIASES = {
-    "piezo_voltage_v": ("piezo.voltage", 1.0),
-    "piezo_stack_force_n": ("piezo.stack_force", 1.0),
-    "piezo_force_reference_n": ("law.force_ref", 1.0),
-    "piezo_current_a": ("amplifier.current", 1.0),
-    "load_estimate_n": ("law.load_estimate", 1.0),
-}
+PIEZO_ALIASES = aliases(
+    piezo_voltage_v="piezo.voltage", piezo_stack_force_n="piezo.stack_force", piezo_force_reference_n="law.force_ref",
+    piezo_current_a="amplifier.current", load_estimate_n="law.load_estimate")
 PIEZO_OUTPUTS = tuple(PIEZO_ALIASES)
 
 

@@ -19,7 +19,7 @@ from scipy.optimize import brentq
 from ..errors import ConfigError
 from ..physics.ball_screw import chain_force
 from ..physics.swash_plate import angle_derivatives, angle_from_nut, nut_from_angle
-from .block import Block
+from .block import Block, aliases
 from .blocks.ball_screw import ball_screw, linear_chain
 from .blocks.controllers import current_pi, position_pid, single_pid, speed_pi
 from .blocks.drive import motor_drive
@@ -34,6 +34,7 @@ from .compose import System, compose
 from .signals import Signal
 
 __all__ = ["CONNECTIONS", "CONTROLLER_CONNECTIONS", "FEEDBACK_CONNECTIONS", "PLANT_CONNECTIONS", "mechanism_blocks", "mechanism_system", "equilibrium_state", "LEGACY_OUTPUTS",
+           "SWASH_OUTPUTS", "LUMPED_CONNECTIONS",
            "legacy_aliases", "drive_current_limit"]
 
 #: The plant's wiring (drive, screw, nut, plate, moments), whatever the controller.
@@ -87,31 +88,18 @@ FEEDBACK_CONNECTIONS = {
 CONNECTIONS = CONTROLLER_CONNECTIONS["cascade"] + FEEDBACK_CONNECTIONS["swash_angle"] + PLANT_CONNECTIONS
 LUMPED_CONNECTIONS = ("plate.angle -> lumped.angle", "lumped.moment -> moments.lumped")
 
+#: The command and the swash plate's angle under their trace names (every mechanism: this one, the valve's).
+SWASH_OUTPUTS = {"command_deg": ("command.value", 180.0 / math.pi),
+                 **aliases(swash_angle_deg="plate.angle_deg", swash_angle_rad="plate.angle")}
 #: The mechanism's signals under the names the experiments, traces and reports use: name -> (output, scale).
-LEGACY_OUTPUTS = {
-    "command_deg": ("command.value", 180.0 / math.pi),
-    "swash_angle_deg": ("plate.angle_deg", 1.0),
-    "swash_angle_rad": ("plate.angle", 1.0),
-    "nut_position_m": ("plate.nut_position", 1.0),
-    "nut_velocity_m_s": ("plate.nut_velocity", 1.0),
-    "motor_speed_rad_s": ("drive.motor_speed", 1.0),
-    "screw_speed_rad_s": ("drive.screw_speed", 1.0),
-    "motor_current_a": ("drive.current", 1.0),
-    "motor_voltage_v": ("current.voltage", 1.0),
-    "motor_torque_nm": ("drive.motor_torque", 1.0),
-    "current_command_a": ("speed.current_cmd", 1.0),
-    "speed_command_rad_s": ("position.speed_cmd", 1.0),
-    "drive_force_n": ("screw.drive_force", 1.0),
-    "friction_force_n": ("nut.force", 1.0),
-    "load_moment_nm": ("moments.moment", 1.0),
-    "load_force_n": ("moments.force", 1.0),
-    "stiffness_n_per_m": ("screw.stiffness", 1.0),
-    "nut_deflection_m": ("screw.nut_deflection", 1.0),
-    "chain_deflection_m": ("screw.chain_deflection", 1.0),
-    "preload_n": ("screw.preload", 1.0),
-    "piezo_force_n": ("screw.piezo_force", 1.0),
-    "coupling_torque_nm": ("drive.coupling_torque", 1.0),
-}
+LEGACY_OUTPUTS = {**SWASH_OUTPUTS, **aliases(
+    nut_position_m="plate.nut_position", nut_velocity_m_s="plate.nut_velocity", motor_speed_rad_s="drive.motor_speed",
+    screw_speed_rad_s="drive.screw_speed", motor_current_a="drive.current", motor_voltage_v="current.voltage",
+    motor_torque_nm="drive.motor_torque", current_command_a="speed.current_cmd",
+    speed_command_rad_s="position.speed_cmd", drive_force_n="screw.drive_force", friction_force_n="nut.force",
+    load_moment_nm="moments.moment", load_force_n="moments.force", stiffness_n_per_m="screw.stiffness",
+    nut_deflection_m="screw.nut_deflection", chain_deflection_m="screw.chain_deflection", preload_n="screw.preload",
+    piezo_force_n="screw.piezo_force", coupling_torque_nm="drive.coupling_torque")}
 
 
 def legacy_aliases(system: System) -> dict[str, tuple[str, float]]:

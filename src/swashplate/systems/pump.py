@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..physics.fluid import laminar_annulus_conductance, slipper_conductance
 from ..physics.pump import geometric_displacement, piston_area
-from .block import Block
+from .block import Block, aliases
 from .blocks.flow_volumes import CONNECTIONS as VOLUME_CONNECTIONS
 from .blocks.flow_volumes import flow_volumes
 from .blocks.open_circuit import OPEN_CIRCUIT, open_circuit
@@ -217,29 +217,17 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
 
 def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
     """The pump's signals under the names of traces and reports (``swash``: the block giving angle and rate)."""
-    a = {
-        "shaft_angle_rad": ("pump.shaft_angle", 1.0),
-        "delivery_flow_m3_s": ("pump.port_a_flow", 1.0),
-        "delivery_pressure_pa": ("circuit.line_a", 1.0),
-        "line_a_pressure_pa": ("circuit.line_a", 1.0),
-        "line_b_pressure_pa": ("circuit.line_b", 1.0),
-        "swash_moment_nm": ("pump.moment", 1.0),
-        "port_a_flow_m3_s": ("pump.port_a_flow", 1.0),
-        "port_b_flow_m3_s": ("pump.port_b_flow", 1.0),
-        "leakage_flow_m3_s": ("pump.leakage_flow", 1.0),
-        "displacement_flow_m3_s": ("pump.displacement_flow", 1.0),
-        "swash_moment_pressure_nm": ("pump.moment_pressure", 1.0),
-        "swash_moment_inertia_nm": ("pump.moment_inertia", 1.0),
-        "swash_moment_friction_nm": ("pump.moment_friction", 1.0),
-        "shaft_torque_nm": ("pump.shaft_torque", 1.0),
-        "piston_inertia_at_pivot_kg_m2": ("pump.reflected_inertia", 1.0),
-        "compression_flow_m3_s": ("pump.compression_flow", 1.0),
-        "load_flow_m3_s": ("circuit.load_flow", 1.0),
-        "relief_flow_m3_s": ("circuit.relief_flow", 1.0),
-        "check_flow_a_m3_s": ("circuit.check_flow_a", 1.0),
-        "check_flow_b_m3_s": ("circuit.check_flow_b", 1.0),
-        "shaft_speed_rad_s": ("shaft.speed", 1.0),
-    }
+    a = aliases(
+        shaft_angle_rad="pump.shaft_angle", delivery_flow_m3_s="pump.port_a_flow",
+        delivery_pressure_pa="circuit.line_a", line_a_pressure_pa="circuit.line_a", line_b_pressure_pa="circuit.line_b",
+        swash_moment_nm="pump.moment", port_a_flow_m3_s="pump.port_a_flow", port_b_flow_m3_s="pump.port_b_flow",
+        leakage_flow_m3_s="pump.leakage_flow", displacement_flow_m3_s="pump.displacement_flow",
+        swash_moment_pressure_nm="pump.moment_pressure", swash_moment_inertia_nm="pump.moment_inertia",
+        swash_moment_friction_nm="pump.moment_friction", shaft_torque_nm="pump.shaft_torque",
+        piston_inertia_at_pivot_kg_m2="pump.reflected_inertia", compression_flow_m3_s="pump.compression_flow",
+        load_flow_m3_s="circuit.load_flow", relief_flow_m3_s="circuit.relief_flow",
+        check_flow_a_m3_s="circuit.check_flow_a", check_flow_b_m3_s="circuit.check_flow_b",
+        shaft_speed_rad_s="shaft.speed")
     if swash is not None:
         a["swash_angle_rad"] = (f"{swash}.angle", 1.0)
         a["swash_angle_deg"] = (f"{swash}.angle", _RAD_TO_DEG)

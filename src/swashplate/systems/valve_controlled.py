@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..physics.swash_plate import angle_derivatives, nut_from_angle
 from ..physics.valve import centering_spring_force, flow_coefficient, four_way_valve_flows, no_load_flow, spool_opening
-from .block import Block, block_output
+from .block import Block, aliases, block_output
 from .blocks.lumped_pump import lumped_pump
 from .blocks.sources import signal_source
 from .blocks.swash_plate import moment_sum, swash_plate
@@ -44,6 +44,7 @@ from .blocks.valve import (
 )
 from .compose import System, compose, to_ode_system
 from .electromechanical import check_initial_angle, input_breakpoints
+from .mechanism import LUMPED_CONNECTIONS, SWASH_OUTPUTS
 from .ode_system import OdeSystem
 from .signals import Signal
 
@@ -83,27 +84,14 @@ LOOP_CONNECTIONS = (
     "position.spool_cmd -> valve.spool_cmd",
 )
 VALVE_CONNECTIONS = PLANT_CONNECTIONS + LOOP_CONNECTIONS
-LUMPED_CONNECTIONS = ("plate.angle -> lumped.angle", "lumped.moment -> moments.lumped")
 
 #: The signals under the names of traces and reports: name -> (output, scale).
-VALVE_OUTPUTS = {
-    "command_deg": ("command.value", 180.0 / math.pi),
-    "swash_angle_deg": ("plate.angle_deg", 1.0),
-    "swash_angle_rad": ("plate.angle", 1.0),
-    "piston_position_m": ("plate.nut_position", 1.0),
-    "piston_velocity_m_s": ("plate.nut_velocity", 1.0),
-    "pressure_a_pa": ("cylinder.pressure_a", 1.0),
-    "pressure_b_pa": ("cylinder.pressure_b", 1.0),
-    "load_pressure_pa": ("cylinder.load_pressure", 1.0),
-    "spool_command": ("position.spool_cmd", 1.0),
-    "spool_position": ("valve.spool_position", 1.0),
-    "flow_a_m3_s": ("valve.flow_a", 1.0),
-    "flow_b_m3_s": ("valve.flow_b", 1.0),
-    "hydraulic_force_n": ("cylinder.hydraulic_force", 1.0),
-    "spring_force_n": ("piston.spring_force", 1.0),
-    "load_moment_nm": ("moments.moment", 1.0),
-    "load_force_n": ("moments.force", 1.0),
-}
+VALVE_OUTPUTS = {**SWASH_OUTPUTS, **aliases(
+    piston_position_m="plate.nut_position", piston_velocity_m_s="plate.nut_velocity",
+    pressure_a_pa="cylinder.pressure_a", pressure_b_pa="cylinder.pressure_b", load_pressure_pa="cylinder.load_pressure",
+    spool_command="position.spool_cmd", spool_position="valve.spool_position", flow_a_m3_s="valve.flow_a",
+    flow_b_m3_s="valve.flow_b", hydraulic_force_n="cylinder.hydraulic_force", spring_force_n="piston.spring_force",
+    load_moment_nm="moments.moment", load_force_n="moments.force")}
 
 
 def piston_area(params) -> float:
