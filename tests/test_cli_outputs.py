@@ -87,9 +87,29 @@ def test_main_returns_the_exit_code(run_cli):
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1
 
 
-def _spawn(args, cwd):
+@pytest.mark.parametrize("how", ["typer.Exit", "SystemExit"])
+def test_main_passes_a_commands_exit_code_through(monkeypatch, how):
+    """A command that ends with ``typer.Exit(code)`` (or ``sys.exit(code)``) exits with that code, not 0."""
+    import typer
+
+    from swashplate.cli import app, main
+
+    monkeypatch.setattr(app, "registered_commands", list(app.registered_commands))  # the probe is removed after
+
+    @app.command("exit-probe")
+    def probe(code: int = 0) -> None:
+        raise typer.Exit(code) if how == "typer.Exit" else SystemExit(code)
+
+    assert main(["exit-probe", "--code", "3"]) == 3
+    assert main(["exit-probe", "--code", "0"]) == 0
+    assert main(["exit-probe", "--code", "17"]) == 17
+
+
+def _spawn(args, cwd, group=False):
+    """The CLI in a process of its own; ``group``: in a session (and process group) of its own, as a terminal
+    starts a command, so that :func:`_signal_and_wait` can signal the whole group as a terminal's Ctrl-C does."""
     env = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""), MPLBACKEND="Agg")
-    return subprocess.Popen([sys.executable, "-m", "swashplate", *args], cwd=cwd, env=env,
+    return subprocess.Popen([sys.executable, "-m", "swashplate", *args], cwd=cwd, env=env, start_new_session=group,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -132,12 +152,15 @@ def _wait_for_children(proc, n, timeout):
     pytest.fail(f"fewer than {n} worker processes seen after {timeout} s: {[c for _, c in seen.values()]}")
 
 
-def _signal_and_wait(proc, seen, sig, timeout=10.0):
-    """Send ``sig`` to the command (its process only); return (stderr, seconds until it exited, every descendant
-    seen before the signal)."""
+def _signal_and_wait(proc, seen, sig, group=False, timeout=10.0):
+    """Send ``sig`` to the command (its process only, or with ``group`` to its whole process group: every worker
+    gets it too); return (stderr, seconds until it exited, every descendant seen before the signal)."""
     seen.update(_descendants(psutil.Process(proc.pid)))
     t0 = time.time()
-    os.kill(proc.pid, sig)
+    if group:
+        os.killpg(proc.pid, sig)
+    else:
+        os.kill(proc.pid, sig)
     try:
         _, err = proc.communicate(timeout=timeout)
     finally:
@@ -156,21 +179,28 @@ def _alive(procs):
     return out
 
 
+REPRODUCE = ["reproduce", "--workers", "2", "--pso-seeds", "2"]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("sig, code, args, n_workers", [
-    # long workloads (the whole reproduction; 60 Bode points per mechanism): the signal comes ~2 s after the
+@pytest.mark.parametrize("sig, code, args, group, busy_s", [
+    # long workloads (the whole reproduction; 60 Bode points per mechanism): the signal comes seconds after the
     # workers are seen, so they cost no time, and the command cannot finish first however fast the code gets
-    (signal.SIGINT, 130, ["reproduce", "--workers", "2", "--pso-seeds", "2"], 2),
+    (signal.SIGINT, 130, REPRODUCE, False, 2.0),
+    # a terminal's Ctrl-C reaches every process of the group, here while the workers are still importing
+    (signal.SIGINT, 130, REPRODUCE, True, 1.0),
     (signal.SIGTERM, 143, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "60", "--workers",
-                           "2"], 2),
-], ids=["reproduce-sigint", "bode-sigterm"])
-def test_signal_stops_every_worker_exit_code_one_line_no_partial_output(tmp_path, sig, code, args, n_workers):
+                           "2"], False, 2.0),
+    (signal.SIGINT, 130, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "60", "--workers",
+                          "2"], True, 2.0),
+], ids=["reproduce-sigint", "reproduce-ctrl-c-group", "bode-sigterm", "bode-ctrl-c-group"])
+def test_signal_stops_every_worker_exit_code_one_line_no_partial_output(tmp_path, sig, code, args, group, busy_s):
     out = tmp_path / "out"
-    proc = _spawn([*args, "--out", str(out)], tmp_path)
-    seen = _wait_for_children(proc, n_workers, timeout=180)
-    time.sleep(2.0)  # the workers are busy simulating
+    proc = _spawn([*args, "--out", str(out)], tmp_path, group)
+    seen = _wait_for_children(proc, 2, timeout=180)
+    time.sleep(busy_s)  # the workers are busy simulating (0: still starting)
     assert proc.poll() is None, "the command finished before the signal: give it a longer workload"
-    err, elapsed, kids = _signal_and_wait(proc, seen, sig)
+    err, elapsed, kids = _signal_and_wait(proc, seen, sig, group)
     assert proc.returncode == code, err
     assert elapsed < 5.0
     lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip() and "%|" not in ln]
@@ -181,25 +211,57 @@ def test_signal_stops_every_worker_exit_code_one_line_no_partial_output(tmp_path
     assert not out.exists() and _leftovers(tmp_path) == []
 
 
-def _long_study(tmp_path) -> Path:
-    """60 cases of a 1 s step: minutes of work on 2 workers (the signal comes seconds after they start)."""
-    spec = tmp_path / "s.toml"
-    targets = ", ".join(f"{4.0 + 0.2 * i:.1f}" for i in range(60))
-    spec.write_text('[study]\nexperiment = "step"\nmetrics = ["rise_time_s"]\n[experiment]\nduration_s = 1.0\n'
-                    f'[cases]\nmethod = "grid"\n[cases.parameters]\n"experiment.target_deg" = [{targets}]\n')
-    return spec
+def _study_spec(path: Path, targets) -> Path:
+    """A study of 1 s steps, one case per target angle."""
+    path.write_text('[study]\nexperiment = "step"\nmetrics = ["rise_time_s"]\n[experiment]\nduration_s = 1.0\n'
+                    '[cases]\nmethod = "grid"\n[cases.parameters]\n'
+                    f'"experiment.target_deg" = [{", ".join(f"{t:.1f}" for t in targets)}]\n')
+    return path
+
+
+def _done_cases(out: Path) -> list[dict]:
+    import json
+
+    log = out / "cases.jsonl"
+    if not log.is_file():
+        return []
+    rows = []
+    for line in log.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except ValueError:  # a line being written
+            pass
+    return rows
 
 
 @pytest.mark.slow
-def test_study_sigint_stops_the_dask_cluster(tmp_path):
-    spec = _long_study(tmp_path)
-    proc = _spawn(["study", str(spec), "--out", str(tmp_path / "st"), "--workers", "2", "--no-progress"], tmp_path)
+@pytest.mark.parametrize("group, starting", [(False, False), (True, True), (True, False)],
+                         ids=["process", "ctrl-c-group-workers-starting", "ctrl-c-group-workers-busy"])
+def test_study_sigint_stops_the_dask_cluster_in_one_line_and_resumes(tmp_path, group, starting, run_cli):
+    """SIGINT to the command alone (``kill -INT``) or to its whole process group (a terminal's Ctrl-C: the Dask
+    workers get it too, here while they import or while they simulate): exit 130, one line, no worker or nanny
+    traceback, every worker gone, and the cases finished before the signal are kept: a rerun skips them."""
+    targets = [4.0 + 0.2 * i for i in range(60)]  # minutes of work on 2 workers: the signal comes long before
+    spec = _study_spec(tmp_path / "s.toml", targets)
+    out = tmp_path / "st"
+    proc = _spawn(["study", str(spec), "--out", str(out), "--workers", "2", "--no-progress"], tmp_path, group)
     seen = _wait_for_children(proc, 2, timeout=180)  # the two worker processes (the nannies run in-process)
-    time.sleep(3.0)
+    t_end = time.time() + (1.5 if starting else 180)  # starting: the workers are importing distributed
+    while (starting or not _done_cases(out)) and proc.poll() is None and time.time() < t_end:  # else: a case done
+        seen.update(_descendants(psutil.Process(proc.pid)))
+        time.sleep(0.05)
     assert proc.poll() is None, "the study finished before the signal: give it a longer workload"
-    err, elapsed, kids = _signal_and_wait(proc, seen, signal.SIGINT)
+    err, elapsed, kids = _signal_and_wait(proc, seen, signal.SIGINT, group)
     assert proc.returncode == 130, err
     assert elapsed < 5.0
-    assert err.strip().splitlines()[-1].startswith("interrupted (SIGINT)")
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("interrupted (SIGINT)"), err
     time.sleep(0.5)
     assert _alive(kids) == [], "orphaned Dask processes"
+    done = [r["inputs"]["experiment.target_deg"] for r in _done_cases(out)]
+    assert len(done) < len(targets) and (done or starting)
+    new = next(t for t in targets if t not in done)
+    code, stdout, err = run_cli("study", _study_spec(tmp_path / "s2.toml", [*done, new]), "--out", out,
+                                "--workers", "1", "--no-progress")
+    assert code == 0, err
+    assert f"({len(done)} already done, 1 run now)" in stdout

@@ -7,6 +7,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
+from ..workers import ctrl_c_blocked
 from .paper import ExperimentOutput, run_paper_experiment
 from .registry import PAPER, ReproSettings
 
@@ -133,7 +134,8 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
     else:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_sigint) as pool:
-            futs = {pool.submit(run_paper_experiment, n, sets[which], settings): (n, which) for n, which in jobs}
+            with ctrl_c_blocked():  # the workers (started by submit) ignore a terminal's Ctrl-C from the start
+                futs = {pool.submit(run_paper_experiment, n, sets[which], settings): (n, which) for n, which in jobs}
             for f in as_completed(futs):
                 job = futs[f]
                 results[job] = f.result()

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, SwashplateError
+from ..workers import start_deaf_to_ctrl_c
 from .spec import Case, StudySpec
 
 __all__ = ["run_case", "local_cluster", "open_client", "ResultStore", "evaluate", "run_study", "StudyOutcome", "default_workers"]
@@ -104,15 +105,21 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     n = default_workers() if workers is None else workers
     if not (isinstance(n, int) and 1 <= n <= 512):
         raise ConfigError(f"--workers {n}: must be an integer in [1, 512]")
-    cluster = local_cluster(n)
+    # its processes ignore a terminal's Ctrl-C (sent to the whole group): this process stops them, in one line
+    cluster = start_deaf_to_ctrl_c(local_cluster, n)
+    timeout = None
     try:
         client = Client(cluster)
         try:
             yield client
+        except BaseException as exc:
+            if not isinstance(exc, Exception):  # interrupted: the workers are being stopped, do not wait long
+                timeout = 2
+            raise
         finally:
-            client.close()
+            client.close(**({} if timeout is None else {"timeout": timeout}))
     finally:
-        cluster.close()
+        cluster.close(timeout=timeout)
 
 
 # ------------------------------------------------------------------------------------------------ storage
