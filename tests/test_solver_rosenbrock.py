@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 
 from swashplate.errors import SolverError
 from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
+from swashplate.solve import _engine as E
 from swashplate.solve import rosenbrock as R
 
 
@@ -161,8 +162,8 @@ def test_step_cap_and_bad_options_and_missing_kernel():
 
 
 def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
-    run = R.runner(vdp)
-    assert run.__module__.startswith("_swashplate_rodas4_")  # generated module, numba cache=True
+    run, generated = E.runner(vdp)
+    assert generated and run.__module__.startswith("_swashplate_rosenbrock_")  # generated module, cache=True
 
     def not_importable():
         @njit
@@ -172,8 +173,8 @@ def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
         return k
 
     k = not_importable()
-    run2 = R.runner(k)
-    assert not run2.__module__.startswith("_swashplate_rodas4_")
+    run2, generated2 = E.runner(k)
+    assert not generated2 and not run2.__module__.startswith("_swashplate_rosenbrock_")
     ts, sol, *_ = R.solve(k, 0.0, 1.0, np.ones(1), 1e-8, 1e-12)
     assert abs(sol(1.0)[0] - math.exp(-1.0)) < 1e-7
 

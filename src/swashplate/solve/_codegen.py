@@ -32,7 +32,7 @@ import importlib
 from numba import njit
 
 from {imod} import {iname} as _integrate
-from swashplate.solve.rosenbrock import no_jac
+from swashplate.solve._engine import no_jac
 
 _kernel = getattr(importlib.import_module({kmod!r}), {kname!r})
 _jac = {jexpr}

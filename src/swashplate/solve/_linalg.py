@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["lu_factor", "lu_solve", "all_finite", "grow1", "grow2"]
+__all__ = ["lu_factor", "lu_solve", "all_finite", "grow"]
 
 
 @njit(cache=True)
@@ -76,20 +76,10 @@ def all_finite(x):
 
 
 @njit(cache=True)
-def grow2(a, m):
+def grow(a, m):
+    """``a`` with room for at least ``m`` rows (its first axis doubled when it has fewer; the rows kept)."""
     if m <= a.shape[0]:
         return a
-    cap = max(m, 2 * a.shape[0])
-    b = np.empty((cap, a.shape[1]))
-    b[: a.shape[0], :] = a
-    return b
-
-
-@njit(cache=True)
-def grow1(a, m):
-    if m <= a.shape[0]:
-        return a
-    cap = max(m, 2 * a.shape[0])
-    b = np.empty(cap)
+    b = np.empty((max(m, 2 * a.shape[0]),) + a.shape[1:])
     b[: a.shape[0]] = a
     return b

@@ -43,7 +43,7 @@ from ..errors import SolverError
 __all__ = ["BackendResult", "BACKENDS", "COMPILE_SECONDS"]
 
 #: Rough cold compile time of a compiled integrator's per-model entry point on a 2-core machine (seconds).
-COMPILE_SECONDS = {"Rodas4": 15, "ROS34PW2": 25}
+COMPILE_SECONDS = {"Rodas4": 25, "ROS34PW2": 25}
 
 
 @dataclass(frozen=True)
@@ -131,10 +131,9 @@ def _announce(method: str, system, run, generated: bool) -> None:
     """One line on the terminal when the compiled integrator is about to be compiled for this model."""
     from ._codegen import is_cached
 
-    key = (method, run)
-    if key in _ANNOUNCED:
+    if run in _ANNOUNCED:  # one entry point serves both compiled methods
         return
-    _ANNOUNCED.add(key)
+    _ANNOUNCED.add(run)
     if generated and is_cached(run):
         return
     where = "once, then loaded from the disk cache" if generated else "once per process: kernel not importable"
@@ -142,42 +141,33 @@ def _announce(method: str, system, run, generated: bool) -> None:
           file=sys.stderr, flush=True)
 
 
-def _rodas4_backend(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
-    from . import rosenbrock
+def _compiled_backend(method: str, module: str, allowed: set):
+    """A backend running the compiled Rosenbrock loop (:mod:`._engine`) with the tableau of ``module``."""
 
-    _need_kernel(system, "Rodas4")
-    _check_options(system, options, {"max_steps", "first_step"}, "Rodas4")
-    run = rosenbrock.runner(system.kernel, system.jac_kernel)
-    _announce("Rodas4", system, run, run.__module__.startswith("_swashplate_rodas4_"))
-    t_steps, sol, nfev, njev, nrej, status, msg = rosenbrock.solve(
-        system.kernel, t0, t1, y0, rtol, atol, args=system.kernel_args, jac_kernel=system.jac_kernel,
-        max_step=max_step, **options,
-    )
-    if progress is not None:  # Rodas4 runs in one compiled call
-        progress(float(t_steps[-1]))
-    return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
-                         nrej=nrej)
+    def run(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
+        import importlib
 
+        from . import _engine
 
-def _rosw_backend(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
-    from . import rosw
+        _need_kernel(system, method)
+        _check_options(system, options, allowed, method)
+        entry, generated = _engine.runner(system.kernel, system.jac_kernel)
+        _announce(method, system, entry, generated)
+        t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(
+            system.kernel, t0, t1, y0, rtol, atol, args=system.kernel_args, jac_kernel=system.jac_kernel,
+            max_step=max_step, progress=progress, **options,
+        )
+        return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
+                             nrej=nrej)
 
-    _need_kernel(system, "ROS34PW2")
-    _check_options(system, options, {"max_steps", "first_step", "jac_max_age"}, "ROS34PW2")
-    run, generated = rosw.runner(system.kernel, system.jac_kernel)
-    _announce("ROS34PW2", system, run, generated)
-    t_steps, sol, nfev, njev, nrej, status, msg, _nlu = rosw.solve(
-        system.kernel, t0, t1, y0, rtol, atol, args=system.kernel_args, jac_kernel=system.jac_kernel,
-        max_step=max_step, progress=progress, **options,
-    )
-    return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
-                         nrej=nrej)
+    run.__name__ = f"compiled_{method}"
+    return run
 
 
 BACKENDS: dict[str, Callable[..., BackendResult]] = {
     "LSODA": _scipy_backend("LSODA"),
     "BDF": _scipy_backend("BDF"),
     "Radau": _scipy_backend("Radau"),
-    "Rodas4": _rodas4_backend,
-    "ROS34PW2": _rosw_backend,
+    "Rodas4": _compiled_backend("Rodas4", "rosenbrock", {"max_steps", "first_step"}),
+    "ROS34PW2": _compiled_backend("ROS34PW2", "rosw", {"max_steps", "first_step", "jac_max_age"}),
 }

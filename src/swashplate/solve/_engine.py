@@ -1,0 +1,453 @@
+"""The one compiled stepping loop of the Rosenbrock integrators (Rodas4 and ROS34PW2), in numba.
+
+A Rosenbrock method of ``s`` stages in the transformed variables of Hairer & Wanner, *Solving ODEs II*, 2nd ed.
+1996, §IV.7 eq. (7.23) (``u = Γ k``)::
+
+    (I/(hγ) - J) u_i = f(t + c_i h, y + Σ_{j<i} a_ij u_j) + d_i h f_t + Σ_{j<i} (C_ij / h) u_j     i = 1..s
+    y_new = y + Σ m_j u_j,     error = Σ e_j u_j
+
+is given by its tableau ``(a, C, m, e, c, d, H, γ)`` (:mod:`.rosenbrock`, :mod:`.rosw`). Stage 1 reuses
+``f(t, y)`` of the previous step (the right-hand side at the accepted point). ``J = ∂f/∂y`` comes from the
+system's compiled ``jac_kernel``, else by compiled forward differences with increments
+``δ_j = √ε max(|y_j|, atol_j / rtol)``, and ``f_t`` by a forward difference in ``t``. ``J`` is computed at the
+start, after ``jac_max_age`` accepted steps (1: every step, as a classical Rosenbrock method needs; more: a
+W-method, which keeps its order with a held ``J``), after an error-test failure when it is older than the current
+step and after a non-finite stage. ``I/(hγ) - J`` is factored (:mod:`._linalg`) only when ``J`` or ``h`` changes;
+a proposed step increase below ``hold`` keeps ``h`` and the factors.
+
+Step-size control: Hairer's weighted RMS norm ``‖e‖ = sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))²))``,
+the Gustafsson predictive controller of ``rodas.f`` (exponent ``1/(q+1)`` for the embedded order ``q``, safety
+0.9, step ratio in [0.2, 6], no increase right after a rejection), ``max_step``; a non-finite stage rejects the step
+with ``h / 4``. First step: Hairer, Nørsett & Wanner I, §II.4.
+
+Dense output, for both methods in one form: ``y(t + s h) = (1 - s) y + s (y_new + (1 - s) (q_1 + s q_2))``. With
+two rows ``H`` (Rodas4's continuous extension, eq. 7.25) ``q_r = Σ_j H_rj u_j``; with none, the cubic Hermite
+interpolant through ``(y, f)`` at both ends: ``q_1 = h f - Δ``, ``q_2 = 2Δ - h (f + f_new)``, ``Δ = y_new - y``.
+
+The run can pause after any accepted step (``t_pause``) and resume with exactly the same state (integer state
+``ist``, float state ``fst``), so a progress display does not change a single step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._linalg import all_finite, grow, lu_factor, lu_solve
+
+__all__ = ["advance", "advance_inline", "dense_eval", "no_jac", "STATUS_MESSAGES", "STATUS_RUNNING", "Tableau"]
+
+SAFE = 0.9
+FAC_MIN = 0.2  # smallest h_new / h
+FAC_MAX = 6.0  # largest h_new / h
+FAC_NONFINITE = 0.25  # h_new / h after a non-finite stage
+
+STATUS_RUNNING = -1
+STATUS_OK = 0
+STATUS_MAX_STEPS = 1
+STATUS_STEP_UNDERFLOW = 2
+STATUS_NONFINITE = 3
+STATUS_SINGULAR = 4
+STATUS_MESSAGES = {
+    STATUS_OK: "the solver successfully reached the end of the integration interval",
+    STATUS_MAX_STEPS: "reached the step-count cap max_steps = {max_steps} before the end of the interval; "
+    "raise backend_options max_steps or loosen rtol",
+    STATUS_STEP_UNDERFLOW: "step size fell below the floating-point resolution of t (error test failing); "
+    "the problem may be discontinuous or singular there",
+    STATUS_NONFINITE: "the right-hand side is not finite (NaN or inf) at every step size tried",
+    STATUS_SINGULAR: "the iteration matrix I/(h gamma) - J is singular",
+}
+
+# integer state (ist) and float state (fst) slots, in the order _store writes them
+I_M, I_NFEV, I_NJEV, I_NREJ, I_STATUS, I_FIRST, I_REJECT, I_JAC_AGE, I_NONFIN, I_NEED_JAC, I_NLU, I_STARTED = range(12)
+F_T, F_H, F_HACC, F_ERRACC, F_TFAIL, F_HLU = range(6)
+N_IST, N_FST = 12, 6
+
+
+def Tableau(a, C, m, e, c, d, H, gamma: float, err_exp: float, hold: float) -> tuple:
+    """The run-time tableau tuple ``(a, C, m, e, c, d, H, (γ, err_exp, hold))`` of :func:`advance`."""
+    arr = [np.ascontiguousarray(x, dtype=float) for x in (a, C, m, e, c, d, H)]
+    return (*arr, np.array([gamma, err_exp, hold], dtype=float))
+
+
+@njit(cache=True)
+def no_jac(t, y, *args):  # pragma: no cover - placeholder, never called
+    """Stand-in for a missing ``jac_kernel`` (the integrator then uses finite differences)."""
+    return np.empty((0, 0))
+
+
+@njit(cache=True)
+def _store(a, vals):
+    for k in range(len(vals)):
+        a[k] = vals[k]
+
+
+@njit(inline="always")
+def _first_step(kernel, args, t, y, f0, rtol, atol, span, max_step, err_exp, yy):
+    """Initial step (Hairer, Nørsett & Wanner I, §II.4): ``h = min(100 h_a, h_b)``; 1 right-hand side call."""
+    n = y.shape[0]
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol[i] + rtol * abs(y[i])
+        d0 += (y[i] / sc) ** 2
+        d1 += (f0[i] / sc) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
+    ha = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    ha = min(ha, span, max_step)
+    for i in range(n):
+        yy[i] = y[i] + ha * f0[i]
+    f1 = kernel(t + ha, yy, *args)
+    d2 = 0.0
+    for i in range(n):
+        sc = atol[i] + rtol * abs(y[i])
+        d2 += ((f1[i] - f0[i]) / sc) ** 2
+    d2 = math.sqrt(d2 / n) / ha
+    if not math.isfinite(d2):
+        return 1e-6 * ha
+    dm = max(d1, d2)
+    hb = max(1e-6, ha * 1e-3) if dm <= 1e-15 else (0.01 / dm) ** err_exp
+    return min(100.0 * ha, hb)
+
+
+@njit(inline="always")
+def _jacobian(kernel, jac, use_jac, args, t, t1, y, f0, rtol, atol, J, ft, yy):
+    """``J`` (from ``jac`` or forward differences) and ``f_t`` at ``(t, y)``; returns the right-hand side calls."""
+    n = y.shape[0]
+    sq = math.sqrt(np.finfo(np.float64).eps)
+    calls = 1
+    if use_jac:
+        J[:, :] = jac(t, y, *args)
+    else:
+        for j in range(n):
+            yj = y[j]
+            dj = sq * max(abs(yj), atol[j] / rtol)
+            yy[:] = y
+            yy[j] = yj + dj
+            dj = yy[j] - yj
+            fj = kernel(t, yy, *args)
+            for i in range(n):
+                J[i, j] = (fj[i] - f0[i]) / dj
+        calls += n
+    tt = t + sq * max(abs(t), abs(t1))
+    fj = kernel(tt, y, *args)
+    for i in range(n):
+        ft[i] = (fj[i] - f0[i]) / (tt - t)
+    return calls
+
+
+def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, t_pause,
+             ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s):
+    """Advance from the state in ``ist``/``fst``/``y``/``f0``/``J``/``ft``/``E``/``piv`` towards ``t1``.
+
+    Returns after the first accepted step at or beyond ``t_pause`` (status stays ``STATUS_RUNNING``), at ``t1``
+    (``STATUS_OK``) or on failure. Step ``i`` runs from ``ts[i]`` to ``ts[i + 1]`` with states ``ys[i]``,
+    ``ys[i + 1]`` and dense coefficients ``q1s[i]``, ``q2s[i]``; the buffers may be reallocated, so they are returned.
+    """
+    TA, TC, TM, TE, TCI, TD, TH, consts = tab
+    gamma, err_exp, hold = consts[0], consts[1], consts[2]
+    ns = TM.shape[0]
+    n_h = TH.shape[0]
+    n = y.shape[0]
+    eps = np.finfo(np.float64).eps
+    t = fst[F_T]
+    U = np.empty((ns, n))
+    yy = np.empty(n)
+    ynew = np.empty(n)
+    fnew = np.empty(n)
+    m = ist[I_M]
+    nfev = ist[I_NFEV]
+    if ist[I_STARTED] == 0:
+        ist[I_STARTED] = 1
+        f0[:] = kernel(t, y, *args)
+        nfev += 1
+        if not all_finite(f0):
+            ist[I_NFEV] = nfev
+            ist[I_STATUS] = STATUS_NONFINITE
+            fst[F_TFAIL] = t
+            return ts, ys, q1s, q2s
+        if not fst[F_H] > 0.0:
+            fst[F_H] = _first_step(kernel, args, t, y, f0, rtol, atol, t1 - t, max_step, err_exp, yy)
+            nfev += 1
+        fst[F_H] = min(fst[F_H], max_step, t1 - t)
+        ist[I_FIRST] = 1
+        ist[I_NEED_JAC] = 1
+        fst[F_HACC] = fst[F_H]
+        fst[F_ERRACC] = 1.0
+        fst[F_HLU] = -1.0
+    h = fst[F_H]
+    njev = ist[I_NJEV]
+    nrej = ist[I_NREJ]
+    nlu = ist[I_NLU]
+    first = ist[I_FIRST] != 0
+    reject = ist[I_REJECT] != 0
+    jac_age = ist[I_JAC_AGE]
+    n_nonfinite = ist[I_NONFIN]
+    need_jac = ist[I_NEED_JAC] != 0
+    hacc = fst[F_HACC]
+    erracc = fst[F_ERRACC]
+    h_lu = fst[F_HLU]
+    status = STATUS_RUNNING
+    t_fail = t
+
+    while True:
+        if t >= t1:
+            status = STATUS_OK
+            break
+        if m >= max_steps:
+            status = STATUS_MAX_STEPS
+            t_fail = t
+            break
+        if h < 16.0 * eps * max(abs(t), abs(t1)):
+            status = STATUS_NONFINITE if n_nonfinite > 0 else STATUS_STEP_UNDERFLOW
+            t_fail = t
+            break
+        h = min(h, max_step)
+        if t + 1.0001 * h >= t1:
+            h = t1 - t
+        if need_jac:
+            nfev += _jacobian(kernel, jac, use_jac, args, t, t1, y, f0, rtol, atol, J, ft, yy)
+            njev += 1
+            need_jac = False
+            jac_age = 0
+            h_lu = -1.0
+        if h != h_lu:
+            fac = 1.0 / (h * gamma)
+            for i in range(n):
+                for j in range(n):
+                    E[i, j] = -J[i, j]
+                E[i, i] += fac
+            nlu += 1
+            if not lu_factor(E, piv):
+                h_lu = -1.0
+                if jac_age > 0:
+                    need_jac = True
+                    continue
+                status = STATUS_SINGULAR if all_finite(J.ravel()) else STATUS_NONFINITE
+                t_fail = t
+                break
+            h_lu = h
+
+        # ---- stages ----
+        ih = 1.0 / h
+        ok = True
+        for st in range(ns):
+            if st == 0:
+                U[0, :] = f0
+            else:
+                for i in range(n):
+                    v = y[i]
+                    for j in range(st):
+                        v += TA[st, j] * U[j, i]
+                    yy[i] = v
+                U[st, :] = kernel(t + TCI[st] * h, yy, *args)
+                nfev += 1
+            hd = TD[st] * h
+            for i in range(n):
+                v = U[st, i] + hd * ft[i]
+                for j in range(st):
+                    v += ih * TC[st, j] * U[j, i]
+                U[st, i] = v
+            lu_solve(E, piv, U[st])
+            if not all_finite(U[st]):
+                ok = False
+                break
+
+        err = 0.0
+        if ok:
+            for i in range(n):
+                v = y[i]
+                e = 0.0
+                for j in range(ns):
+                    v += TM[j] * U[j, i]
+                    e += TE[j] * U[j, i]
+                ynew[i] = v
+                sc = atol[i] + rtol * max(abs(y[i]), abs(v))
+                err += (e / sc) ** 2
+            err = math.sqrt(err / n)
+            ok = math.isfinite(err)
+        tn = t + h
+        if ok and err <= 1.0:
+            fnew[:] = kernel(tn, ynew, *args)
+            nfev += 1
+            ok = all_finite(fnew)
+        if not ok:
+            if jac_age > 0:
+                need_jac = True
+            n_nonfinite += 1
+            nrej += 1
+            h *= FAC_NONFINITE
+            reject = True
+            continue
+
+        fac = min(1.0 / FAC_MIN, max(1.0 / FAC_MAX, err**err_exp / SAFE))
+        hnew = h / fac
+        if err <= 1.0:
+            # ---- accept ----
+            if not first:
+                facgus = (hacc / h) * (err * err / erracc) ** err_exp / SAFE
+                facgus = min(1.0 / FAC_MIN, max(1.0 / FAC_MAX, facgus))
+                fac = max(fac, facgus)
+                hnew = h / fac
+            first = False
+            hacc = h
+            erracc = max(1e-2, err)
+            m += 1
+            ts = grow(ts, m + 1)
+            ys = grow(ys, m + 1)
+            q1s = grow(q1s, m)
+            q2s = grow(q2s, m)
+            for i in range(n):
+                if n_h > 0:
+                    a = 0.0
+                    b = 0.0
+                    for j in range(ns):
+                        a += TH[0, j] * U[j, i]
+                        b += TH[1, j] * U[j, i]
+                else:
+                    d = ynew[i] - y[i]
+                    a = h * f0[i] - d
+                    b = 2.0 * d - h * (f0[i] + fnew[i])
+                q1s[m - 1, i] = a
+                q2s[m - 1, i] = b
+            t = t1 if tn >= t1 or h == t1 - t else tn  # the last step lands on t1 exactly
+            ts[m] = t
+            y[:] = ynew
+            f0[:] = fnew
+            ys[m, :] = y
+            if reject:
+                hnew = min(hnew, h)
+            elif h < hnew < hold * h:
+                hnew = h  # keep the factorisation
+            reject = False
+            n_nonfinite = 0
+            jac_age += 1
+            if jac_age >= jac_max_age:
+                need_jac = True
+            h = hnew
+            if t >= t_pause and t < t1:
+                break
+        else:
+            # ---- reject ----
+            nrej += 1
+            h = hnew * 0.1 if first else hnew
+            reject = True
+            if jac_age > 0:  # a held Jacobian may be the culprit: refresh it at this point
+                need_jac = True
+
+    _store(ist, (m, nfev, njev, nrej, status, int(first), int(reject), jac_age, n_nonfinite, int(need_jac), nlu, 1))
+    _store(fst, (t, h, hacc, erracc, t_fail, h_lu))
+    return ts, ys, q1s, q2s
+
+
+#: The loop with the kernel as a run-time argument (first-class function dispatch). numba cannot cache a function
+#: that takes another jitted function as an argument, so this compiles once per process and kernel.
+advance = njit(_advance)
+#: The same, inlined at numba IR level into a generated per-kernel entry point (:mod:`._codegen`), where the kernel
+#: is a module global, so that the entry point is cached on disk like any other kernel (``cache=True``).
+advance_inline = njit(inline="always")(_advance)
+
+
+@njit(cache=True)
+def dense_eval(ts, ys, q1s, q2s, m, tq):
+    """The dense output (module docstring) at times ``tq`` (clamped to the steps' range): array ``(n, len(tq))``."""
+    n = ys.shape[1]
+    nt = tq.shape[0]
+    out = np.empty((n, nt))
+    if m == 0:
+        for k in range(nt):
+            out[:, k] = ys[0]
+        return out
+    tsv = ts[: m + 1]
+    for k in range(nt):
+        tk = tq[k]
+        i = np.searchsorted(tsv, tk, side="right") - 1
+        i = min(max(i, 0), m - 1)
+        s = min(max((tk - tsv[i]) / (tsv[i + 1] - tsv[i]), 0.0), 1.0)
+        s1 = 1.0 - s
+        for j in range(n):
+            out[j, k] = ys[i, j] * s1 + s * (ys[i + 1, j] + s1 * (q1s[i, j] + s * q2s[i, j]))
+    return out
+
+
+# ---- per-kernel compiled entry points and the Python driver ------------------------------------------------
+
+_RUNNERS: dict = {}
+_PARAMS = ("args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, t_pause, ist, fst, y, f0, J, ft, E, piv, "
+           "ts, ys, q1s, q2s")
+
+
+def runner(kernel, jac_kernel=None):
+    """``(run, generated)``: the compiled entry point for ``kernel``, shared by every tableau. An importable kernel
+    gets a generated, disk-cached entry module (``generated`` True); others (closures, ``__main__``) fall back to
+    :data:`advance`, compiled per process."""
+    from pathlib import Path
+
+    from ._codegen import generated_entry
+
+    key = (kernel, jac_kernel)
+    r = _RUNNERS.get(key)
+    if r is None:
+        own = [Path(__file__), Path(__file__).with_name("_linalg.py")]
+        run = generated_entry("_swashplate_rosenbrock_", advance_inline, _PARAMS, kernel, jac_kernel, own)
+        generated = run is not None
+        if run is None:
+            jac = no_jac if jac_kernel is None else jac_kernel
+            use_jac = jac_kernel is not None
+
+            def run(*a):
+                return advance(kernel, jac, use_jac, *a)
+
+        r = _RUNNERS[key] = (run, generated)
+    return r
+
+
+def solve(name: str, tab: tuple, kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=math.inf,
+          first_step=None, max_steps=None, jac_max_age=1, progress=None, pauses: int = 100):
+    """Integrate with tableau ``tab``; ``(t_steps, sol, nfev, njev, n_rejected, status, message, n_lu)``.
+
+    ``sol(t)`` evaluates the dense output: shape ``(n,)`` for a scalar ``t``, else ``(n, len(t))``.
+    ``progress(t)``, if given, is called ``pauses`` times along the run (the steps do not depend on it).
+    """
+    from ._constants import ROSENBROCK_MAX_STEPS
+
+    max_steps = ROSENBROCK_MAX_STEPS if max_steps is None else int(max_steps)
+    y = np.array(y0, dtype=float)
+    n = y.shape[0]
+    atol = np.ascontiguousarray(np.broadcast_to(np.asarray(atol, dtype=float), y.shape))
+    run, _ = runner(kernel, jac_kernel)
+    ist = np.zeros(N_IST, dtype=np.int64)
+    fst = np.zeros(N_FST)
+    fst[F_T] = t0
+    fst[F_H] = 0.0 if first_step is None else float(first_step)
+    ist[I_STATUS] = STATUS_RUNNING
+    cap = 256
+    ts, ys, q1s, q2s = np.empty(cap), np.empty((cap, n)), np.empty((cap, n)), np.empty((cap, n))
+    ts[0] = t0
+    ys[0] = y
+    f0, ft = np.empty(n), np.empty(n)
+    J, E = np.empty((n, n)), np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    marks = [t0 + (t1 - t0) * k / pauses for k in range(1, pauses)] if progress is not None else []
+    for t_pause in [*marks, math.inf]:
+        ts, ys, q1s, q2s = run(tuple(args), tab, float(t1), float(rtol), atol, float(max_step), max_steps,
+                               int(jac_max_age), float(t_pause), ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s)
+        if progress is not None:
+            progress(float(fst[F_T]))
+        if ist[I_STATUS] != STATUS_RUNNING:
+            break
+    m, status = int(ist[I_M]), int(ist[I_STATUS])
+    ts, ys, q1s, q2s = ts[: m + 1].copy(), ys[: m + 1].copy(), q1s[:m].copy(), q2s[:m].copy()
+
+    def sol(t):
+        tq = np.asarray(t, dtype=float)
+        out = dense_eval(ts, ys, q1s, q2s, m, np.ascontiguousarray(np.atleast_1d(tq).ravel()))
+        return out[:, 0] if tq.ndim == 0 else out
+
+    msg = STATUS_MESSAGES[status].format(max_steps=max_steps)
+    if status != STATUS_OK:
+        msg = f"{name}: {msg} (t = {fst[F_TFAIL]:.9g} s, {m} steps accepted, {int(ist[I_NREJ])} rejected)"
+    return ts, sol, int(ist[I_NFEV]), int(ist[I_NJEV]), int(ist[I_NREJ]), status, msg, int(ist[I_NLU])
