@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated
 
@@ -45,9 +44,10 @@ def params_cmd(
         disengagement_load,
         torsional_stiffness,
     )
+    from ..physics.drivetrain import screw_conversion_factor
 
     bs, dn = p.ball_screw, p.double_nut
-    k1 = bs.lead_m / (2 * math.pi)
+    k1 = screw_conversion_factor(bs.lead_m)
     b = bs.bearing_to_nut_at_centre_m
     k_th = torsional_stiffness(bs.shear_modulus_pa, bs.nominal_diameter_m, b)
     k_s = axial_shaft_stiffness(bs.youngs_modulus_pa, bs.root_diameter_m, b)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
-import io
 import math
 
 import numpy as np
@@ -146,9 +145,9 @@ def summarise(df, spec) -> dict:
 
 
 def _png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-    return buf.getvalue()
+    from ..report.figures import render_figure
+
+    return render_figure(fig, "png", dpi=90)
 
 
 def _img(png: bytes, alt: str) -> str:

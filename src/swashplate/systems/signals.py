@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["HOLD", "LINEAR", "SINE", "Signal", "eval_signal"]
+__all__ = ["HOLD", "LINEAR", "SINE", "Signal", "eval_signal", "table_segment"]
 
 HOLD = 0
 LINEAR = 1
@@ -29,16 +29,25 @@ def eval_signal(kind, coef, tt, tv, t):
         if t < coef[3]:
             return coef[0]
         return coef[0] + coef[1] * math.sin(2.0 * math.pi * coef[2] * (t - coef[3]))
-    n = tt.shape[0]
-    if t <= tt[0]:
+    k = table_segment(tt, t)
+    if k < 0:
         return tv[0]
-    if t >= tt[n - 1]:
-        return tv[n - 1]
-    k = np.searchsorted(tt, t, side="right") - 1
-    if kind == HOLD:
+    if k == tt.shape[0] - 1 or kind == HOLD:
         return tv[k]
     w = (t - tt[k]) / (tt[k + 1] - tt[k])
     return tv[k] + w * (tv[k + 1] - tv[k])
+
+
+@njit(cache=True)
+def table_segment(tt, t):
+    """The table search (every tabulated input uses it): k with tt[k] <= t < tt[k + 1]; -1 at or before the
+    first time, n - 1 at or after the last (the value is held there)."""
+    n = tt.shape[0]
+    if t <= tt[0]:
+        return -1
+    if t >= tt[n - 1]:
+        return n - 1
+    return np.searchsorted(tt, t, side="right") - 1
 
 
 @dataclass(frozen=True)

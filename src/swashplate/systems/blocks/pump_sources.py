@@ -19,6 +19,7 @@ from numba import njit
 
 from ..block import Block, Layout, Param, Var
 from ..pump_inputs import SWASH_KINDS
+from ..signals import table_segment
 
 __all__ = ["SWASH_SOURCE", "SHAFT_SPEED", "swash_source", "shaft_speed", "interp_with_slope"]
 
@@ -26,12 +27,11 @@ __all__ = ["SWASH_SOURCE", "SHAFT_SPEED", "swash_source", "shaft_speed", "interp
 @njit(cache=True)
 def interp_with_slope(t, tt, vv):
     """Linear interpolation value and slope, held constant (slope 0) outside the table."""
-    n = tt.shape[0]
-    if t <= tt[0]:
+    k = table_segment(tt, t)
+    if k < 0:
         return vv[0], 0.0
-    if t >= tt[n - 1]:
-        return vv[n - 1], 0.0
-    k = np.searchsorted(tt, t, side="right") - 1
+    if k == tt.shape[0] - 1:
+        return vv[k], 0.0
     s = (vv[k + 1] - vv[k]) / (tt[k + 1] - tt[k])
     return vv[k] + s * (t - tt[k]), s
 
