@@ -2,13 +2,10 @@
 
 Each entry there declares its options (a study spec sets them under ``[experiment]`` or sweeps them as
 ``experiment.<option>``), its run function and the metrics it records; this module keeps the names the study
-layer calls (``check_options``, ``metric_names``, ``run_experiment``).
-
-* ``step``: :func:`swashplate.experiments.step.run_step` (optionally against the pump);
-* ``switching``: :func:`swashplate.experiments.switching.run_switching` (``compensation = true/false``);
-* ``frequency``: the mechanism linearised at rest at ``offset_deg`` (closed-loop -3 dB cutoff on a dense grid,
-  loop margins), plus optional sine tests of the nonlinear model at ``sine_frequencies_hz``;
-* ``pump``: :func:`swashplate.experiments.pump.run_pump`, the numeric entries of its summary.
+layer calls (``check_options``, ``metric_names``, ``run_experiment``). Any registered experiment can be studied:
+``step``, ``switching``, ``friction``, ``frequency`` (linearised, optional sine tests), ``pump``, ``valve_step``,
+``bode`` (give ``workers = 1`` inside a study), ``piezo_experiment``, ``identify`` and ``pso_compare`` (on
+``data``, a CSV record, or the simulated paper test), ``piezo_control``.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Example (every table but ``[study]`` and ``[cases]`` is optional)::
 
     [study]
     name = "lever and preload"            # free text, shown in the report
-    experiment = "step"                   # step | switching | frequency | pump
+    experiment = "step"                   # an experiment of experiments/registry.py: step, switching, pump, ...
     base = "paper"                        # "paper" (the paper's example) or a parameter TOML, relative to this file
     metrics = ["overshoot_pct", "settling_time_s"]   # default: every metric of the experiment
 
