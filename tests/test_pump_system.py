@@ -8,7 +8,7 @@ import pytest
 
 from swashplate.experiments.pump import run_pump
 from swashplate.params import default_parameters
-from swashplate.physics.pump import kinematic_ripple, kinematic_ripple_order
+from swashplate.physics.pump import kinematic_ripple, kinematic_ripple_order, piston_kinematics
 from swashplate.solve import SolverOptions, simulate
 from swashplate.systems.pump import SwashInput, lumped_moment_from_result, pump_model, pump_system
 
@@ -41,7 +41,14 @@ def test_ideal_pump_flow_and_ripple_approach_kinematics(z):
     p = ideal(z)
     closed_form = z * math.pi / 4 * p.pump.piston_diameter_m**2 * 2 * p.pump.pitch_radius_m * math.tan(
         p.swash_plate.max_angle_rad)  # D = z A 2 R tan(gamma_max)
-    assert s["displacement_cm3_per_rev"] == pytest.approx(closed_form * 1e6, rel=1e-12)
+    # the summary's displacement against the stroke of the piston kinematics the chambers integrate, swept over a
+    # revolution (was: against the summary's own formula, a value compared with itself)
+    phi = np.linspace(0.0, 2 * math.pi, 200_001)
+    xp = np.array([piston_kinematics(f, 0.0, 0.0, p.swash_plate.max_angle_rad, 0.0, 0.0, p.pump.pitch_radius_m)[0]
+                   for f in phi])
+    swept = z * run.model.piston_area_m2 * (xp.max() - xp.min())
+    assert s["displacement_cm3_per_rev"] == pytest.approx(swept * 1e6, rel=1e-9)
+    assert swept == pytest.approx(closed_form, rel=1e-9)
     assert s["mean_flow_l_min"] == pytest.approx(s["theoretical_flow_l_min"], rel=5e-4)
     # ripple approaches the kinematic non-uniformity from above; the excess is set by the port smoothing
     kin = kinematic_ripple(z) * 100
@@ -186,3 +193,37 @@ def test_ripple_statistics_do_not_depend_on_the_sample_rate():
     for key in ("flow_ripple_pct", "pressure_ripple_mpa", "shaft_torque_ripple_nm", "swash_moment_ripple_nm"):
         assert runs[0][key] == pytest.approx(runs[1][key], rel=2e-3), key
     assert "dense output" in runs[0]["ripple_sampling"] and "32768 points per revolution" in runs[0]["ripple_sampling"]
+
+
+def test_an_orifice_load_starts_at_its_steady_state():
+    """Issue 11: the lines started at the loading valve's setting whatever the load, so an orifice load (steady
+    ~32.3 MPa at 18 deg for a 35 MPa sizing) started 7 % away from its periodic mean (34.7 MPa). It now starts at
+    the circuit's steady state for the pump's estimated mean flows (compression and leakage included)."""
+    p = default_parameters().replaced(**{"circuit.load_kind": "orifice"})
+    run = run_pump(p, speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.12, options=FAST)
+    start = float(run.result["line_a_pressure_pa"][0]) / 1e6
+    assert start == pytest.approx(run.summary["mean_delivery_pressure_mpa"], rel=0.01)
+    assert run.summary["mean_delivery_pressure_mpa"] < 34.0  # an orifice sized at the theoretical flow
+
+
+@pytest.mark.slow
+def test_a_charged_closed_circuit_holds_its_low_line_at_the_charge_relief_setting():
+    """Issue 11: with a constant-pressure charge supply (which only feeds the low line) the volume created by the
+    cavitation clamp has nowhere to go and the low line climbs; with a charge pump, charge relief and flushing
+    shuttle (examples/closed_charged.toml) it leaves through the charge relief: over 2 s the low line stays within
+    0.2 MPa of the charge-relief setting (2.0 MPa over the tank)."""
+    from pathlib import Path
+
+    from swashplate.params import load_parameters
+
+    p = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
+    relief = next(e for e in p.circuit.elements if e["name"] == "charge_relief")
+    tank = next(e for e in p.circuit.elements if e["name"] == "tank")
+    setting = relief["setting_pa"] + tank["pressure_pa"]
+    run = run_pump(p, angle_deg=18, duration_s=2.0,
+                   options=SolverOptions(progress=False, sample_rate_hz=5_000, method="ROS34PW2"))
+    t, low = run.result.time_s, run.result["line_b_pressure_pa"]
+    for t0 in (0.5, 1.0, 1.5, 1.9):  # every stretch of the run, the last one included
+        seg = (t >= t0) & (t < t0 + 0.1)
+        assert abs(float(np.mean(low[seg])) - setting) < 0.2e6, (t0, float(np.mean(low[seg])))
+    assert run.summary["mean_delivery_pressure_mpa"] == pytest.approx(35.0, rel=0.02)

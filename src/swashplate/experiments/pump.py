@@ -7,6 +7,10 @@ it over whole revolutions after the start-up transient. Conventions of the summa
   ``flow_ripple_pct`` and ``volumetric_efficiency`` refer to the delivering port (A for γ ≥ 0, B for γ < 0).
 * ``mean_delivery_pressure_mpa`` and ``pressure_ripple_mpa`` (peak-to-peak) refer to the delivering line.
 * moments: positive tends to increase the swash angle; ripple values are peak-to-peak.
+* the quantities of the Hopsan reference (``examples/hopsan_inline.toml``): delivery and suction line pressure
+  (mean, min, max, p-p), delivering port flow (mean, min, max) and suction flow (into the pump, positive), chamber
+  pressure range over every chamber, mean and p-p shaft torque at constant speed, the dominant frequency of the
+  delivery flow and of the delivery pressure.
 * ripple statistics (means, peak-to-peak, min/max of flow, pressure, moment and torque) do not depend on the
   output sample rate: :func:`run_pump` evaluates the solver's dense output at ``RIPPLE_POINTS_PER_REV`` points
   per revolution, uniform in time between the exact whole-revolution crossings of the analysis window (found by
@@ -101,6 +105,9 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     qa = ripple(sig["delivery_flow_m3_s"], smask)
     qd = ripple(sig["port_b_flow_m3_s"] if deliver_b else sig["port_a_flow_m3_s"], smask)
     pr = ripple(sig["line_b_pressure_pa"] if deliver_b else sig["delivery_pressure_pa"], smask)
+    ps = ripple(sig["delivery_pressure_pa"] if deliver_b else sig["line_b_pressure_pa"], smask)
+    qs = ripple(sig["port_a_flow_m3_s"] if deliver_b else sig["port_b_flow_m3_s"], smask)
+    chamber = [ripple(sig[f"chamber_pressure_{i + 1}_pa"], smask) for i in range(z)]
     mr = ripple(sig["swash_moment_nm"], smask)
     tr = ripple(sig["shaft_torque_nm"], smask)
     d_angle = z * model.piston_area_m2 * 2 * model.pitch_radius_m * math.tan(abs(gamma))  # z A 2R tan|γ|
@@ -116,6 +123,7 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     ):
         spectra[name] = spectrum(t, x[mask])
     f_fund = fundamental(*spectra["delivery_flow_m3_s"], f_min_hz=f_min) if abs(gamma) > 0 else None
+    f_p = fundamental(*spectra["delivery_pressure_pa"], f_min_hz=f_min) if abs(gamma) > 0 else None
     summary = {
         "displacement_cm3_per_rev": model.displacement_m3 * 1e6,
         "displacement_at_angle_cm3_per_rev": d_angle * 1e6,
@@ -130,6 +138,20 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
         "delivering_line": "B" if deliver_b else "A",
         "mean_delivery_pressure_mpa": pr.mean / 1e6,
         "pressure_ripple_mpa": pr.peak_to_peak / 1e6,
+        "delivery_pressure_min_mpa": pr.minimum / 1e6,
+        "delivery_pressure_max_mpa": pr.maximum / 1e6,
+        "pressure_ripple_fundamental_hz": f_p,
+        "delivery_flow_min_l_min": qd.minimum * 6e4,
+        "delivery_flow_max_l_min": qd.maximum * 6e4,
+        "mean_suction_pressure_mpa": ps.mean / 1e6,
+        "suction_pressure_min_mpa": ps.minimum / 1e6,
+        "suction_pressure_max_mpa": ps.maximum / 1e6,
+        "suction_pressure_ripple_mpa": ps.peak_to_peak / 1e6,
+        "mean_suction_flow_l_min": -qs.mean * 6e4,
+        "suction_flow_min_l_min": -qs.maximum * 6e4,
+        "suction_flow_max_l_min": -qs.minimum * 6e4,
+        "chamber_pressure_min_mpa": min(c.minimum for c in chamber) / 1e6,
+        "chamber_pressure_max_mpa": max(c.maximum for c in chamber) / 1e6,
         "mean_swash_moment_nm": mr.mean,
         "swash_moment_ripple_nm": mr.peak_to_peak,
         "swash_moment_min_nm": mr.minimum,

@@ -29,10 +29,17 @@ def spec(
     lo_open: bool = False,
     hi_open: bool = False,
     choices: tuple[str, ...] | None = None,
+    parse=None,
+    default: Any = dataclasses.MISSING,
 ) -> Any:
-    """A dataclass field with validation metadata (no default: every value comes from the file)."""
+    """A dataclass field with validation metadata (no default: every value comes from the file).
+
+    ``parse(where, value) -> value``: a field of its own structure (a list of tables) validated by that function;
+    with ``default`` the key may be left out of the file (``parse`` fields only)."""
     return dataclasses.field(
+        default=default,
         metadata={
+            "parse": parse,
             "unit": unit,
             "doc": doc,
             "lo": lo,
@@ -95,12 +102,17 @@ def build_section(cls, table: Any, section: str):
     kwargs = {}
     for f in section_fields(cls):
         where = f"{section}.{f.name}"
+        meta = f.metadata
         if f.name not in table:
+            if meta.get("parse") and f.default is not dataclasses.MISSING:
+                kwargs[f.name] = f.default
+                continue
             raise ConfigError(f"{where} is missing; add it ({f.metadata['doc']}, {f.metadata['unit']})")
         value = table[f.name]
         typ = hints[f.name]
-        meta = f.metadata
-        if typ is bool:
+        if meta.get("parse"):
+            value = meta["parse"](where, value)
+        elif typ is bool:
             if not isinstance(value, bool):
                 raise ConfigError(f"{where} = {value!r}: must be true or false")
         elif typ is str:

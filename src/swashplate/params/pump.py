@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ConfigError
+from . import circuit as _circuit
 from ._schema import spec
 
 __all__ = ["PumpParams", "ValvePlateParams", "FluidParams", "CircuitParams", "SECTIONS", "cross_check"]
@@ -84,11 +85,16 @@ class CircuitParams:
     relief_pressure_pa: float = spec("Pa", "cross-port relief valve setting (A->B and B->A)", lo=0, lo_open=True)
     relief_gain_m3_s_per_pa: float = spec("m^3/(s*Pa)", "relief valve pressure-flow gradient", lo=0, lo_open=True)
     valve_smoothing_pa: float = spec("Pa", "corner rounding of the valve characteristics", lo=0, lo_open=True)
-    kind: str = spec("-", "'closed' (lines A/B, load, relief, check valves) or 'open' (tank -> B, A -> orifice -> C -> K_v load -> 0 Pa)",
-                     choices=("closed", "open"))
+    kind: str = spec("-", "'closed' (lines A/B, load, relief, check valves), 'open' (tank -> B, A -> orifice -> C -> K_v load -> 0 Pa): "
+                     "presets of the fields here; 'elements': circuit.elements and circuit.connections",
+                     choices=("closed", "open", "elements"))
     suction_conductance_m3_s_per_pa: float = spec("m^3/(s*Pa)", "kind = 'open': laminar conductance suction tank -> line B", lo=0, lo_open=True)
     line_conductance_m3_s_per_pa: float = spec("m^3/(s*Pa)", "kind = 'open': laminar orifice line A -> load node C", lo=0, lo_open=True)
     load_flow_coefficient_m3_s_per_sqrt_pa: float = spec("m^3/(s*Pa^0.5)", "kind = 'open': load orifice q = K_v sqrt(p_C)", lo=0, lo_open=True)
+    connections: tuple[str, ...] = spec("-", "kind = 'elements': 'ELEMENT.PORT -> NODE' for every port (pump.A, pump.B too)",
+                                        parse=_circuit.parse_connections, default=())
+    elements: tuple[dict, ...] = spec("-", "kind = 'elements': [[circuit.elements]] tables (name, kind, parameters in SI)",
+                                      parse=_circuit.parse_elements, default=())
 
 
 #: TOML table name -> section, in file order.
@@ -131,6 +137,14 @@ def cross_check(p) -> None:
             f"circuit.relief_pressure_pa = {ci.relief_pressure_pa:g}: must exceed delivery_pressure_pa = "
             f"{ci.delivery_pressure_pa:g} (the relief valve protects the working pressure)"
         )
+    if ci.kind == "elements":
+        if not ci.elements:
+            raise ConfigError('circuit.kind = "elements" but circuit.elements is empty; add [[circuit.elements]] tables '
+                              '(or use a preset: kind = "closed" or "open")')
+        _circuit.network(ci.elements, ci.connections)
+    elif ci.elements or ci.connections:
+        raise ConfigError(f'circuit.elements / circuit.connections are given but circuit.kind = "{ci.kind}" (a preset); '
+                          'set kind = "elements" to use them, or remove them')
     if ci.delivery_pressure_pa <= ci.charge_pressure_pa:
         raise ConfigError(
             f"circuit.delivery_pressure_pa = {ci.delivery_pressure_pa:g}: must exceed charge_pressure_pa = {ci.charge_pressure_pa:g}"

@@ -25,7 +25,7 @@ from importlib import resources
 
 from ..errors import ConfigError, SwashplateWarning
 
-__all__ = ["RANGES", "UNIT_SLIPS", "PlausibilityWarning", "check_value", "range_comment", "slip_hint"]
+__all__ = ["RANGES", "ELEMENT_RANGES", "UNIT_SLIPS", "PlausibilityWarning", "check_value", "range_comment", "slip_hint"]
 
 
 class PlausibilityWarning(SwashplateWarning):
@@ -66,11 +66,14 @@ UNIT_SLIPS: dict[str, tuple[tuple[str, float], ...]] = {
     "m/s": (("mm/s", 1e-3),),
 }
 
-def _load_ranges() -> dict[str, tuple[float, float, float, float]]:
-    """``ranges.toml`` (beside this module; one table per parameter section, ``field = [four numbers]``)."""
+def _load_ranges(elements: bool = False) -> dict[str, tuple[float, float, float, float]]:
+    """``ranges.toml`` (beside this module; one table per parameter section, ``field = [four numbers]``; with
+    ``elements`` only its ``[circuit_elements]`` table, which is not a section)."""
     data = tomllib.loads(resources.files(__package__).joinpath("ranges.toml").read_text(encoding="utf-8"))
     table = {}
     for section, fields in data.items():
+        if (section == "circuit_elements") != elements:
+            continue
         for name, span in fields.items():
             if len(span) != 4 or not all(isinstance(v, int | float) for v in span):
                 raise ImportError(f"params/ranges.toml: {section}.{name} must be [plausible_lo, usual_lo, usual_hi, "
@@ -82,17 +85,23 @@ def _load_ranges() -> dict[str, tuple[float, float, float, float]]:
 #: "section.field" -> (plausible_lo, usual_lo, usual_hi, plausible_hi), SI: the data of ``ranges.toml``.
 RANGES: dict[str, tuple[float, float, float, float]] = _load_ranges()
 
+#: The circuit elements' fields (params/circuit.py: ``[[circuit.elements]]``), by field name whatever the element:
+#: the ``[circuit_elements]`` table of ``ranges.toml``.
+ELEMENT_RANGES: dict[str, tuple[float, float, float, float]] = {
+    k.split(".", 1)[1]: v for k, v in _load_ranges(elements=True).items()}
+
 
 def _inside(value: float, lo: float, hi: float) -> bool:
     return lo <= value <= hi
 
 
-def slip_hint(key: str, value: float, unit: str) -> str:
+def slip_hint(key: str, value: float, unit: str, table: dict | None = None) -> str:
     """``"; looks like N/um; give N/m (4.2e+08)"`` when a prefix or unit slip puts ``value`` in its usual range
     (or, failing that, its plausible range); ``""`` when none does."""
-    if key not in RANGES or not math.isfinite(value) or value == 0:
+    table = RANGES if table is None else table
+    if key not in table or not math.isfinite(value) or value == 0:
         return ""
-    p_lo, u_lo, u_hi, p_hi = RANGES[key]
+    p_lo, u_lo, u_hi, p_hi = table[key]
     for lo, hi in ((u_lo, u_hi), (p_lo, p_hi)):
         # UNIT_SLIPS lists the likelier slip first (MPa before bar): the first that fits is named
         fits = [(name, value * f) for name, f in UNIT_SLIPS.get(unit, ()) if _inside(value * f, lo, hi)]
@@ -116,19 +125,23 @@ def _span(lo: float, hi: float, unit: str) -> str:
     return f"{_num(lo)} to {_num(hi)}{u}"
 
 
-def check_value(key: str, value: float, unit: str) -> None:
-    """Raise ConfigError outside the plausible range, warn outside the usual one (no-op for unlisted fields)."""
-    if key not in RANGES:
+def check_value(key: str, value: float, unit: str, label: str | None = None, table: dict | None = None) -> None:
+    """Raise ConfigError outside the plausible range, warn outside the usual one (no-op for unlisted fields).
+    ``label``: the name the message gives the value (default ``key``); ``table``: the ranges (default
+    :data:`RANGES`; :data:`ELEMENT_RANGES` for a circuit element's field)."""
+    table = RANGES if table is None else table
+    if key not in table:
         return
-    p_lo, u_lo, u_hi, p_hi = RANGES[key]
+    name = label or key
+    p_lo, u_lo, u_hi, p_hi = table[key]
     if not _inside(value, p_lo, p_hi):
-        hint = slip_hint(key, value, unit) or f"; check the unit ({unit or 'dimensionless'})"
-        raise ConfigError(f"{key} = {value!r}: implausible (expected {_span(p_lo, p_hi, unit)}){hint}")
+        hint = slip_hint(key, value, unit, table) or f"; check the unit ({unit or 'dimensionless'})"
+        raise ConfigError(f"{name} = {value!r}: implausible (expected {_span(p_lo, p_hi, unit)}){hint}")
     if not _inside(value, u_lo, u_hi):
-        hint = slip_hint(key, value, unit)
+        hint = slip_hint(key, value, unit, table)
         warnings.warn(
             PlausibilityWarning(
-                f"{key} = {value!r}: unusual (typically {_span(u_lo, u_hi, unit)}); check it{hint}"
+                f"{name} = {value!r}: unusual (typically {_span(u_lo, u_hi, unit)}); check it{hint}"
             ),
             stacklevel=4,
         )

@@ -23,6 +23,7 @@ __all__ = [
     "sigmoid",
     "effective_bulk_modulus",
     "cavitation_factor",
+    "volume_pressure_rate",
     "orifice_flow",
     "orifice_conductance_at_zero",
     "laminar_annulus_conductance",
@@ -89,6 +90,23 @@ def cavitation_factor(p: float, net_inflow: float, p_cav: float) -> float:
         return 1.0
     pp = softplus(p, p_cav)
     return pp / (pp + p_cav)
+
+
+@njit(cache=True)
+def volume_pressure_rate(
+    p: float, net_inflow: float, volume: float, k_liquid: float, air_fraction: float, p_ref: float,
+    polytropic_n: float, p_cav: float,
+) -> tuple[float, float]:
+    """Continuity of a lumped compressible volume: ``(dp/dt, q_stored)``.
+
+    ``(V / K(p)) dp/dt = q_stored``, ``q_stored = Q_net · c(p, Q_net)`` (Merritt 1967, §2.4), with ``K`` the
+    :func:`effective_bulk_modulus` and ``c`` the :func:`cavitation_factor` (the net inflow that the clamp lets
+    change the pressure; the rest is the void it creates or fills). One law for the piston chambers (``V`` their
+    instantaneous volume) and the circuit's line volumes (``V`` constant).
+    """
+    k = effective_bulk_modulus(p, k_liquid, air_fraction, p_ref, polytropic_n, p_cav)
+    stored = net_inflow * cavitation_factor(p, net_inflow, p_cav)
+    return k / volume * stored, stored
 
 
 @njit(cache=True)

@@ -16,7 +16,7 @@ from .compose import System, to_ode_system
 from .electromechanical import MechanismInputs, check_initial_angle, divergence_check, input_breakpoints
 from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
 from .ode_system import OdeSystem
-from .pump import CIRCUIT_CONNECTIONS, PumpModel, pump_aliases, start_states
+from .pump import PumpModel, pump_aliases, start_states
 
 __all__ = ["build_coupled", "coupled_system", "coupled_aliases", "PUMP_OUTPUTS", "PLATE_CONNECTIONS", "pump_start"]
 
@@ -47,14 +47,15 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     moment on the plate at rest at ``angle_rad``."""
     from .blocks.pump_sources import swash_value
 
-    x_ch, x_ci = start_states(pump, swash_value(t0, pump.swash_block.p)[0])
+    x_ch, circuit = start_states(pump, swash_value(t0, pump.swash_block.p)[0])
     chambers = Block(pump.chambers.name, pump.chambers.spec, pump.chambers.p, x_ch)
-    circuit = Block(pump.circuit.name, pump.circuit.spec, pump.circuit.p, x_ci)
     shaft = block_output(pump.shaft, t0)
+    line = {ab: block_output(circuit.block(node), t0)["pressure"] for ab, node in (("a", circuit.node_a),
+                                                                                    ("b", circuit.node_b))}
     m = block_output(chambers, t0, {"angle": angle_rad, "speed": shaft["speed"],
-                                    "shaft_acceleration": shaft["acceleration"], "line_a": x_ci[0],
-                                    "line_b": x_ci[1]})["moment"]
-    return [pump.shaft, chambers, circuit], m
+                                    "shaft_acceleration": shaft["acceleration"], "line_a": line["a"],
+                                    "line_b": line["b"]})["moment"]
+    return [pump.shaft, chambers, *circuit.blocks], m
 
 
 def coupled_aliases(system: System, pump: PumpModel) -> dict[str, tuple[str, float]]:
@@ -74,7 +75,7 @@ def coupled_system(params, inputs: MechanismInputs, pump: PumpModel, *, initial_
         params, command=inputs.command_rad, load=inputs.load_moment_nm,
         piezo=inputs.piezo_force_n if piezo else None, friction=friction,
         extra_blocks=pump_blocks + list(extra_blocks),
-        extra_connections=list(PLATE_CONNECTIONS) + list(CIRCUIT_CONNECTIONS) + list(extra_connections), name=name,
+        extra_connections=list(PLATE_CONNECTIONS) + list(pump.connections) + list(extra_connections), name=name,
     )
     m0 = m_pump0 + float(inputs.load_moment_nm(t0)[0])
     f_pzt0 = float(inputs.piezo_force_n(t0)[0]) if piezo else 0.0

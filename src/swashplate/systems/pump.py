@@ -1,14 +1,15 @@
-"""The axial piston pump in its closed circuit, as a composition of blocks.
+"""The axial piston pump in its circuit, as a composition of blocks.
 
-    swash source (or the mechanism's plate) --angle, rate--> chambers (pump) <--line pressures-- circuit
+    swash source (or the mechanism's plate) --angle, rate--> chambers (pump) <--node pressures-- circuit
     shaft speed source ------------------speed-------------> chambers --port flows--> circuit
 
 The blocks: :mod:`~swashplate.systems.blocks.pump_chambers` (z chamber pressures + shaft angle, valve plate,
-moments and shaft torque), :mod:`~swashplate.systems.blocks.pump_circuit` (lines A and B, load, relief and check
-valves), :mod:`~swashplate.systems.blocks.pump_sources` (swash angle, shaft speed). :func:`pump_model` packs a
-parameter set into those blocks (sizing the load for the working pressure); :func:`pump_system` composes them
-into an :class:`~swashplate.systems.ode_system.OdeSystem` with the signal names the experiments use
-(:data:`PUMP_ALIASES`); :mod:`swashplate.systems.coupled` puts the same chamber and circuit blocks under the
+moments and shaft torque), the circuit's nodes and elements (:mod:`~swashplate.systems.circuit`: the preset
+``circuit.kind = "closed"`` / ``"open"`` or the element list of ``kind = "elements"``),
+:mod:`~swashplate.systems.blocks.pump_sources` (swash angle, shaft speed). :func:`pump_model` packs a parameter
+set into those blocks (sizing a preset's load for the working pressure); :func:`pump_system` composes them into an
+:class:`~swashplate.systems.ode_system.OdeSystem` with the signal names the experiments use
+(:func:`pump_aliases`); :mod:`swashplate.systems.coupled` puts the same chamber and circuit blocks under the
 mechanism's swash plate. The lumped moment fit is in :mod:`swashplate.systems.pump_fit`, the input description in
 :mod:`swashplate.systems.pump_inputs`, and the CSV tables are read by :mod:`swashplate.params.tables`.
 """
@@ -21,15 +22,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError
-from ..physics.fluid import laminar_annulus_conductance, slipper_conductance
+from ..params.circuit import network, preset_elements
+from ..physics.fluid import effective_bulk_modulus, laminar_annulus_conductance, slipper_conductance
 from ..physics.pump import geometric_displacement, piston_area
 from .block import Block, aliases
 from .blocks.flow_volumes import CONNECTIONS as VOLUME_CONNECTIONS
 from .blocks.flow_volumes import flow_volumes
-from .blocks.open_circuit import OPEN_CIRCUIT, open_circuit
 from .blocks.pump_chambers import pump_chambers
-from .blocks.pump_circuit import pump_circuit
 from .blocks.pump_sources import shaft_speed, swash_source, swash_value
+from .circuit import CircuitModel, build_circuit, steady_state
 from .compose import System, compose, to_ode_system
 from .ode_system import OdeSystem
 from .pump_fit import LumpedMoment, lumped_moment_from_result
@@ -43,23 +44,22 @@ __all__ = [
     "pump_composition",
     "start_states",
     "PUMP_CONNECTIONS",
+    "SHAFT_CONNECTIONS",
+    "port_flow_estimate",
     "pump_aliases",
     "pressure_check",
     "LumpedMoment",
     "lumped_moment_from_result",
 ]
 
-#: The chambers and circuit wired to each other (block names ``pump`` and ``circuit``).
-CIRCUIT_CONNECTIONS = (
-    "circuit.line_a -> pump.line_a",
-    "circuit.line_b -> pump.line_b",
-    "pump.port_a_flow -> circuit.port_a",
-    "pump.port_b_flow -> circuit.port_b",
+#: The shaft speed source ``shaft`` drives the chambers ``pump`` (the circuit's connections come with its blocks:
+#: :attr:`PumpModel.connections`).
+SHAFT_CONNECTIONS = (
     "shaft.speed -> pump.speed",
     "shaft.acceleration -> pump.shaft_acceleration",
 )
 #: The pump alone: its swash source ``swash`` drives the chambers.
-PUMP_CONNECTIONS = CIRCUIT_CONNECTIONS + (
+PUMP_CONNECTIONS = (
     "swash.angle -> pump.angle",
     "swash.rate -> pump.rate",
     "swash.acceleration -> pump.acceleration",
@@ -69,17 +69,19 @@ _RAD_TO_DEG = 180.0 / math.pi
 
 @dataclass(frozen=True)
 class PumpModel:
-    """A parameter set packed into the pump's blocks: the chamber set ``pump``, the ``circuit``, the shaft speed
-    source ``shaft`` and the swash source ``swash`` (used by the pump alone), with derived values."""
+    """A parameter set packed into the pump's blocks: the chamber set ``pump``, the ``circuit`` (its blocks and
+    connections, :mod:`swashplate.systems.circuit`), the shaft speed source ``shaft`` and the swash source
+    ``swash`` (used by the pump alone), with derived values."""
 
     z: int
     chambers: Block
-    circuit: Block
+    circuit: CircuitModel
     shaft: Block
     swash_block: Block
     displacement_m3: float
     swash: SwashInput
     accumulate: bool
+    start_high_pa: float | None = None  # a preset's documented start of the delivering line (None: steady state)
     metadata: dict = field(default_factory=dict)
 
     @property
@@ -93,7 +95,12 @@ class PumpModel:
     @property
     def blocks(self) -> list[Block]:
         """The blocks a model with the mechanism adds (shaft speed, chambers, circuit)."""
-        return [self.shaft, self.chambers, self.circuit]
+        return [self.shaft, self.chambers, *self.circuit.blocks]
+
+    @property
+    def connections(self) -> tuple[str, ...]:
+        """Shaft -> chambers <-> circuit (what a model with the mechanism adds besides the plate's links)."""
+        return SHAFT_CONNECTIONS + self.circuit.connections
 
 
 def _leakage(params, leakage: bool | None) -> float:
@@ -171,10 +178,18 @@ def pump_model(
     load_setting = max(p_set - ci.charge_pressure_pa - q_size / ci.load_valve_gain_m3_s_per_pa, 0.0)
     chambers = pump_chambers(params, area=area, v0=pu.dead_volume_m3 + area * R * math.tan(gmax), leakage=g_leak,
                              table=table)
-    if ci.kind == "open":
-        circuit = open_circuit(params, load_setting=p_set - ci.charge_pressure_pa)
+    if ci.kind == "elements":
+        net, start_high = network(ci.elements, ci.connections), None
     else:
-        circuit = pump_circuit(params, load_cd_area=load_cda, load_setting=load_setting)
+        net = network(*preset_elements(ci, load_cd_area=load_cda, load_setting=load_setting, density=fl.density_kg_m3,
+                                       transition=fl.orifice_transition_pa))
+        # the presets' documented starts: the loading valve's setting, the open circuit's start value p_set;
+        # an orifice load starts at its steady state (start_states)
+        if ci.kind == "open":
+            start_high = (p_set - ci.charge_pressure_pa) + ci.charge_pressure_pa
+        else:
+            start_high = load_setting + ci.charge_pressure_pa if ci.load_kind == "relief" else None
+    circuit = build_circuit(params, net, preset=ci.kind)
     return PumpModel(
         z=z,
         chambers=chambers,
@@ -184,6 +199,7 @@ def pump_model(
         displacement_m3=disp,
         swash=swash,
         accumulate=accumulate,
+        start_high_pa=start_high,
         metadata={
             "displacement_m3_per_rev": disp,
             "delivery_pressure_pa": p_set,
@@ -192,41 +208,79 @@ def pump_model(
             "chamber_leakage_m3_s_per_pa": g_leak,
             "load_orifice_cd_area_m2": load_cda,
             "port_smoothing_rad": vp.smoothing_rad,
+            "circuit": ci.kind,
         },
     )
 
 
-def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """A start near the periodic regime at swash angle ``gamma``: the delivering line at the working pressure,
-    the other at charge pressure, each chamber at the pressure of the port it faces (nearest port inside a
-    bridge). Returns the chamber block's and the circuit block's initial states."""
-    ci = model.circuit
-    p_lo = ci.param("charge_pressure")
-    p_hi = ci.param("load_setting") + p_lo
-    p_a, p_b = (p_hi, p_lo) if gamma > 0 else ((p_lo, p_hi) if gamma < 0 else (p_lo, p_lo))
+def port_flow_estimate(model: PumpModel, gamma: float, p_high: float, p_low: float, omega: float) -> tuple[float, float]:
+    """The mean flows (into the delivering line, out of the suction line) of the pump at swash angle ``gamma``
+    between ``p_high`` and ``p_low``, m^3/s: per stroke a chamber delivers ``V_bdc (1 - ε) - V_tdc`` and draws
+    ``V_bdc - V_tdc (1 + ε)``, with ``ε = ∫ dp / K(p)`` from ``p_low`` to ``p_high`` the oil's compression, less
+    (delivering) and plus (suction) the leakage of the half of the chambers on each side."""
+    ch = model.chambers
+    n = abs(omega) / (2 * math.pi)
+    stroke = ch.param("area") * ch.param("radius") * math.tan(abs(gamma))
+    v_bdc, v_tdc = ch.param("v0") + stroke, ch.param("v0") - stroke
+    ps = np.linspace(min(p_low, p_high), max(p_low, p_high), 65)
+    k = np.array([effective_bulk_modulus(float(q), ch.param("bulk_modulus"), ch.param("air_fraction"),
+                                         ch.param("air_reference_pressure"), ch.param("polytropic_index"),
+                                         ch.param("cavitation_pressure")) for q in ps])
+    eps = float(np.trapezoid(1.0 / k, ps))
+    g, pc, z = ch.param("leakage"), ch.param("case_pressure"), model.z
+    q_del = n * z * (v_bdc * (1 - eps) - v_tdc) - 0.5 * z * g * (p_high - pc)
+    q_suc = n * z * (v_bdc - v_tdc * (1 + eps)) + 0.5 * z * g * (p_low - pc)
+    return q_del, q_suc
+
+
+def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -> tuple[np.ndarray, CircuitModel]:
+    """A start near the periodic regime at swash angle ``gamma``: the circuit at its steady state for the pump's
+    mean port flows (:func:`port_flow_estimate`, the delivering line at the load's pressure; the presets with a
+    loading valve or the open circuit keep their documented start: the valve's setting, ``delivery_pressure_pa``),
+    each chamber at the pressure of the port it faces (nearest port inside a bridge). Returns the chamber
+    block's initial states and the circuit with its start pressures."""
+    cm = model.circuit
+    p_lo = model.metadata["charge_pressure_pa"]
+    omega = model.metadata["shaft_speed_rad_s"]
+    if model.start_high_pa is not None:
+        p_hi = model.start_high_pa
+        p_a, p_b = (p_hi, p_lo) if gamma > 0 else ((p_lo, p_hi) if gamma < 0 else (p_lo, p_lo))
+        pressures = {cm.node_a: p_a, cm.node_b: p_b}
+        if "node_c" in cm.volume_nodes():  # open circuit: load node C just below the delivery line
+            pressures["node_c"] = p_a - 0.004 * (p_a - p_lo)
+    else:
+        deliver, suction = ("A", "B") if gamma >= 0 else ("B", "A")
+        node_of = {"A": cm.node_a, "B": cm.node_b}
+        guess = {n: p_lo for n in cm.volume_nodes()}
+        guess[node_of[deliver]] = model.metadata["delivery_pressure_pa"]
+        pressures = dict(guess)
+        for _ in range(3):  # the flows depend on the pressures they set (compression, leakage)
+            q_del, q_suc = port_flow_estimate(model, gamma, pressures[node_of[deliver]], pressures[node_of[suction]],
+                                              omega)
+            pressures = steady_state(cm, {deliver: q_del, suction: -q_suc}, omega, pressures)
     timing = model.chambers.param("timing")
     x_ch = np.zeros(1 + model.z)
     x_ch[0] = shaft_angle_rad
+    p_a, p_b = pressures[cm.node_a], pressures[cm.node_b]
     for i in range(model.z):
         phii = (shaft_angle_rad + 2 * math.pi * i / model.z - timing) % (2 * math.pi)
         x_ch[1 + i] = p_a if phii < math.pi else p_b
-    if model.circuit.spec is OPEN_CIRCUIT:  # load node C just below the delivery line
-        return x_ch, np.array([p_a, p_b, p_a - 0.004 * (p_a - p_lo)])
-    return x_ch, np.array([p_a, p_b])
+    return x_ch, cm.with_pressures({n: pressures[n] for n in cm.volume_nodes() if n in pressures})
 
 
 def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
-    """The pump's signals under the names of traces and reports (``swash``: the block giving angle and rate)."""
+    """The pump's signals under the names of traces and reports (``swash``: the block giving angle and rate);
+    the circuit's ``<node>_pressure_pa`` and ``<element>_flow_m3_s`` beside them (the pump's names win)."""
+    cm = model.circuit
+    line_a, line_b = cm.pressure_signal(cm.node_a), cm.pressure_signal(cm.node_b)
     a = aliases(
         shaft_angle_rad="pump.shaft_angle", delivery_flow_m3_s="pump.port_a_flow",
-        delivery_pressure_pa="circuit.line_a", line_a_pressure_pa="circuit.line_a", line_b_pressure_pa="circuit.line_b",
+        delivery_pressure_pa=line_a, line_a_pressure_pa=line_a, line_b_pressure_pa=line_b,
         swash_moment_nm="pump.moment", port_a_flow_m3_s="pump.port_a_flow", port_b_flow_m3_s="pump.port_b_flow",
         leakage_flow_m3_s="pump.leakage_flow", displacement_flow_m3_s="pump.displacement_flow",
         swash_moment_pressure_nm="pump.moment_pressure", swash_moment_inertia_nm="pump.moment_inertia",
         swash_moment_friction_nm="pump.moment_friction", shaft_torque_nm="pump.shaft_torque",
         piston_inertia_at_pivot_kg_m2="pump.reflected_inertia", compression_flow_m3_s="pump.compression_flow",
-        load_flow_m3_s="circuit.load_flow", relief_flow_m3_s="circuit.relief_flow",
-        check_flow_a_m3_s="circuit.check_flow_a", check_flow_b_m3_s="circuit.check_flow_b",
         shaft_speed_rad_s="shaft.speed")
     if swash is not None:
         a["swash_angle_rad"] = (f"{swash}.angle", 1.0)
@@ -235,14 +289,14 @@ def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, 
     a.update({f"chamber_pressure_{i + 1}_pa": (f"pump.pressure_{i + 1}", 1.0) for i in range(model.z)})
     if model.accumulate:
         a.update({f"{n}_volume_m3": (f"volumes.{n}", 1.0) for n in ("displaced", "port_a", "port_b", "leakage")})
-    return a
+    return {**cm.aliases(), **a}
 
 
 def pressure_check(model: PumpModel, system: System):
-    """A guard on sampled states: a chamber or line pressure far above the relief setting (diverged)."""
+    """A guard on sampled states: a chamber or line pressure far above the highest setting (diverged)."""
     idx = [system.state_index(f"pump.pressure_{i + 1}") for i in range(model.z)]
-    idx += [system.state_index("circuit.line_a"), system.state_index("circuit.line_b")]
-    limit = 5.0 * model.circuit.param("relief_setting") + 1e8
+    idx += [system.state_index(model.circuit.pressure_signal(n)) for n in model.circuit.volume_nodes()]
+    limit = 5.0 * max(model.circuit.highest_setting_pa(), model.metadata["delivery_pressure_pa"]) + 1e8
 
     def check(t, Y):
         pmax = float(np.max(Y[idx]))
@@ -257,10 +311,10 @@ def pump_composition(model: PumpModel, t0: float = 0.0, name: str = "pump") -> S
     """The pump alone as a :class:`System` (swash source, shaft speed, chambers, circuit[, volumes]), starting
     near its periodic regime (:func:`start_states`) at the swash angle at ``t0``."""
     gamma = swash_value(t0, model.swash_block.p)[0]
-    x_ch, x_ci = start_states(model, gamma)
+    x_ch, circuit = start_states(model, gamma)
     blocks = [model.swash_block, model.shaft, Block(model.chambers.name, model.chambers.spec, model.chambers.p, x_ch),
-              Block(model.circuit.name, model.circuit.spec, model.circuit.p, x_ci)]
-    conns = list(PUMP_CONNECTIONS)
+              *circuit.blocks]
+    conns = list(PUMP_CONNECTIONS) + list(SHAFT_CONNECTIONS) + list(circuit.connections)
     if model.accumulate:
         blocks.append(flow_volumes())
         conns += list(VOLUME_CONNECTIONS)

@@ -28,7 +28,7 @@ from functools import cache
 import numpy as np
 from numba import njit
 
-from ...physics.fluid import cavitation_factor, effective_bulk_modulus, orifice_flow
+from ...physics.fluid import orifice_flow, volume_pressure_rate
 from ...physics.pump import (
     moment_arm,
     piston_force,
@@ -50,7 +50,7 @@ SLIPPER_FORCE_SMOOTHING_N = 1.0
 PRESSURE_ATOL_PA = 1e2
 ANGLE_ATOL_RAD = 1e-7
 
-#: The fluid's properties, as the chambers and both circuits read them (params/pump.py FluidParams).
+#: The fluid's properties, as the chambers and the circuit's elements read them (params/pump.py FluidParams).
 FLUID_PARAMS = from_section("fluid", density="density_kg_m3", bulk_modulus="bulk_modulus_pa", air_fraction="air_fraction",
                             air_reference_pressure="air_reference_pressure_pa", polytropic_index="polytropic_index",
                             cavitation_pressure="cavitation_pressure_pa", orifice_transition="orifice_transition_pa")
@@ -136,10 +136,9 @@ def chambers_out(t, x, u, p, y):
         qb = orifice_flow(pc - p_b, p[P.cd] * ab, p[P.density], p[P.orifice_transition])
         ql = p[P.leakage] * (pc - p_case)
         net = -dvdt - qa - qb - ql
-        k = effective_bulk_modulus(pc, p[P.bulk_modulus], p[P.air_fraction], p[P.air_reference_pressure],
-                                   p[P.polytropic_index], p[P.cavitation_pressure])
-        rate = net * cavitation_factor(pc, net, p[P.cavitation_pressure])
-        y[NY0 + i] = k / vol * rate
+        y[NY0 + i], rate = volume_pressure_rate(pc, net, vol, p[P.bulk_modulus], p[P.air_fraction],
+                                                p[P.air_reference_pressure], p[P.polytropic_index],
+                                                p[P.cavitation_pressure])
         qa_t += qa
         qb_t += qb
         ql_t += ql

@@ -1,0 +1,186 @@
+"""Hydraulic circuit elements as blocks: nodes (line volume, tank) and the elements between them.
+
+A circuit is a set of **nodes**, whose pressures are known from their states or settings, and **elements** that
+pass flow between nodes from those pressures (the C / Q alternation of transmission-line simulators such as
+Hopsan). Every element port joins one node; the composition (:mod:`swashplate.systems.compose`) wires a node's
+pressure to the ports on it and the ports' flows into the node, so a circuit never has an algebraic loop.
+
+Nodes (no feedthrough: their outputs come from their states or parameters):
+
+* ``volume`` -- a lumped line volume ``V`` with the fluid's bulk modulus and cavitation clamp
+  (:func:`~swashplate.physics.fluid.volume_pressure_rate`): ``(V / K(p)) dp/dt = sum of the inflows q_k``,
+  one input ``q_k`` per port connected to it (:func:`volume_spec`);
+* ``tank`` -- a constant pressure (any flow in or out).
+
+Elements (inputs: the pressures ``p_a``, ``p_b`` of the nodes on their ports; outputs: ``flow`` from port a to
+port b and the inflows ``into_a = -flow``, ``into_b = flow`` of the two nodes):
+
+* ``laminar_orifice`` -- ``q = G (p_a - p_b)`` (HydraulicLaminarOrifice);
+* ``orifice`` -- turbulent, ``q = C_d A sqrt(2/rho) Δp / (Δp² + Δp_t²)^{1/4}``
+  (:func:`~swashplate.physics.fluid.orifice_flow`): ``sign(Δp) K_v sqrt|Δp|`` with ``K_v = C_d A sqrt(2/ρ)``
+  for ``|Δp| >> Δp_t`` and laminar below the stated width ``Δp_t``;
+* ``check_valve`` and ``relief_valve`` -- ``q = G r(Δp - p_crack, w)`` (:func:`~swashplate.physics.fluid.
+  smooth_valve_flow`): exactly zero at or below the cracking pressure (reverse bias included), opening over the
+  stated band ``w`` (``circuit.valve_smoothing_pa``); a ``bidirectional`` relief also relieves b -> a;
+* ``charge_pump`` -- a fixed-displacement pump on the shaft: ``q = D ω / 2π`` from a (inlet) to b (input
+  ``speed``, rad/s);
+* ``flushing_valve`` -- a shuttle joining the lower-pressure line of ``a`` and ``b`` to ``out`` through a
+  laminar conductance: ``q_out = G [s(p_b - p_a)(p_a - p_out) + s(p_a - p_b)(p_b - p_out)]`` with the C¹
+  smooth step ``s(x) = 3u² - 2u³``, ``u = clip(x / Δp_shift, 0, 1)``: closed (exactly zero flow) while the
+  lines differ by nothing, fully shifted at ``Δp_shift``.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+from numba import njit
+
+from ...physics.fluid import orifice_flow, smooth_valve_flow, volume_pressure_rate
+from ..block import Block, Layout, Param, Var, from_section
+from .pump_chambers import FLUID_PARAMS, PRESSURE_ATOL_PA
+
+__all__ = ["volume_spec", "TANK", "ELEMENT_SPECS", "circuit_block", "smooth_step"]
+
+_FLOW = (Var("flow", "m^3/s"), Var("into_a", "m^3/s"), Var("into_b", "m^3/s"))
+_PORTS_IN = (Var("p_a", "Pa"), Var("p_b", "Pa"))
+
+
+# ---------------------------------------------------------------------------------------------------- nodes
+VOLUME = Layout("line_volume", states=(Var("pressure", "Pa", atol=PRESSURE_ATOL_PA),),
+                outputs=(Var("pressure", "Pa"),), params=(Param("volume", "m^3"), *FLUID_PARAMS))
+VX, _, _, VP = VOLUME.indices()
+
+
+@njit(cache=True)
+def volume_out(t, x, u, p, y):
+    y[0] = x[0]
+
+
+@njit(cache=True)
+def volume_rhs(t, x, u, p, y, dx):
+    net = 0.0
+    for k in range(u.shape[0]):
+        net += u[k]
+    dx[0] = volume_pressure_rate(x[0], net, p[VP.volume], p[VP.bulk_modulus], p[VP.air_fraction],
+                                 p[VP.air_reference_pressure], p[VP.polytropic_index], p[VP.cavitation_pressure])[0]
+
+
+@cache
+def volume_spec(n_ports: int):
+    """A line volume with ``n_ports`` inflow inputs ``q_1 .. q_n`` (m^3/s, positive into the volume)."""
+    layout = Layout(VOLUME.kind, states=VOLUME.states, inputs=tuple(Var(f"q_{k + 1}", "m^3/s") for k in range(n_ports)),
+                    outputs=VOLUME.outputs, params=VOLUME.params)
+    return layout.spec(volume_out, volume_rhs, feedthrough=False, doc=__doc__)
+
+
+_TANK = Layout("tank", outputs=(Var("pressure", "Pa"),), params=(Param("pressure", "Pa"),))
+
+
+@njit(cache=True)
+def tank_out(t, x, u, p, y):
+    y[0] = p[0]
+
+
+TANK = _TANK.spec(tank_out, feedthrough=False, doc=__doc__)
+
+
+# ---------------------------------------------------------------------------------------------------- elements
+@njit(cache=True)
+def smooth_step(x: float, width: float) -> float:
+    """C¹ step: 0 for ``x <= 0``, ``3u² - 2u³`` with ``u = x / width`` on (0, 1), 1 beyond."""
+    if x <= 0.0:
+        return 0.0
+    if x >= width:
+        return 1.0
+    v = x / width
+    return v * v * (3.0 - 2.0 * v)
+
+
+@njit(cache=True)
+def _set(y, q):
+    y[0] = q
+    y[1] = -q
+    y[2] = q
+
+
+_LAMINAR = Layout("laminar_orifice", inputs=_PORTS_IN, outputs=_FLOW, params=(Param("conductance", "m^3/(s*Pa)"),))
+
+
+@njit(cache=True)
+def laminar_out(t, x, u, p, y):
+    _set(y, p[0] * (u[0] - u[1]))
+
+
+_ORIFICE = Layout("orifice", inputs=_PORTS_IN, outputs=_FLOW,
+                  params=(Param("cd_area", "m^2"), *from_section("fluid", density="density_kg_m3"),
+                          Param("transition", "Pa")))
+
+
+@njit(cache=True)
+def orifice_out(t, x, u, p, y):
+    _set(y, orifice_flow(u[0] - u[1], p[0], p[1], p[2]))
+
+
+_VALVE_PARAMS = (Param("cracking", "Pa"), Param("gain", "m^3/(s*Pa)"),
+                 *from_section("circuit", width="valve_smoothing_pa"))
+_CHECK = Layout("check_valve", inputs=_PORTS_IN, outputs=_FLOW, params=_VALVE_PARAMS)
+
+
+@njit(cache=True)
+def check_out(t, x, u, p, y):
+    _set(y, smooth_valve_flow(u[0] - u[1], p[0], p[1], p[2]))
+
+
+_RELIEF = Layout("relief_valve", inputs=_PORTS_IN, outputs=_FLOW, params=(*_VALVE_PARAMS, Param("bidirectional", "1")))
+
+
+@njit(cache=True)
+def relief_out(t, x, u, p, y):
+    dp = u[0] - u[1]
+    q = smooth_valve_flow(dp, p[0], p[1], p[2])
+    if p[3] != 0.0:
+        q = q - smooth_valve_flow(-dp, p[0], p[1], p[2])
+    _set(y, q)
+
+
+_CHARGE = Layout("charge_pump", inputs=(*_PORTS_IN, Var("speed", "rad/s")), outputs=_FLOW,
+                 params=(Param("displacement", "m^3"),))
+
+
+@njit(cache=True)
+def charge_out(t, x, u, p, y):
+    _set(y, p[0] * u[2] / (2.0 * math.pi))
+
+
+_FLUSHING = Layout("flushing_valve", inputs=(*_PORTS_IN, Var("p_out", "Pa")),
+                   outputs=(*_FLOW, Var("into_out", "m^3/s")),
+                   params=(Param("conductance", "m^3/(s*Pa)"), Param("shift", "Pa")))
+
+
+@njit(cache=True)
+def flushing_out(t, x, u, p, y):
+    g, w = p[0], p[1]
+    qa = g * smooth_step(u[1] - u[0], w) * (u[0] - u[2])  # a is the low line: a -> out
+    qb = g * smooth_step(u[0] - u[1], w) * (u[1] - u[2])
+    y[0] = qa + qb
+    y[1] = -qa
+    y[2] = -qb
+    y[3] = qa + qb
+
+
+#: Element kind -> its block spec (nodes: ``volume_spec(n)`` and ``TANK``).
+ELEMENT_SPECS = {
+    "laminar_orifice": _LAMINAR.spec(laminar_out, doc=__doc__),
+    "orifice": _ORIFICE.spec(orifice_out, doc=__doc__),
+    "check_valve": _CHECK.spec(check_out, doc=__doc__),
+    "relief_valve": _RELIEF.spec(relief_out, doc=__doc__),
+    "charge_pump": _CHARGE.spec(charge_out, doc=__doc__),
+    "flushing_valve": _FLUSHING.spec(flushing_out, doc=__doc__),
+}
+
+
+def circuit_block(name: str, spec, params, x0=None, **values) -> Block:
+    """A circuit block named ``name`` of ``spec`` with its parameters from ``values`` (and ``params``)."""
+    return Block(name, spec, spec.layout.pack(params, **values), x0)
