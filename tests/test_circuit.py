@@ -52,7 +52,7 @@ def _edit(k=None, drop=None, conn=None, **fields):
 
 @pytest.mark.parametrize("change, message", [
     (_edit(3, kind="orfice"), "circuit.elements[3] (load): unknown kind 'orfice'; allowed: tank, volume"),
-    (_edit(0, volume_m3=-1e-3), "circuit.elements[0] (hp).volume_m3 = -0.001: must be > 0 m^3"),
+    (_edit(0, volume_m3=-1e-3), "circuit.elements[0] (hp).volume_m3 = -0.001: out of range; allowed > 0 m^3"),
     (_edit(0, volume_m3=1.0), "circuit.elements[0] (hp).volume_m3 = 1.0: implausible"),
     (_edit(4, drop=["gain_m3_s_per_pa"]), "circuit.elements[4] (feed): gain_m3_s_per_pa is missing"),
     (_edit(4, gain=1e-8), "circuit.elements[4] (feed): unknown field 'gain' for a check_valve"),
@@ -162,3 +162,19 @@ def test_steady_state_of_an_orifice_load_is_its_closed_form():
     assert pr["hp"] == pytest.approx(1e5 + (q / 1.7e-7) ** 2, rel=1e-6)  # q = K_v sqrt(p_hp - p_tank)
     w = p.circuit.valve_smoothing_pa
     assert pr["lp"] == pytest.approx(1e5 - q / 1e-8 - w / 2, rel=1e-6)  # the check valve feeds q
+
+
+def test_cli_refuses_a_bad_element_list_with_one_error_line(tmp_path, capsys):
+    from pathlib import Path
+
+    from swashplate.cli import main
+
+    text = (Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('"flushing.out -> gallery",', ""))
+    assert main(["params", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: circuit.connections: port flushing.out is dangling; add 'flushing.out -> NODE'"]
+    good = tmp_path / "good.toml"
+    good.write_text(text)
+    assert main(["params", "--config", str(good)]) == 0

@@ -208,10 +208,11 @@ def test_an_orifice_load_starts_at_its_steady_state():
 
 @pytest.mark.slow
 def test_a_charged_closed_circuit_holds_its_low_line_at_the_charge_relief_setting():
-    """Issue 11: with a constant-pressure charge supply (which only feeds the low line) the volume created by the
-    cavitation clamp has nowhere to go and the low line climbs; with a charge pump, charge relief and flushing
-    shuttle (examples/closed_charged.toml) it leaves through the charge relief: over 2 s the low line stays within
-    0.2 MPa of the charge-relief setting (2.0 MPa over the tank)."""
+    """Issue 11: the closed circuit had no charge relief, so what reached the low line (the volume created by the
+    cavitation clamp, and the flow the old check valves passed at zero pressure difference) had nowhere to go and
+    the low line climbed to 5-6 MPa. With a charge pump, charge relief and flushing shuttle
+    (examples/closed_charged.toml) it leaves through the charge relief: over 2 s the low line stays within 0.2 MPa
+    of the charge-relief setting (2.0 MPa over the tank; measured 2.039 MPa throughout)."""
     from pathlib import Path
 
     from swashplate.params import load_parameters

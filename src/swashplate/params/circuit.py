@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ConfigError
+from ._schema import _check_number
 from .ranges import ELEMENT_RANGES, check_value
 
 __all__ = ["ELEMENT_KINDS", "NODE_KINDS", "Network", "parse_elements", "parse_connections", "network",
@@ -117,13 +118,8 @@ def _number(where: str, key: str, value, f: _Field) -> float | bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{where}.{key} = {value!r}: must be true or false")
         return value
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{where}.{key} = {value!r}: must be a finite number ({f.unit})")
-    value = float(value)
-    if f.lo is not None and (value < f.lo or (f.lo_open and value == f.lo)):
-        raise ConfigError(f"{where}.{key} = {value!r}: must be {'>' if f.lo_open else '>='} {f.lo:g} {f.unit}")
-    if f.hi is not None and value > f.hi:
-        raise ConfigError(f"{where}.{key} = {value!r}: must be <= {f.hi:g} {f.unit}")
+    meta = {"unit": f.unit, "lo": f.lo, "hi": f.hi, "lo_open": f.lo_open, "hi_open": False}
+    value = _check_number(f"{where}.{key}", value, meta, want_int=False)
     check_value(key, value, f.unit, label=f"{where}.{key}", table=ELEMENT_RANGES)
     return value
 

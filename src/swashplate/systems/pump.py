@@ -17,11 +17,12 @@ mechanism's swash plate. The lumped moment fit is in :mod:`swashplate.systems.pu
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, SwashplateWarning
 from ..params.circuit import network, preset_elements
 from ..physics.fluid import effective_bulk_modulus, laminar_annulus_conductance, slipper_conductance
 from ..physics.pump import geometric_displacement, piston_area
@@ -130,11 +131,13 @@ def pump_model(
 
     ``swash``: a :class:`SwashInput` or a constant angle in rad (default: ``swash_plate.max_angle_rad``).
     ``speed_rad_s`` and ``delivery_pressure_pa`` override the circuit section; ``leakage=False`` turns
-    leakage off; ``accumulate=True`` adds the integrated flows (``displaced_volume_m3``, ...). The load orifice
-    is sized so that the theoretical flow at the largest swash angle of the input drops ``delivery_pressure -
-    charge_pressure`` across it (the actual flow is lower by the volumetric losses, and so is the pressure: about
-    32 MPa for 35 at 18 deg); the loading valve (``load_kind = "relief"``) holds the line at ``delivery_pressure``
-    (its setting is lowered by the override at that flow).
+    leakage off; ``accumulate=True`` adds the integrated flows (``displaced_volume_m3``, ...). The circuit is the
+    preset ``circuit.kind = "closed"`` / ``"open"`` (:func:`swashplate.params.circuit.preset_elements`) or the
+    element list of ``kind = "elements"`` (whose elements set the pressures: ``delivery_pressure_pa`` then only
+    seeds the start). The closed preset's load orifice is sized so that the theoretical flow at the largest swash
+    angle of the input drops ``delivery_pressure - charge_pressure`` across it (the actual flow is lower by the
+    volumetric losses, and so is the pressure: about 32 MPa for 35 at 18 deg); the loading valve (``load_kind =
+    "relief"``) holds the line at ``delivery_pressure`` (its setting is lowered by the override at that flow).
     """
     from ..params.files import referenced_files
     from ..params.tables import read_speed_table, read_valve_plate_table
@@ -180,6 +183,11 @@ def pump_model(
                              table=table)
     if ci.kind == "elements":
         net, start_high = network(ci.elements, ci.connections), None
+        if delivery_pressure_pa is not None and abs(p_set - ci.delivery_pressure_pa) > 1e-9 * p_set:
+            warnings.warn(SwashplateWarning(
+                f"working pressure {p_set / 1e6:.4g} MPa: circuit.kind = \"elements\" sets its pressures by its "
+                "elements; the value only seeds the start (change the load element to change the pressure)"),
+                stacklevel=2)
     else:
         net = network(*preset_elements(ci, load_cd_area=load_cda, load_setting=load_setting, density=fl.density_kg_m3,
                                        transition=fl.orifice_transition_pa))
