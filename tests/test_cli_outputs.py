@@ -265,3 +265,19 @@ def test_study_sigint_stops_the_dask_cluster_in_one_line_and_resumes(tmp_path, g
                                 "--workers", "1", "--no-progress")
     assert code == 0, err
     assert f"({len(done)} already done, 1 run now)" in stdout
+
+
+@pytest.mark.parametrize("cmd", ["step", "valve-step"])
+def test_trace_memory_estimate_counts_the_signals_the_system_records(tmp_path, run_cli, cmd):
+    """duration x rate x (recorded signals + time) x 8 bytes, with the run's own signals: as many as the columns
+    of the trace it writes (time included), not a fixed number (the two systems record different numbers)."""
+    code, _, err = run_cli(cmd, "--duration-s", 0.02, "--sample-rate-hz", 1000, "--out", tmp_path / "small")
+    assert code == 0, err
+    n_cols = len((tmp_path / "small" / "trace.csv").read_text().splitlines()[0].split(","))
+    rate, duration = 1e9, 0.02
+    code, _, err = run_cli(cmd, "--duration-s", duration, "--sample-rate-hz", rate, "--out", tmp_path / "big")
+    assert code == 2 and err.count("\n") == 1 and err.startswith("error: --sample-rate-hz "), err
+    assert f" x {n_cols} signals (with time) x 8 bytes = " in err, err
+    gib = (duration * rate + 1) * n_cols * 8 / 1024**3
+    assert f"= {gib:.3g} GiB" in err, err
+    assert not (tmp_path / "big").exists()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import DataError
+from .errors import ConfigError, DataError
 
 __all__ = [
     "atomic_write",
@@ -32,7 +32,31 @@ __all__ = [
     "read_toml",
     "run_record",
     "set_command_line",
+    "MAX_TRACE_BYTES",
+    "check_trace_memory",
 ]
+
+#: Largest trace a run may hold in memory: samples x (recorded signals + time) x 8 bytes (float64), 2 GiB.
+MAX_TRACE_BYTES = 2 * 1024**3
+
+
+def check_trace_memory(duration_s: float, sample_rate_hz: float, n_signals: int, flag: str = "--sample-rate-hz"
+                       ) -> None:
+    """Refuse a trace whose size (duration x rate + 1 samples) x (``n_signals`` + the time vector) x 8 bytes
+    exceeds :data:`MAX_TRACE_BYTES`, naming ``flag`` and the largest rate that fits. ``n_signals``: what the run
+    records (:func:`swashplate.solve.simulate` passes its system's outputs and states)."""
+    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ConfigError(f"{flag} {sample_rate_hz}: must be a positive number of samples per second (e.g. 10000)")
+    if not math.isfinite(duration_s):
+        return  # the duration's own check names it
+    per_sample = (n_signals + 1) * 8
+    need = (duration_s * sample_rate_hz + 1) * per_sample
+    if need > MAX_TRACE_BYTES:
+        most = (MAX_TRACE_BYTES / per_sample - 1) / max(duration_s, 1e-12)
+        raise ConfigError(
+            f"{flag} {sample_rate_hz:g}: {duration_s:g} s x {sample_rate_hz:g} Hz x {n_signals + 1} signals "
+            f"(with time) x 8 bytes = {need / 1024**3:.3g} GiB, above the {MAX_TRACE_BYTES / 1024**3:.0f} GiB "
+            f"limit; use at most {most:.4g} Hz or a shorter --duration-s")
 
 
 def current_umask() -> int:

@@ -1,23 +1,18 @@
-"""Checks the commands make before any simulation: seeds, trace memory, referenced text files.
+"""Checks the commands make before any simulation: seeds, referenced text files (the trace-memory check is made
+by :func:`swashplate.solve.simulate` on the signals its system records, before it integrates).
 
 Each failure is one :class:`~swashplate.errors.ConfigError` line naming the flag or field and the fix.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..io import MAX_TRACE_BYTES, check_trace_memory  # the trace-size check: at the run, on its real signals
 
-__all__ = ["MAX_TRACE_BYTES", "TRACE_SIGNALS", "check_seed", "check_trace_memory", "check_utf8", "check_config_files"]
-
-#: Largest trace a command may hold in memory: n_samples x n_signals x 8 bytes (float64), 2 GiB.
-MAX_TRACE_BYTES = 2 * 1024**3
-
-#: Signals of a trace, for the memory estimate: an upper bound (the largest system today records 54).
-TRACE_SIGNALS = 64
+__all__ = ["MAX_TRACE_BYTES", "check_seed", "check_trace_memory", "check_utf8", "check_config_files"]
 
 #: Parameter fields that name a CSV file: (section, field, the section's ``kind`` that uses it, or None: always)
 FILE_FIELDS = (("load", "table_csv", "table"), ("valve_plate", "table_csv", "table"),
@@ -27,23 +22,6 @@ FILE_FIELDS = (("load", "table_csv", "table"), ("valve_plate", "table_csv", "tab
 def check_seed(seed: int, flag: str = "--seed") -> None:
     if seed < 0 or seed >= 2**63:
         raise ConfigError(f"{flag} {seed}: must be a non-negative integer below 2**63 (e.g. 0)")
-
-
-def check_trace_memory(duration_s: float, sample_rate_hz: float, n_signals: int, flag: str = "--sample-rate-hz"
-                       ) -> None:
-    """Refuse a trace whose estimate n_samples x n_signals x 8 bytes exceeds :data:`MAX_TRACE_BYTES`."""
-    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
-        raise ConfigError(f"{flag} {sample_rate_hz}: must be a positive number of samples per second (e.g. 10000)")
-    if not math.isfinite(duration_s):
-        return  # the duration's own check names it
-    n = duration_s * sample_rate_hz + 1
-    need = n * n_signals * 8
-    if need > MAX_TRACE_BYTES:
-        most = MAX_TRACE_BYTES / (n_signals * 8 * max(duration_s, 1e-12))
-        raise ConfigError(
-            f"{flag} {sample_rate_hz:g}: {duration_s:g} s x {sample_rate_hz:g} Hz x {n_signals} signals x 8 bytes "
-            f"= {need / 1024**3:.3g} GiB, above the {MAX_TRACE_BYTES / 1024**3:.0f} GiB limit; use at most "
-            f"{most:.4g} Hz or a shorter --duration-s")
 
 
 def check_utf8(path: str | os.PathLike, where: str) -> None:

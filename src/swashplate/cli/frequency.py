@@ -9,7 +9,6 @@ from typing import Annotated
 import typer
 
 from .app import SolverFlags, load_checked, registry_command
-from .checks import TRACE_SIGNALS, check_trace_memory
 from .output import check_out_dir, staged_out
 
 
@@ -33,7 +32,6 @@ def valve_step_cmd(
     exp = EXPERIMENTS["valve_step"]
     o = exp.check_cli(params, **options)
     opts = solver.options()
-    check_trace_memory(o["duration_s"], solver.sample_rate_hz, TRACE_SIGNALS)
     run = exp.run_data(params, o, opts)
     m = exp.metrics_of(run, o)
     res = run.result

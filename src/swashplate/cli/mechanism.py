@@ -15,7 +15,6 @@ from .app import (
     load_checked,
     registry_command,
 )
-from .checks import TRACE_SIGNALS, check_trace_memory
 from .output import check_out_dir, check_out_file, staged_out
 
 
@@ -97,7 +96,6 @@ def step_cmd(
     if not pump and (o["speed_rpm"] is not None or o["pressure_mpa"] is not None):
         raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
     check_step_request(params, o["target_deg"], o["from_deg"], o["duration_s"])
-    check_trace_memory(o["duration_s"] + (o["pre_roll_s"] if pump else 0.0), solver.sample_rate_hz, TRACE_SIGNALS)
     run = exp.run_data(params, o, opts)
     m = exp.metrics_of(run, o)
     res = run.result
@@ -142,7 +140,6 @@ def friction_cmd(
     exp = EXPERIMENTS["friction"]
     o = exp.check_cli(params, **options)
     opts = solver.options()
-    check_trace_memory(o["duration_s"], solver.sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
     runs = exp.run_data(params, o, opts)
     m = exp.metrics_of(runs, o)
     png = render_figure(exp.figure_of(runs))
@@ -185,7 +182,6 @@ def switching_cmd(
     o = exp.check_cli(params, **options)
     if o["from_deg"] == o["target_deg"]:
         raise ConfigError(f"--target-deg = {o['target_deg']}: equals --from-deg; a switching needs two different angles")
-    check_trace_memory(o["duration_s"] + o["pre_roll_s"], solver.sample_rate_hz, 2 * TRACE_SIGNALS)  # two runs
     opts = solver.options()
     runs = {f"{'with' if on else 'without'}_compensation": exp.run_data(params, {**o, "compensation": on}, opts)
             for on in (False, True)}

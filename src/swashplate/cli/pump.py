@@ -8,7 +8,6 @@ from typing import Annotated
 import typer
 
 from .app import SolverFlags, load_checked, registry_command
-from .checks import TRACE_SIGNALS, check_trace_memory
 from .output import check_out_dir, staged_out
 
 #: Trace columns written first (then every chamber pressure, then the other signals).
@@ -41,7 +40,6 @@ def pump_cmd(
     opts = solver.options()
     exp = EXPERIMENTS["pump"]
     o = exp.check_cli(params, **options)  # the registry's ranges, before the simulation
-    check_trace_memory(o["duration_s"], solver.sample_rate_hz, TRACE_SIGNALS)
     run = exp.run_data(params, o, opts)
     exp.metrics_of(run, o)
     res = run.result

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from ..errors import SolverError
+from ..io import check_trace_memory
 from ..systems.ode_system import OdeSystem
 from ._constants import PROGRESS_DELAY_S
 from .backends import BACKENDS
@@ -79,6 +80,8 @@ def simulate(
         raise SolverError(f"duration {duration_s!r} s: must be a positive finite number of seconds")
     backend = BACKENDS[options.method]
     t0, t1 = float(t_start_s), float(t_start_s + duration_s)
+    # the trace held in memory (every output and state sampled, and time), refused before any work if too large
+    check_trace_memory(duration_s, options.sample_rate_hz, len(system.output_units))
     n_samples = max(2, int(round(duration_s * options.sample_rate_hz)) + 1)
     t_out = np.linspace(t0, t1, n_samples)
     atol = np.asarray(system.atol, dtype=float) * options.atol_scale
