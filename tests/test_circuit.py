@@ -178,3 +178,25 @@ def test_cli_refuses_a_bad_element_list_with_one_error_line(tmp_path, capsys):
     good = tmp_path / "good.toml"
     good.write_text(text)
     assert main(["params", "--config", str(good)]) == 0
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 0.5, 18.0, -18.0])
+def test_charged_circuit_starts_at_its_steady_state_at_any_angle(angle_deg):
+    """The start solves through closed valves (no gradient there): a loading valve holds the delivering line at its
+    setting over the low line at any delivery, even 0.5 deg; at 0 deg nothing loads a line."""
+    from pathlib import Path
+
+    from swashplate.params import load_parameters
+    from swashplate.systems.pump import pump_model, start_states
+
+    p = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
+    x_ch, cm = start_states(pump_model(p), math.radians(angle_deg))
+    pa, pb, gallery = (cm.block(n).x0[0] for n in ("line_a", "line_b", "gallery"))
+    load = next(e for e in p.circuit.elements if e["name"] == "load")["setting_pa"]
+    assert 2.0e6 < gallery < 2.1e6  # charge relief setting + override
+    high, low = (pa, pb) if angle_deg > 0 else (pb, pa)
+    assert abs(low - gallery) < 0.05e6
+    if angle_deg == 0.0:
+        assert abs(pa - pb) < 1.0
+    else:
+        assert load < high - low < load + 0.5e6

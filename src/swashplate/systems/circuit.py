@@ -206,9 +206,12 @@ def steady_state(cm: CircuitModel, pump_flow: dict[str, float], omega: float, gu
         sol = least_squares(residual, z0, method="trf", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
         return sol.x, float(np.max(np.abs(residual(sol.x)))) if np.all(np.isfinite(sol.x)) else math.inf
 
-    # first with every valve regularised (a closed valve has no gradient), then the exact laws from there
-    z1, _ = solve(np.array([pressure[n] / scale_p for n in free]), 1e-3)
-    z2, err = solve(z1, 0.0)
+    # a closed valve has no gradient: first with every valve regularised, then less and less (each solve from the
+    # last), then the exact laws
+    z = np.array([pressure[n] / scale_p for n in free])
+    for reg in (1e-2, 1e-4, 1e-6):
+        z, _ = solve(z, reg)
+    z2, err = solve(z, 0.0)
     if err < 1e-6:
         pressure.update({n: float(v) * scale_p for n, v in zip(free, z2, strict=True)})
     return pressure

@@ -259,12 +259,15 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
     else:
         deliver, suction = ("A", "B") if gamma >= 0 else ("B", "A")
         node_of = {"A": cm.node_a, "B": cm.node_b}
-        guess = {n: p_lo for n in cm.volume_nodes()}
-        guess[node_of[deliver]] = model.metadata["delivery_pressure_pa"]
-        pressures = dict(guess)
+        pressures = {n: p_lo for n in cm.volume_nodes()}
+        pressures[node_of[deliver]] = model.metadata["delivery_pressure_pa"]
         for _ in range(3):  # the flows depend on the pressures they set (compression, leakage)
             q_del, q_suc = port_flow_estimate(model, gamma, pressures[node_of[deliver]], pressures[node_of[suction]],
                                               omega)
+            if q_del <= 0.0:  # no net delivery (zero or a small angle): nothing loads the line
+                pressures[node_of[deliver]] = pressures[node_of[suction]]
+                q_del, q_suc = port_flow_estimate(model, gamma, pressures[node_of[deliver]],
+                                                  pressures[node_of[suction]], omega)
             pressures = steady_state(cm, {deliver: q_del, suction: -q_suc}, omega, pressures)
     timing = model.chambers.param("timing")
     x_ch = np.zeros(1 + model.z)
