@@ -91,8 +91,9 @@ def exp_hysteresis(params, settings: ReproSettings) -> ExperimentOutput:
         Comparison("reference (certified) fitness", "-", cmp_["reference_fitness"], "-",
                    "(beta, lambda) grid + linear least squares: the global least-squares optimum"),
     ]
-    for k in ("k1", "k2", "dp", "alpha", "beta", "lambda"):
-        paper_v = {"k1": 0.0001, "k2": 0.0423, "dp": 8.2510, "alpha": 6.3808, "beta": 0.1381, "lambda": 0.0904}[k]
+    from ..physics.piezo import TABLE2
+
+    for k, paper_v in TABLE2.items():
         out.rows.append(Comparison(f"Table 2 {k} (reference fit / improved PSO)", f"{paper_v}",
                                    f"{ref['params'][k]:.4g} / {improved['pso']['params'][k]:.4g}", "-",
                                    "identified from the simulated record made with Table 2 + noise"))

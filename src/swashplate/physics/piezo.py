@@ -57,15 +57,17 @@ __all__ = [
 #: Order of the parameter vector θ used by every vectorised kernel (units: N/V³, N/V², N/V, N/V, 1/V, 1/V).
 PARAM_NAMES: tuple[str, ...] = ("k1", "k2", "dp", "alpha", "beta", "lambda")
 
-#: The paper's identified values (Table 2, four decimals each).
-TABLE2: dict[str, float] = {
-    "k1": 0.0001,
-    "k2": 0.0423,
-    "dp": 8.2510,
-    "alpha": 6.3808,
-    "beta": 0.1381,
-    "lambda": 0.0904,
-}
+
+def _table2() -> dict[str, float]:
+    from ..params import default_parameters
+    from ..params.piezo import bouc_wen_theta
+
+    return dict(zip(PARAM_NAMES, bouc_wen_theta(default_parameters().piezo), strict=True))
+
+
+#: The paper's identified values (Table 2, four decimals each), by name: read from ``params/paper.toml``'s
+#: ``[piezo]`` section, where they live (with their source).
+TABLE2: dict[str, float] = _table2()
 
 
 def saturation_bound(alpha: float, beta: float, lam: float) -> float:
