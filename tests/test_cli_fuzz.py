@@ -95,6 +95,8 @@ def _cases():
                              ("calibrate", "--workers", "0"), ("tune", "--experiment", "pump")):
         cases.append((f"{cmd}{flag}={value}", _base(cmd) + [flag, value]))
     cases.append(("step-speed-without-pump", _base("step") + ["--speed-rpm", "1000"]))
+    cases.append(("step-no-move", _base("step") + ["--from-deg", "5", "--target-deg", "5"]))
+    cases.append(("switching-no-move", _base("switching") + ["--from-deg", "-5", "--target-deg", "-5"]))
     # parameter files generated from the schema: fields of every section given a wrong type
     params = default_parameters()
     config_cmds = ["params", "step", "pump", "valve-step", "switching", "friction", "bode", "piezo-control"]

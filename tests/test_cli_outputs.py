@@ -187,13 +187,14 @@ REPRODUCE = ["reproduce", "--workers", "2", "--pso-seeds", "2"]
     # long workloads (the whole reproduction; 60 Bode points per mechanism): the signal comes seconds after the
     # workers are seen, so they cost no time, and the command cannot finish first however fast the code gets
     (signal.SIGINT, 130, REPRODUCE, False, 2.0),
+    (signal.SIGTERM, 143, REPRODUCE, False, 2.0),  # a pool's workers were once left orphaned by SIGTERM
     # a terminal's Ctrl-C reaches every process of the group, here while the workers are still importing
     (signal.SIGINT, 130, REPRODUCE, True, 1.0),
     (signal.SIGTERM, 143, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "60", "--workers",
                            "2"], False, 2.0),
     (signal.SIGINT, 130, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "60", "--workers",
                           "2"], True, 2.0),
-], ids=["reproduce-sigint", "reproduce-ctrl-c-group", "bode-sigterm", "bode-ctrl-c-group"])
+], ids=["reproduce-sigint", "reproduce-sigterm", "reproduce-ctrl-c-group", "bode-sigterm", "bode-ctrl-c-group"])
 def test_signal_stops_every_worker_exit_code_one_line_no_partial_output(tmp_path, sig, code, args, group, busy_s):
     out = tmp_path / "out"
     proc = _spawn([*args, "--out", str(out)], tmp_path, group)
@@ -260,6 +261,8 @@ def test_study_sigint_stops_the_dask_cluster_in_one_line_and_resumes(tmp_path, g
     assert _alive(kids) == [], "orphaned Dask processes"
     done = [r["inputs"]["experiment.target_deg"] for r in _done_cases(out)]
     assert len(done) < len(targets) and (done or starting)
+    if group:
+        return  # the resumption is the same after either signal: checked once, below
     new = next(t for t in targets if t not in done)
     code, stdout, err = run_cli("study", _study_spec(tmp_path / "s2.toml", [*done, new]), "--out", out,
                                 "--workers", "1", "--no-progress")
