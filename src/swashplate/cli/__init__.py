@@ -57,6 +57,30 @@ def _quiet_resource_tracker() -> None:
         os.environ["PYTHONWARNINGS"] = f"{current},{_TRACKER_FILTER}" if current else _TRACKER_FILTER
 
 
+def _interrupted(signum: int, argv: list[str] | None) -> int:
+    """Say what happened in one line; as the program's entry point (``argv`` None), end the process right away.
+
+    The workers are stopped and the staging folders gone by now. Interpreter shutdown would still run the
+    libraries' exit hooks, such as Dask's ``close_clusters``, which waits for and then prints a traceback about a
+    cluster whose start the signal interrupted: a second line, or a wait. Called with ``argv`` (embedded, as in
+    the tests), it returns the exit code instead."""
+    import os
+
+    from .interrupt import message, stop_children
+
+    typer.echo(message(signum), err=True)
+    code = 128 + signum
+    if argv is None:
+        stop_children(0)  # normally none left (the signal handler stopped them); a bare KeyboardInterrupt did not
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
+    return code
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI; return its exit code.
 
@@ -64,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     not a number) is one line ``error: ...`` and exit code 2; SIGINT / SIGTERM stop every worker process and exit
     130 / 143 with one line (:mod:`swashplate.cli.interrupt`).
     """
-    from .interrupt import Interrupted, handle_signals, message
+    from .interrupt import Interrupted, handle_signals
 
     _quiet_resource_tracker()
     _register_subcommands()
@@ -81,11 +105,9 @@ def main(argv: list[str] | None = None) -> int:
         typer.echo(f"error: {exc}", err=True)
         return 2
     except Interrupted as exc:
-        typer.echo(message(exc.signum), err=True)
-        return exc.exit_code
+        return _interrupted(exc.signum, argv)
     except KeyboardInterrupt:
-        typer.echo(message(2), err=True)
-        return 130
+        return _interrupted(2, argv)
     except typer.Exit as exc:
         return exc.exit_code
     except SystemExit as exc:
@@ -99,8 +121,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2 if exc.exit_code in (1, 2) else exc.exit_code
         if type(exc).__name__ == "Abort":
             if isinstance(exc.__cause__, KeyboardInterrupt):
-                typer.echo(message(2), err=True)
-                return 130
+                return _interrupted(2, argv)
             return 1
         raise
     return rv if isinstance(rv, int) else 0
