@@ -256,7 +256,8 @@ def test_study_sigint_stops_the_dask_cluster_in_one_line_and_resumes(tmp_path, g
     assert proc.returncode == 130, err
     assert elapsed < 5.0
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("interrupted (SIGINT)"), err
+    assert len(lines) == 1 and lines[0].startswith("interrupted (SIGINT): stopped all worker processes; "), err
+    assert lines[0].endswith(f"kept in {out}/cases.jsonl: the same command resumes the study"), err
     time.sleep(0.5)
     assert _alive(kids) == [], "orphaned Dask processes"
     done = [r["inputs"]["experiment.target_deg"] for r in _done_cases(out)]

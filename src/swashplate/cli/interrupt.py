@@ -19,7 +19,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["Interrupted", "handle_signals", "stop_children", "message"]
+__all__ = ["Interrupted", "handle_signals", "stop_children", "message", "keeps"]
 
 #: Seconds the main thread has to unwind after a signal before the watchdog exits the process.
 UNWIND_S = 2.0
@@ -57,9 +57,18 @@ class Interrupted(BaseException):
         self.exit_code = 128 + signum
 
 
+#: What an interrupted command keeps, when it is not "nothing" (a study keeps its finished cases): see :func:`keeps`.
+_KEPT: list[str] = []
+
+
+def keeps(what: str) -> None:
+    """Declare, for the command running now, what an interruption keeps (said instead of "no partial output")."""
+    _KEPT[:] = [what]
+
+
 def message(signum: int) -> str:
-    return (f"interrupted ({signal.Signals(signum).name}): stopped all worker processes; no partial output was "
-            "written (files already in --out are untouched)")
+    kept = _KEPT[0] if _KEPT else "no partial output was written (files already in --out are untouched)"
+    return f"interrupted ({signal.Signals(signum).name}): stopped all worker processes; {kept}"
 
 
 def _is_resource_tracker(proc) -> bool:
@@ -138,6 +147,7 @@ def handle_signals() -> Iterator[None]:
         raise Interrupted(signum)
 
     global _OWNER
+    _KEPT.clear()  # nothing kept unless the command says so (keeps)
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     _OWNER = owner
     try:

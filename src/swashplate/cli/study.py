@@ -9,6 +9,7 @@ import typer
 
 from .app import ConfigOpt, app, load_checked
 from .checks import check_seed
+from .interrupt import keeps
 from .output import check_out_dir
 
 SchedulerOpt = Annotated[
@@ -46,6 +47,7 @@ def study_cmd(
 
     study = load_spec(spec)  # validated before anything is written
     _check_out(out)
+    keeps(f"the cases finished so far are kept in {out}/cases.jsonl: the same command resumes the study")
     outcome = run_study(study, out, scheduler=scheduler, workers=workers, progress=not no_progress)
     summary = write_report(out, study, outcome.as_dict())
     write_json(out / "study.json", {"spec": str(spec), "experiment": study.experiment, "metrics": study.metrics,
