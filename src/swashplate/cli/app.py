@@ -147,6 +147,22 @@ def registry_command(experiment: str, *, solver: float | bool = False, prefix: d
     return decorate
 
 
+def prepare(experiment: str, out, options: dict, config, solver: SolverFlags, check=None):
+    """The start of a generated command, in this order: ``--out`` (a folder), the parameter file, the options (by
+    the registry, then ``check(params, options)``: the command's own checks), the solver flags; nothing has run.
+    Returns ``(params, experiment, checked options, SolverOptions)``."""
+    from ..experiments.registry import EXPERIMENTS
+    from .output import check_out_dir
+
+    check_out_dir(out)
+    params = load_checked(config)
+    exp = EXPERIMENTS[experiment]
+    o = exp.check_cli(params, **options)
+    if check is not None:
+        check(params, o)
+    return params, exp, o, solver.options()
+
+
 def load_checked(config):
     """The parameter file (validated) and every CSV it references checked as UTF-8 text, before any work."""
     from ..params import load_parameters

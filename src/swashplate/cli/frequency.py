@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from .app import SolverFlags, load_checked, registry_command
+from .app import SolverFlags, load_checked, prepare, registry_command
 from .output import check_out_dir, staged_out
 
 
@@ -22,16 +22,11 @@ def valve_step_cmd(
     Rise time 10-90 %, settling time to 2 % of the step, overshoot as a percentage of the step (python-control's
     step_info), as for 'swashplate step'.
     """
-    from ..experiments.registry import EXPERIMENTS
     from ..experiments.valve import VALVE_TRACE_COLUMNS
     from ..io import run_record, write_json
     from ..report.figures import save_figure
 
-    check_out_dir(out)
-    params = load_checked(config)
-    exp = EXPERIMENTS["valve_step"]
-    o = exp.check_cli(params, **options)
-    opts = solver.options()
+    params, exp, o, opts = prepare("valve_step", out, options, config, solver)
     run = exp.run_data(params, o, opts)
     m = exp.metrics_of(run, o)
     res = run.result

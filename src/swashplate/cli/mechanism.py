@@ -13,9 +13,10 @@ from .app import (
     SolverFlags,
     app,
     load_checked,
+    prepare,
     registry_command,
 )
-from .output import check_out_dir, check_out_file, staged_out
+from .output import check_out_file, staged_out
 
 
 @app.command("params")
@@ -82,20 +83,17 @@ def step_cmd(
     step_info: rise time 10-90 %, settling time to 2 % of the step, overshoot as a percentage of the step.
     Without --pump the load is the [load] section's moment; with --pump it is the pump's own moment.
     """
-    from ..experiments.registry import EXPERIMENTS
     from ..experiments.step import TRACE_COLUMNS, check_step_request
     from ..io import atomic_write, run_record, write_json
     from ..report.figures import render_figure
 
-    check_out_dir(out)
-    params = load_checked(config)
-    opts = solver.options()
-    exp = EXPERIMENTS["step"]
-    o = exp.check_cli(params, **options)
+    def check(params, o):
+        if not o["pump"] and (o["speed_rpm"] is not None or o["pressure_mpa"] is not None):
+            raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
+        check_step_request(params, o["target_deg"], o["from_deg"], o["duration_s"])
+
+    params, exp, o, opts = prepare("step", out, options, config, solver, check)
     pump = o["pump"]
-    if not pump and (o["speed_rpm"] is not None or o["pressure_mpa"] is not None):
-        raise ConfigError("--speed-rpm / --pressure-mpa apply to the pump: add --pump")
-    check_step_request(params, o["target_deg"], o["from_deg"], o["duration_s"])
     run = exp.run_data(params, o, opts)
     m = exp.metrics_of(run, o)
     res = run.result
@@ -131,15 +129,10 @@ def friction_cmd(
     *, options: dict, config, solver: SolverFlags
 ) -> None:
     """The paper's Fig. 11: the same step with the LuGre nut friction on and off, and their metrics."""
-    from ..experiments.registry import EXPERIMENTS
     from ..io import atomic_write, run_record, write_csv, write_json, write_mat
     from ..report.figures import render_figure
 
-    check_out_dir(out)
-    params = load_checked(config)
-    exp = EXPERIMENTS["friction"]
-    o = exp.check_cli(params, **options)
-    opts = solver.options()
+    params, exp, o, opts = prepare("friction", out, options, config, solver)
     runs = exp.run_data(params, o, opts)
     m = exp.metrics_of(runs, o)
     png = render_figure(exp.figure_of(runs))
@@ -172,17 +165,15 @@ def switching_cmd(
 ) -> None:
     """Paper Figs 12-13: full positive -> negative displacement switching against the pump's moment, without and
     with the piezo stiffness compensation (the piezo raising the double nut's preload in real time)."""
-    from ..experiments.registry import EXPERIMENTS
     from ..io import atomic_write, run_record, write_csv, write_json, write_mat
     from ..report.figures import render_figure, switching_figure
 
-    check_out_dir(out)
-    params = load_checked(config)
-    exp = EXPERIMENTS["switching"]
-    o = exp.check_cli(params, **options)
-    if o["from_deg"] == o["target_deg"]:
-        raise ConfigError(f"--target-deg = {o['target_deg']}: equals --from-deg; a switching needs two different angles")
-    opts = solver.options()
+    def check(params, o):
+        if o["from_deg"] == o["target_deg"]:
+            raise ConfigError(f"--target-deg = {o['target_deg']}: equals --from-deg; a switching needs two different "
+                              "angles")
+
+    params, exp, o, opts = prepare("switching", out, options, config, solver, check)
     runs = {f"{'with' if on else 'without'}_compensation": exp.run_data(params, {**o, "compensation": on}, opts)
             for on in (False, True)}
     metrics = {k: exp.metrics_of(r, o) for k, r in runs.items()}

@@ -7,8 +7,8 @@ from typing import Annotated
 
 import typer
 
-from .app import SolverFlags, load_checked, registry_command
-from .output import check_out_dir, staged_out
+from .app import SolverFlags, prepare, registry_command
+from .output import staged_out
 
 #: Trace columns written first (then every chamber pressure, then the other signals).
 TRACE_HEAD = [
@@ -31,15 +31,10 @@ def pump_cmd(
     Statistics are over whole revolutions after 2 settling revolutions. Moments: positive tends to increase
     the swash angle. Flow out of port A is positive; over centre (negative angle) line B delivers.
     """
-    from ..experiments.registry import EXPERIMENTS
     from ..io import atomic_write, run_record, write_csv, write_json
     from ..report.figures import render_figures
 
-    check_out_dir(out)
-    params = load_checked(config)
-    opts = solver.options()
-    exp = EXPERIMENTS["pump"]
-    o = exp.check_cli(params, **options)  # the registry's ranges, before the simulation
+    params, exp, o, opts = prepare("pump", out, options, config, solver)  # the registry's ranges, before the run
     run = exp.run_data(params, o, opts)
     exp.metrics_of(run, o)
     res = run.result
