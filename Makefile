@@ -25,13 +25,16 @@ browser:
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
 	  echo "note: chromium not installed; the report's browser test will be skipped outside CI"
 
+# Both tiers (the fast unit tests and the slow whole-system runs, marked slow) in one run on 2 worker processes;
+# tests sharing one simulation are kept in one worker (xdist_group). `-m "not slow"` gives the fast tier alone.
 test: install browser
 	$(BIN)/ruff check src tests benchmarks scripts
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup --durations=25
 
+# The default solver against LSODA (and a pure-Python RHS) on pump / mechanism / both / + compensation, and
+# reproduce against its LSODA path, measured in the same run; then the PSO benchmark.
 bench: install
-	$(BIN)/python benchmarks/bench_step.py --pump
-	$(BIN)/python benchmarks/bench_pump.py
+	$(BIN)/python benchmarks/bench_solvers.py --reproduce
 	$(BIN)/python benchmarks/bench_pso.py
 
 # numba's on-disk cache does not notice a change in a *called* function of another module (e.g. editing

@@ -1,4 +1,4 @@
-"""Benchmark: every solver backend on the four models, against the LSODA path and a pure-Python RHS, same run.
+"""Benchmark: the default solver (and others) on the four models and reproduce, against LSODA and a pure-Python RHS.
 
 Cases (embedded defaults, rtol 1e-6): the per-chamber pump alone (1500 rpm, 35 MPa, 18 deg), the mechanism alone
 (0 -> 18 deg step), the mechanism driving the pump (``run_step(..., pump=PumpLoad(...))``, 0.04 s pre-roll
@@ -7,9 +7,12 @@ included in the simulated time) and the same with the pump and the piezo stiffne
 to LSODA (the current default path) and to the pure-Python right-hand side (the same LSODA code run in a
 subprocess with ``NUMBA_DISABLE_JIT=1``, over a shorter span; rates are per simulated second), steps, RHS calls.
 Each backend is run once to compile / load its caches, then timed (median of ``--repeat``). ``--reproduce``
-also times ``swashplate reproduce`` end to end (warm caches, default solver) in a subprocess.
+also times ``swashplate reproduce`` end to end (warm caches) in a subprocess, with the default solver and with
+the LSODA path (every default ``SolverOptions`` and the sine tests on LSODA, set in each process, workers
+included, by a ``sitecustomize`` on ``PYTHONPATH``), one after the other. ``make bench`` runs this with
+``--reproduce``; ``auto`` (the default method) is ROS34PW2 for these models.
 
-    .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods LSODA,Rodas4,ROS34PW2] [--reproduce]
+    .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods ROS34PW2,Rodas4] [--reproduce]
 """
 
 from __future__ import annotations
@@ -68,18 +71,35 @@ def python_rate(case: str) -> float:
     return sim / wall
 
 
-def reproduce_wall() -> float:
+_LSODA_PATH = """
+import swashplate.analysis.sine as _sine
+import swashplate.solve.options as _o
+
+_init = _o.SolverOptions.__init__
+_init.__defaults__ = ("LSODA",) + _init.__defaults__[1:]
+_sine.SINE_TEST_METHOD = "LSODA"
+"""
+
+
+def reproduce_wall(lsoda: bool = False) -> float:
+    """Wall seconds of ``swashplate reproduce`` (warm caches: run once before timing)."""
     exe = os.path.join(os.path.dirname(sys.executable), "swashplate")
     with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ)
+        if lsoda:
+            with open(os.path.join(d, "sitecustomize.py"), "w") as f:
+                f.write(_LSODA_PATH)
+            env["PYTHONPATH"] = os.pathsep.join(x for x in (d, env.get("PYTHONPATH")) if x)
         t0 = time.perf_counter()
-        subprocess.run([exe, "reproduce", "--out", d, "--seed", "0"], check=True, capture_output=True)
+        subprocess.run([exe, "reproduce", "--out", os.path.join(d, "out"), "--seed", "0"], check=True,
+                       capture_output=True, env=env)
         return time.perf_counter() - t0
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--methods", default="LSODA,Rodas4,ROS34PW2")
+    ap.add_argument("--methods", default="ROS34PW2", help="besides LSODA, always run as the baseline")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--reproduce", action="store_true")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
@@ -106,7 +126,11 @@ def main() -> None:
                   f"{rates[m] / rates['LSODA']:8.2f} {rates[m] / py:10.1f}", flush=True)
         print(f"{case:30s} {'pure Py':10s} {py:12.4f} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} {1.0:10.1f}")
     if a.reproduce:
-        print(f"reproduce (warm caches, default solver, 2 workers): {reproduce_wall():.1f} s wall")
+        reproduce_wall()  # warm the caches
+        new, old = reproduce_wall(), reproduce_wall(lsoda=True)
+        print(f"reproduce (warm caches, 2 workers): {new:.1f} s wall with the default solver, {old:.1f} s with "
+              f"LSODA: {old / new:.2f}x")
+    print(f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs at the end)")
 
 
 if __name__ == "__main__":

@@ -40,7 +40,8 @@ def test_step_json_carries_the_full_run_record(step_out):
     assert rec["config"]["path"] == str(cfg.resolve())
     assert rec["config"]["sha256"] == hashlib.sha256(cfg.read_bytes()).hexdigest()
     assert rec["config"]["parameters"] == json.loads(json.dumps(load_parameters(cfg).as_dict()))
-    assert rec["solver"]["method"] == "LSODA" and rec["solver"]["sample_rate_hz"] == 2000
+    assert rec["solver"]["method"] == "auto" and rec["solver"]["sample_rate_hz"] == 2000
+    assert rec["solver_stats"]["method"] == "ROS34PW2"  # auto: the compiled integrator for a compiled model
     assert rec["solver_stats"]["steps"] > 0
 
 

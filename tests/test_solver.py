@@ -91,3 +91,32 @@ def test_breakpoints_restart_integration():
                      {"y": "-"}, breakpoints=(0.3,))
     res = simulate(sys_, 1.0, SolverOptions(progress=False, sample_rate_hz=100))
     np.testing.assert_allclose(res["y"], np.maximum(res.time_s - 0.3, 0), atol=1e-9)
+
+
+def test_auto_is_the_compiled_ros34pw2_for_a_compiled_model_and_lsoda_without_a_kernel():
+    from dataclasses import replace
+
+    assert SolverOptions().method == "auto"
+    sys_ = _oscillator()
+    assert simulate(sys_, 0.05, SolverOptions(progress=False)).stats.method == "ROS34PW2"
+    plain = replace(sys_, kernel=None, kernel_args=())
+    assert simulate(plain, 0.05, SolverOptions(progress=False)).stats.method == "LSODA"
+    with pytest.raises(Exception, match="allowed auto, BDF, LSODA"):
+        SolverOptions(method="lsoda")
+
+
+def test_default_solver_agrees_with_the_lsoda_and_radau_cross_checks_on_the_mechanism_step():
+    """The default (auto: ROS34PW2) against LSODA and Radau at the same rtol, over a 0 -> 18 deg step's first
+    60 ms (the current-limited rise, the approach, the settling): the swash angle within 2e-6 rad everywhere and the
+    metrics read off it (rise time one 10 kHz sample) as the cross-checks give them."""
+    from swashplate.experiments.step import run_step
+    from swashplate.params import default_parameters
+
+    p = default_parameters()
+    runs = {m: run_step(p, target_deg=18.0, duration_s=0.06, options=SolverOptions(method=m, progress=False))
+            for m in ("auto", "LSODA", "Radau")}
+    assert runs["auto"].result.stats.method == "ROS34PW2"
+    a = runs["auto"].result["swash_angle_rad"]
+    for m in ("LSODA", "Radau"):
+        np.testing.assert_allclose(a, runs[m].result["swash_angle_rad"], rtol=0, atol=2e-6)
+        assert abs(runs["auto"].metrics["rise_time_s"] - runs[m].metrics["rise_time_s"]) <= 1.01e-4

@@ -30,8 +30,9 @@ ConfigOpt = Annotated[
 ]
 MethodOpt = Annotated[
     str,
-    typer.Option("--method", help="Integrator: LSODA (default), BDF, Radau, or Rodas4 (compiled; compiles once per "
-                                   "model, then cached)."),
+    typer.Option("--method", help="Integrator: auto (default: the compiled ROS34PW2 where the model has a compiled "
+                                   "kernel, else LSODA), LSODA, BDF, Radau, Rodas4 or ROS34PW2 (the compiled ones "
+                                   "compile once per model, then load from a disk cache)."),
 ]
 RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
 RateOpt = Annotated[float, typer.Option("--sample-rate-hz", help="Rate at which the trace is sampled (Hz).")]
@@ -117,7 +118,7 @@ def registry_command(experiment: str, *, solver: float | bool = False, prefix: d
                  for o in e.options if o.name not in skip and o.name not in arguments]
     common = [inspect.Parameter("config", kw, annotation=ConfigOpt, default=None)]
     if solver is not False:
-        common += [inspect.Parameter("method", kw, annotation=MethodOpt, default="LSODA"),
+        common += [inspect.Parameter("method", kw, annotation=MethodOpt, default="auto"),
                    inspect.Parameter("rtol", kw, annotation=RtolOpt, default=1e-6)]
     if solver is not True and solver is not False:
         common.append(inspect.Parameter("sample_rate_hz", kw, annotation=RateOpt, default=float(solver)))

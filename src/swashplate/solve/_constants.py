@@ -5,9 +5,14 @@
 DEFAULT_RTOL = 1e-6
 #: Multiplier on every system's per-state absolute tolerance.
 DEFAULT_ATOL_SCALE = 1.0
-#: Default integrator: LSODA switches between Adams (non-stiff) and BDF (stiff) automatically; it was the
-#: fastest accurate backend on the plant proxy (see ../shared/design/architecture.md, "Solvers").
-DEFAULT_METHOD = "LSODA"
+#: Default integrator: ``auto`` resolves to :data:`AUTO_METHOD` for a system with a compiled kernel (every model of
+#: the package) and to :data:`AUTO_FALLBACK` for one without (a plain Python right-hand side).
+DEFAULT_METHOD = "auto"
+#: The compiled Rosenbrock-W method: 2.5-15x faster than LSODA on the pump, the mechanism and both coupled, and
+#: within 1e-4 of the tight-tolerance golden reference (README "Benchmarks", tests/evals/test_golden.py).
+AUTO_METHOD = "ROS34PW2"
+#: LSODA switches between Adams (non-stiff) and BDF (stiff) automatically; kept as the cross-check.
+AUTO_FALLBACK = "LSODA"
 #: Default output sample rate of the dense output, Hz.
 DEFAULT_SAMPLE_RATE_HZ = 10_000.0
 #: Progress display appears only for runs that take longer than this (wall seconds).
@@ -21,3 +26,10 @@ ROSENBROCK_CACHE_ENV = "SWASHPLATE_CACHE_DIR"
 #: ROS34PW2 (compiled Rosenbrock-W backend): most accepted steps between two Jacobian evaluations (it is also
 #: refreshed after a rejected step or a non-finite stage; a W-method keeps its order with a held Jacobian).
 ROSW_JAC_MAX_AGE = 20
+#: ROS34PW2 integrates with every system absolute tolerance times this factor. Its error estimate is that of the
+#: embedded order-2 solution, and at the systems' own atol (100 Pa on a pressure) its answer is atol-limited:
+#: against the rtol 1e-10 reference (tests/data/golden_reference.json) the pump's mean flow was 7.8e-5 off even at
+#: rtol 1e-8 and its flow ripple 3 % off at rtol 1e-6, where LSODA at the same atol stays within 3e-5. With atol / 100
+#: every golden metric is within 1e-4 of the reference at rtol 1e-6 (pump mean flow 2e-5, the step's peak nut
+#: deflection 2e-5), still at a fraction of LSODA's wall time (README, "Benchmarks").
+ROSW_ATOL_FACTOR = 0.01

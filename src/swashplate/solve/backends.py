@@ -12,7 +12,11 @@ integrator is being compiled for a model (once per model and install).
 
 Every entry is exercised by the test suite (tests are parametrised over :data:`BACKENDS`).
 
-* ``LSODA`` (default): ODEPACK's automatic Adams/BDF switching with a finite-difference Jacobian
+The default method ``auto`` (:class:`~swashplate.solve.SolverOptions`) is ROS34PW2 for a system with a compiled
+kernel, else LSODA; LSODA and Radau stay as cross-checks (``tests/evals/test_golden.py`` holds both to the same
+tight-tolerance reference).
+
+* ``LSODA``: ODEPACK's automatic Adams/BDF switching with a finite-difference Jacobian
   (Petzold 1983). Right for problems that are stiff in some phases only, such as LuGre bristles that are
   stiff while sliding and mild while sticking.
 * ``BDF``: variable-order (1-5) backward differentiation formulas, stiff, low to medium accuracy
@@ -23,7 +27,8 @@ Every entry is exercised by the test suite (tests are parametrised over :data:`B
   1996, §IV.7, ``rodas.f``), integrating entirely in numba, a fresh Jacobian every step
   (:mod:`swashplate.solve.rosenbrock`).
 * ``ROS34PW2``: compiled L-stable Rosenbrock-W method of order 3(2) (Rang & Angermann 2005) that reuses its
-  Jacobian and LU factors over many steps (:mod:`swashplate.solve.rosw`); needs the compiled ``kernel``.
+  Jacobian and LU factors over many steps (:mod:`swashplate.solve.rosw`); needs the compiled ``kernel``. It runs
+  with every absolute tolerance / 100 (``ROSW_ATOL_FACTOR``: at the systems' own atol its answer is atol-limited).
 
 The scipy backends are stepped here (``OdeSolver.step``, exactly the loop of ``solve_ivp``) so that a progress
 display can be fed from inside the run.
@@ -39,6 +44,7 @@ import numpy as np
 from scipy.integrate import BDF, LSODA, OdeSolution, Radau
 
 from ..errors import SolverError
+from ._constants import ROSW_ATOL_FACTOR
 
 __all__ = ["BackendResult", "BACKENDS", "COMPILE_SECONDS"]
 
@@ -141,8 +147,9 @@ def _announce(method: str, system, run, generated: bool) -> None:
           file=sys.stderr, flush=True)
 
 
-def _compiled_backend(method: str, module: str, allowed: set):
-    """A backend running the compiled Rosenbrock loop (:mod:`._engine`) with the tableau of ``module``."""
+def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float = 1.0):
+    """A backend running the compiled Rosenbrock loop (:mod:`._engine`) with the tableau of ``module``, every absolute
+    tolerance times ``atol_factor``."""
 
     def run(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
         import importlib
@@ -154,7 +161,7 @@ def _compiled_backend(method: str, module: str, allowed: set):
         entry, generated = _engine.runner(system.kernel, system.jac_kernel)
         _announce(method, system, entry, generated)
         t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(
-            system.kernel, t0, t1, y0, rtol, atol, args=system.kernel_args, jac_kernel=system.jac_kernel,
+            system.kernel, t0, t1, y0, rtol, atol * atol_factor, args=system.kernel_args, jac_kernel=system.jac_kernel,
             max_step=max_step, progress=progress, **options,
         )
         return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
@@ -169,5 +176,5 @@ BACKENDS: dict[str, Callable[..., BackendResult]] = {
     "BDF": _scipy_backend("BDF"),
     "Radau": _scipy_backend("Radau"),
     "Rodas4": _compiled_backend("Rodas4", "rosenbrock", {"max_steps", "first_step"}),
-    "ROS34PW2": _compiled_backend("ROS34PW2", "rosw", {"max_steps", "first_step", "jac_max_age"}),
+    "ROS34PW2": _compiled_backend("ROS34PW2", "rosw", {"max_steps", "first_step", "jac_max_age"}, ROSW_ATOL_FACTOR),
 }

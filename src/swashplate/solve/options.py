@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 from ..errors import ConfigError
 from ._constants import (
+    AUTO_FALLBACK,
+    AUTO_METHOD,
     DEFAULT_ATOL_SCALE,
     DEFAULT_METHOD,
     DEFAULT_RTOL,
@@ -20,8 +22,8 @@ __all__ = ["SolverOptions"]
 class SolverOptions:
     """How to integrate.
 
-    method: a backend name from :data:`swashplate.solve.backends.BACKENDS` (``LSODA``, ``BDF``, ``Radau``,
-    ``Rodas4``, ``ROS34PW2``).
+    method: ``auto`` (default: the compiled ROS34PW2 for a system with a compiled kernel, else LSODA) or a backend
+    name from :data:`swashplate.solve.backends.BACKENDS` (``LSODA``, ``BDF``, ``Radau``, ``Rodas4``, ``ROS34PW2``).
     rtol: relative tolerance. atol_scale: multiplies each system's per-state absolute tolerance.
     max_step_s: largest step the integrator may take (``inf``: no limit).
     sample_rate_hz: rate at which the dense output is sampled into the result.
@@ -40,11 +42,17 @@ class SolverOptions:
     def __post_init__(self) -> None:
         from .backends import BACKENDS
 
-        if self.method not in BACKENDS:
-            raise ConfigError(f"solver.method = {self.method!r}: allowed {', '.join(sorted(BACKENDS))}")
+        if self.method not in BACKENDS and self.method != "auto":
+            raise ConfigError(f"solver.method = {self.method!r}: allowed auto, {', '.join(sorted(BACKENDS))}")
         for name in ("rtol", "atol_scale", "max_step_s", "sample_rate_hz"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and v > 0 and not math.isnan(v)):
                 raise ConfigError(f"solver.{name} = {v!r}: must be a positive number")
         if self.rtol > 0.1:
             raise ConfigError(f"solver.rtol = {self.rtol}: must be at most 0.1 (try 1e-6)")
+
+    def resolved_method(self, system) -> str:
+        """The backend that integrates ``system``: ``auto`` is ROS34PW2 where ``system`` has a compiled kernel."""
+        if self.method != "auto":
+            return self.method
+        return AUTO_METHOD if hasattr(getattr(system, "kernel", None), "py_func") else AUTO_FALLBACK

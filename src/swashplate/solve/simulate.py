@@ -78,7 +78,8 @@ def simulate(
     options = options or SolverOptions()
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise SolverError(f"duration {duration_s!r} s: must be a positive finite number of seconds")
-    backend = BACKENDS[options.method]
+    method = options.resolved_method(system)
+    backend = BACKENDS[method]
     t0, t1 = float(t_start_s), float(t_start_s + duration_s)
     # the trace held in memory (every output and state sampled, and time), refused before any work if too large
     check_trace_memory(duration_s, options.sample_rate_hz, len(system.output_units))
@@ -119,7 +120,7 @@ def simulate(
             if not r.success:
                 t_fail = float(r.t_steps[-1]) if len(r.t_steps) else a
                 raise SolverError(
-                    f"{system.name}: {options.method} failed at t = {t_fail:.6g} s ({r.message}); "
+                    f"{system.name}: {method} failed at t = {t_fail:.6g} s ({r.message}); "
                     "try --method Radau or a tighter rtol, or check the parameters for a non-physical value"
                 )
             if resample is not None:
@@ -154,7 +155,7 @@ def simulate(
             k = int(np.argmin(np.isfinite(v)))
             raise SolverError(f"{system.name}: output {name} is not finite at t = {t_out[k]:.6g} s")
     stats = SolverStats(
-        method=options.method,
+        method=method,
         rhs_calls=nfev,
         jacobian_evals=njev,
         steps=steps,
