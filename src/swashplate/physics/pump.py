@@ -90,6 +90,7 @@ import numpy as np
 from numba import njit
 
 from .fluid import smooth_ramp, softplus
+from .jit import kernel
 
 __all__ = [
     "piston_area",
@@ -203,7 +204,7 @@ def port_areas_geometric(
     return aa, ab
 
 
-@njit(cache=True)
+@kernel
 def port_areas_table(phi_i: float, ang: np.ndarray, area_a: np.ndarray, area_b: np.ndarray) -> tuple[float, float]:
     """Opening areas ``(A_A, A_B)`` from a user table over one revolution (periodic linear interpolation).
 

@@ -13,7 +13,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from ..physics.jit import kernel
 
 __all__ = ["HOLD", "LINEAR", "SINE", "Signal", "eval_signal", "table_segment"]
 
@@ -22,7 +23,7 @@ LINEAR = 1
 SINE = 2
 
 
-@njit(cache=True)
+@kernel
 def eval_signal(kind, coef, tt, tv, t):
     """Value of the signal at time t (see the module docstring)."""
     if kind == SINE:
@@ -38,7 +39,7 @@ def eval_signal(kind, coef, tt, tv, t):
     return tv[k] + w * (tv[k + 1] - tv[k])
 
 
-@njit(cache=True)
+@kernel
 def table_segment(tt, t):
     """The table search (every tabulated input uses it): k with tt[k] <= t < tt[k + 1]; -1 at or before the
     first time, n - 1 at or after the last (the value is held there)."""

@@ -10,8 +10,6 @@ between the nuts adds its delivered force to the preload.
 
 from __future__ import annotations
 
-from numba import njit
-
 from ...physics.ball_screw import (
     axial_shaft_stiffness,
     chain_force,
@@ -20,6 +18,7 @@ from ...physics.ball_screw import (
     torsional_stiffness,
 )
 from ...physics.drivetrain import screw_conversion_factor
+from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["BALL_SCREW", "ball_screw", "linear_chain"]
@@ -44,7 +43,7 @@ LAYOUT = Layout(
 X, U, Y, P = LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def linear_chain(p, x):
     """K_lin at nut position x (B = B_0 + x): Eqs 6-8 without the nut."""
     b = p[P.bearing_to_nut] + x
@@ -53,7 +52,7 @@ def linear_chain(p, x):
     return linear_chain_stiffness(p[P.k1], k_theta, k_s)
 
 
-@njit(cache=True)
+@kernel
 def ball_screw_out(t, x, u, p, y):
     f_pzt = max(u[U.piezo_force], 0.0)
     preload = p[P.base_preload] + f_pzt
@@ -67,7 +66,7 @@ def ball_screw_out(t, x, u, p, y):
     y[Y.chain_deflection] = x[X.chain_deflection]
 
 
-@njit(cache=True)
+@kernel
 def ball_screw_rhs(t, x, u, p, y, dx):
     dx[X.chain_deflection] = p[P.k1] * u[U.screw_speed] - u[U.nut_velocity]
 

@@ -35,9 +35,8 @@ from __future__ import annotations
 import math
 from functools import cache
 
-from numba import njit
-
 from ...physics.fluid import orifice_flow, smooth_valve_flow, volume_pressure_rate
+from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 from .pump_chambers import FLUID_PARAMS, PRESSURE_ATOL_PA
 
@@ -53,12 +52,12 @@ VOLUME = Layout("line_volume", states=(Var("pressure", "Pa", atol=PRESSURE_ATOL_
 VX, _, _, VP = VOLUME.indices()
 
 
-@njit(cache=True)
+@kernel
 def volume_out(t, x, u, p, y):
     y[0] = x[0]
 
 
-@njit(cache=True)
+@kernel
 def volume_rhs(t, x, u, p, y, dx):
     net = 0.0
     for k in range(u.shape[0]):
@@ -78,7 +77,7 @@ def volume_spec(n_ports: int):
 _TANK = Layout("tank", outputs=(Var("pressure", "Pa"),), params=(Param("pressure", "Pa"),))
 
 
-@njit(cache=True)
+@kernel
 def tank_out(t, x, u, p, y):
     y[0] = p[0]
 
@@ -87,7 +86,7 @@ TANK = _TANK.spec(tank_out, feedthrough=False, doc=__doc__)
 
 
 # ---------------------------------------------------------------------------------------------------- elements
-@njit(cache=True)
+@kernel
 def smooth_step(x: float, width: float) -> float:
     """C¹ step: 0 for ``x <= 0``, ``3u² - 2u³`` with ``u = x / width`` on (0, 1), 1 beyond."""
     if x <= 0.0:
@@ -98,7 +97,7 @@ def smooth_step(x: float, width: float) -> float:
     return v * v * (3.0 - 2.0 * v)
 
 
-@njit(cache=True)
+@kernel
 def _set(y, q):
     y[0] = q
     y[1] = -q
@@ -108,7 +107,7 @@ def _set(y, q):
 _LAMINAR = Layout("laminar_orifice", inputs=_PORTS_IN, outputs=_FLOW, params=(Param("conductance", "m^3/(s*Pa)"),))
 
 
-@njit(cache=True)
+@kernel
 def laminar_out(t, x, u, p, y):
     _set(y, p[0] * (u[0] - u[1]))
 
@@ -118,7 +117,7 @@ _ORIFICE = Layout("orifice", inputs=_PORTS_IN, outputs=_FLOW,
                           Param("transition", "Pa")))
 
 
-@njit(cache=True)
+@kernel
 def orifice_out(t, x, u, p, y):
     _set(y, orifice_flow(u[0] - u[1], p[0], p[1], p[2]))
 
@@ -128,7 +127,7 @@ _VALVE_PARAMS = (Param("cracking", "Pa"), Param("gain", "m^3/(s*Pa)"),
 _CHECK = Layout("check_valve", inputs=_PORTS_IN, outputs=_FLOW, params=_VALVE_PARAMS)
 
 
-@njit(cache=True)
+@kernel
 def check_out(t, x, u, p, y):
     _set(y, smooth_valve_flow(u[0] - u[1], p[0], p[1], p[2]))
 
@@ -136,7 +135,7 @@ def check_out(t, x, u, p, y):
 _RELIEF = Layout("relief_valve", inputs=_PORTS_IN, outputs=_FLOW, params=(*_VALVE_PARAMS, Param("bidirectional", "1")))
 
 
-@njit(cache=True)
+@kernel
 def relief_out(t, x, u, p, y):
     dp = u[0] - u[1]
     q = smooth_valve_flow(dp, p[0], p[1], p[2])
@@ -149,7 +148,7 @@ _CHARGE = Layout("charge_pump", inputs=(*_PORTS_IN, Var("speed", "rad/s")), outp
                  params=(Param("displacement", "m^3"),))
 
 
-@njit(cache=True)
+@kernel
 def charge_out(t, x, u, p, y):
     _set(y, p[0] * u[2] / (2.0 * math.pi))
 
@@ -159,7 +158,7 @@ _FLUSHING = Layout("flushing_valve", inputs=(*_PORTS_IN, Var("p_out", "Pa")),
                    params=(Param("conductance", "m^3/(s*Pa)"), Param("shift", "Pa")))
 
 
-@njit(cache=True)
+@kernel
 def flushing_out(t, x, u, p, y):
     g, w = p[0], p[1]
     qa = g * smooth_step(u[1] - u[0], w) * (u[0] - u[2])  # a is the low line: a -> out

@@ -7,9 +7,8 @@ or given. Each loop clamps its output (speed, current, voltage limits) with back
 
 from __future__ import annotations
 
-from numba import njit
-
 from ...control.cascade import gains_from_bandwidths, pid_law, single_pid_gains
+from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["POSITION_PID", "SINGLE_PID", "SPEED_PI", "CURRENT_PI", "position_pid", "single_pid", "speed_pi", "current_pi"]
@@ -39,7 +38,7 @@ POSITION_PID_LAYOUT = Layout(
 XP, UP, YP, PP = POSITION_PID_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def _position_law(x, u, p):
     gamma = u[UP.angle]
     if p[PP.td] > 0.0:
@@ -50,12 +49,12 @@ def _position_law(x, u, p):
                    p[PP.anti_windup])
 
 
-@njit(cache=True)
+@kernel
 def position_out(t, x, u, p, y):
     y[YP.speed_cmd] = _position_law(x, u, p)[0]
 
 
-@njit(cache=True)
+@kernel
 def position_rhs(t, x, u, p, y, dx):
     dx[XP.integral] = _position_law(x, u, p)[1]
     dx[XP.filtered_angle] = (u[UP.angle] - x[XP.filtered_angle]) / p[PP.tf]
@@ -90,13 +89,13 @@ SPEED_PI_LAYOUT = Layout(
 XS, US, YS, PS = SPEED_PI_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def speed_out(t, x, u, p, y):
     y[YS.current_cmd] = pid_law(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0,
                                   p[PS.anti_windup])[0]
 
 
-@njit(cache=True)
+@kernel
 def speed_rhs(t, x, u, p, y, dx):
     dx[XS.integral] = pid_law(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0,
                                p[PS.anti_windup])[1]
@@ -117,18 +116,18 @@ CURRENT_PI_LAYOUT = Layout(
 XC, UC, YC, PC = CURRENT_PI_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def _current_law(x, u, p):
     return pid_law(u[UC.current_cmd] - u[UC.current], x[XC.integral], p[PC.kp], p[PC.ti], p[PC.limit],
                    p[PC.back_emf] * u[UC.speed], p[PC.anti_windup])
 
 
-@njit(cache=True)
+@kernel
 def current_out(t, x, u, p, y):
     y[YC.voltage] = _current_law(x, u, p)[0]
 
 
-@njit(cache=True)
+@kernel
 def current_rhs(t, x, u, p, y, dx):
     dx[XC.integral] = _current_law(x, u, p)[1]
 

@@ -11,9 +11,8 @@ so that micro-radian twists are not the difference of two large angles.
 
 from __future__ import annotations
 
-from numba import njit
-
 from ...physics.drivetrain import preload_drag_coefficient, screw_conversion_factor, screw_friction_torque
+from ...physics.jit import kernel
 from ...physics.motor import armature_current_rate
 from ..block import Block, Layout, Param, Var, from_section
 
@@ -48,7 +47,7 @@ LAYOUT = Layout(
 X, U, Y, P = LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def drive_out(t, x, u, p, y):
     y[Y.current] = x[X.current]
     y[Y.motor_speed] = x[X.motor_speed]
@@ -59,7 +58,7 @@ def drive_out(t, x, u, p, y):
     y[Y.coupling_twist] = x[X.coupling_twist]
 
 
-@njit(cache=True)
+@kernel
 def drive_rhs(t, x, u, p, y, dx):
     w0 = x[X.motor_speed]
     w1 = x[X.screw_speed]

@@ -3,8 +3,7 @@ passed through ports A and B and leaked to the case since the start, m^3."""
 
 from __future__ import annotations
 
-from numba import njit
-
+from ...physics.jit import kernel
 from ..block import Block, Layout, Var
 
 __all__ = ["FLOW_VOLUMES", "flow_volumes", "VOLUME_ATOL_M3"]
@@ -21,12 +20,12 @@ LAYOUT = Layout(
 X, U, Y, P = LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def volumes_out(t, x, u, p, y):
     pass
 
 
-@njit(cache=True)
+@kernel
 def volumes_rhs(t, x, u, p, y, dx):
     dx[X.displaced] = u[U.displaced]
     dx[X.port_a] = u[U.port_a]

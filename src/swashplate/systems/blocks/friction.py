@@ -11,9 +11,8 @@ Swapping one for the other is one line in a composition (same inputs, outputs an
 
 from __future__ import annotations
 
-from numba import njit
-
 from ...physics.friction import dahl_state_rate, lugre_force, lugre_state_rate
+from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["LUGRE_NUT", "DAHL_NUT", "lugre_nut", "dahl_nut"]
@@ -36,7 +35,7 @@ LAYOUT = Layout(
 X, U, Y, P = LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def _lugre(x, u, p):
     v = u[U.velocity]
     z = x[X.bristle]
@@ -46,12 +45,12 @@ def _lugre(x, u, p):
     return -z * 1e3, 0.0
 
 
-@njit(cache=True)
+@kernel
 def lugre_out(t, x, u, p, y):
     y[Y.force] = _lugre(x, u, p)[1]
 
 
-@njit(cache=True)
+@kernel
 def lugre_rhs(t, x, u, p, y, dx):
     dx[X.bristle] = _lugre(x, u, p)[0]
 
@@ -66,12 +65,12 @@ DAHL_LAYOUT = Layout(
 XD, UD, YD, PD = DAHL_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def dahl_out(t, x, u, p, y):
     y[YD.force] = p[PD.sigma0] * x[XD.bristle] + p[PD.sigma2] * u[UD.velocity]
 
 
-@njit(cache=True)
+@kernel
 def dahl_rhs(t, x, u, p, y, dx):
     dx[XD.bristle] = dahl_state_rate(u[UD.velocity], x[XD.bristle], p[PD.sigma0], p[PD.coulomb])
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var
 
 __all__ = ["LUMPED_PUMP", "lumped_pump", "SIGN_WIDTH_RAD"]
@@ -30,7 +30,7 @@ X, U, Y, P = LAYOUT.indices()
 _N0 = len(LAYOUT.params)
 
 
-@njit(cache=True)
+@kernel
 def lumped_out(t, x, u, p, y):
     n = int(p[P.n])
     m = p[P.mean]

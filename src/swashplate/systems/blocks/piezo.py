@@ -22,10 +22,10 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ...control.stiffness_compensation import deliverable_force, invert_polynomial, preload_request
 from ...physics.ball_screw import hertz_constant
+from ...physics.jit import kernel
 from ...physics.piezo import hysteresis_rate, polynomial
 from ...physics.preload_loop import delivered_force, stack_force_for
 from ..block import Block, Layout, Param, Var, from_section
@@ -51,14 +51,14 @@ AMP_LAYOUT = Layout(
 XA, UA, YA, PA = AMP_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def amplifier_rate(u_cmd, u, time_constant, max_current, capacitance):
     """The stack's voltage rate u' = clamp((u_cmd - u)/tau, +-I_max/C)."""
     slew = max_current / capacitance
     return min(max((u_cmd - u) / time_constant, -slew), slew)
 
 
-@njit(cache=True)
+@kernel
 def amplifier_out(t, x, u, p, y):
     udot = amplifier_rate(u[UA.voltage_cmd], u[UA.voltage], p[PA.time_constant], p[PA.max_current],
                           p[PA.capacitance])
@@ -90,7 +90,7 @@ STACK_LAYOUT = Layout(
 XP, UP, YP, PP = STACK_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def stack_out(t, x, u, p, y):
     ys = polynomial(x[XP.voltage], p[PP.k1], p[PP.k2], p[PP.dp]) - x[XP.hysteresis]
     y[YP.voltage] = x[XP.voltage]
@@ -99,7 +99,7 @@ def stack_out(t, x, u, p, y):
                                             p[PP.clearance])
 
 
-@njit(cache=True)
+@kernel
 def stack_rhs(t, x, u, p, y, dx):
     udot = u[UP.rate]
     dx[XP.voltage] = udot
@@ -125,7 +125,7 @@ LAW_LAYOUT = Layout(
 XL, UL, YL, PL = LAW_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def law_out(t, x, u, p, y):
     f_load = x[XL.load_estimate]
     if p[PL.enabled] > 0.0:
@@ -138,7 +138,7 @@ def law_out(t, x, u, p, y):
     y[YL.load_estimate] = f_load
 
 
-@njit(cache=True)
+@kernel
 def law_rhs(t, x, u, p, y, dx):
     dx[XL.load_estimate] = (abs(u[UL.drive_force]) - x[XL.load_estimate]) / p[PL.filter_time]
 
@@ -160,7 +160,7 @@ LOOP_LAYOUT = Layout(
 XF, UF, YF, PF = LOOP_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def _loop_law(x, u, p):
     """(u_cmd, dI/dt)."""
     if p[PF.enabled] <= 0.0:
@@ -175,12 +175,12 @@ def _loop_law(x, u, p):
     return u_cmd, p[PF.ki] * e + (u_cmd - u_raw) / tracking
 
 
-@njit(cache=True)
+@kernel
 def loop_out(t, x, u, p, y):
     y[YF.voltage_cmd] = _loop_law(x, u, p)[0]
 
 
-@njit(cache=True)
+@kernel
 def loop_rhs(t, x, u, p, y, dx):
     # the applied voltage rate, as the amplifier makes it from this loop's command (its law, its parameters)
     udot = amplifier_rate(y[YF.voltage_cmd], u[UF.voltage], p[PF.time_constant], p[PF.max_current],

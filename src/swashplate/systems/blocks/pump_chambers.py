@@ -26,9 +26,9 @@ import math
 from functools import cache
 
 import numpy as np
-from numba import njit
 
 from ...physics.fluid import orifice_flow, volume_pressure_rate
+from ...physics.jit import kernel
 from ...physics.pump import (
     moment_arm,
     piston_force,
@@ -89,7 +89,7 @@ NY0 = len(HEAD.outputs)  # chamber i's pressure rate is output NY0 + i
 NP0 = len(HEAD.params)
 
 
-@njit(cache=True)
+@kernel
 def chambers_out(t, x, u, p, y):
     z = int(p[P.z])
     area = p[P.area]
@@ -167,7 +167,7 @@ def chambers_out(t, x, u, p, y):
     y[Y.shaft_angle] = phi
 
 
-@njit(cache=True)
+@kernel
 def chambers_rhs(t, x, u, p, y, dx):
     dx[X.shaft_angle] = u[U.speed]
     for i in range(int(p[P.z])):

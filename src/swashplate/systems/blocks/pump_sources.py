@@ -15,8 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var
 from ..pump_inputs import SWASH_KINDS
 from ..signals import table_segment
@@ -24,7 +24,7 @@ from ..signals import table_segment
 __all__ = ["SWASH_SOURCE", "SHAFT_SPEED", "swash_source", "shaft_speed", "interp_with_slope"]
 
 
-@njit(cache=True)
+@kernel
 def interp_with_slope(t, tt, vv):
     """Linear interpolation value and slope, held constant (slope 0) outside the table."""
     k = table_segment(tt, t)
@@ -46,7 +46,7 @@ XW, UW, YW, PW = SWASH_LAYOUT.indices()
 _NW = len(SWASH_LAYOUT.params)
 
 
-@njit(cache=True)
+@kernel
 def swash_value(t, p):
     """``(gamma, gamma_dot, gamma_ddot)`` at ``t``; for a sine ``g1`` is the amplitude and ``t0`` the frequency."""
     kind = int(p[PW.kind])
@@ -75,7 +75,7 @@ def swash_value(t, p):
     return g, gd, 0.0
 
 
-@njit(cache=True)
+@kernel
 def swash_out(t, x, u, p, y):
     g, gd, gdd = swash_value(t, p)
     y[YW.angle] = g
@@ -111,7 +111,7 @@ XS, US, YS, PS = SPEED_LAYOUT.indices()
 _NS = len(SPEED_LAYOUT.params)
 
 
-@njit(cache=True)
+@kernel
 def speed_out(t, x, u, p, y):
     if p[PS.table] == 0.0:
         y[YS.speed] = p[PS.speed]

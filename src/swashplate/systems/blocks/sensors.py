@@ -9,9 +9,8 @@
 
 from __future__ import annotations
 
-from numba import njit
-
 from ...physics.drivetrain import screw_conversion_factor
+from ...physics.jit import kernel
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_from_nut
 from ..block import Block, Layout, Param, Var, from_section
 
@@ -30,7 +29,7 @@ LAYOUT = Layout(
 X, U, Y, P = LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def encoder_out(t, x, u, p, y):
     x_enc = u[U.nut_position] + u[U.chain_deflection] + p[P.k1] * u[U.coupling_twist]
     y[Y.angle] = angle_from_nut(x_enc, p[P.lever], p[P.kinematics])

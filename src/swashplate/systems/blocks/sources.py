@@ -7,15 +7,15 @@ Parameter vector: the declared ``kind``, four coefficients and the table length 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var
 from ..signals import Signal, eval_signal
 
 __all__ = ["SIGNAL", "signal_source"]
 
 
-@njit(cache=True)
+@kernel
 def _signal_out(t, x, u, p, y):
     n = int(p[5])
     y[0] = eval_signal(int(p[0]), p[1:5], p[6:6 + n], p[6 + n:6 + 2 * n], t)

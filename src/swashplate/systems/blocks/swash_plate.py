@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from ...physics.drivetrain import smooth_sign
+from ...physics.jit import kernel
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_derivatives, angle_from_nut
 from ..block import Block, Layout, Param, Var, from_section
 
@@ -43,7 +42,7 @@ LAYOUT = Layout(
 X, U, Y, P = LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def plate_out(t, x, u, p, y):
     xn = x[X.nut_position]
     gamma = angle_from_nut(xn, p[P.lever], p[P.kinematics])
@@ -57,7 +56,7 @@ def plate_out(t, x, u, p, y):
     y[Y.stop_moment] = stop_moment(gamma, g1 * x[X.nut_velocity], p)
 
 
-@njit(cache=True)
+@kernel
 def stop_moment(gamma, gamma_dot, p):
     """Moment of the cradle's stops: a unilateral spring-damper beyond +-stop_angle,
     M = -sgn(gamma) max(k (|gamma| - gamma_s) + c sgn(gamma) gammadot, 0) (it pushes, never pulls)."""
@@ -71,7 +70,7 @@ def stop_moment(gamma, gamma_dot, p):
     return -sg * f if f > 0.0 else 0.0
 
 
-@njit(cache=True)
+@kernel
 def plate_rhs(t, x, u, p, y, dx):
     v = x[X.nut_velocity]
     g1, g2 = angle_derivatives(x[X.nut_position], p[P.lever], p[P.kinematics])
@@ -94,7 +93,7 @@ SUM_LAYOUT = Layout(
 XS, US, YS, PS = SUM_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def sum_out(t, x, u, p, y):
     m = u[US.external] + u[US.lumped] + u[US.pump]
     y[YS.moment] = m

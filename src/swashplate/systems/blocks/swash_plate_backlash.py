@@ -23,10 +23,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from ...errors import ConfigError
 from ...physics.drivetrain import smooth_sign
+from ...physics.jit import kernel
 from ...physics.swash_plate import angle_derivatives, nut_from_angle
 from ..block import Block, Layout, Var, from_section
 from .swash_plate import LAYOUT as RIGID_LAYOUT
@@ -50,7 +49,7 @@ X, U, Y, P = LAYOUT.indices()
 assert all(getattr(P, q.name) == k for k, q in enumerate(RIGID_LAYOUT.params))
 
 
-@njit(cache=True)
+@kernel
 def joint_force(delta, delta_rate, half_gap, stiffness, damping):
     """Unilateral contact with a dead band of ``2 half_gap``: pushes nut and plate apart, never pulls (N)."""
     if delta > half_gap:
@@ -62,7 +61,7 @@ def joint_force(delta, delta_rate, half_gap, stiffness, damping):
     return 0.0
 
 
-@njit(cache=True)
+@kernel
 def _joint(x, p):
     """(x_p, gamma', gamma'', delta, delta', F_j)."""
     gamma = x[X.angle]
@@ -74,7 +73,7 @@ def _joint(x, p):
     return xp, g1, g2, delta, delta_rate, f
 
 
-@njit(cache=True)
+@kernel
 def backlash_out(t, x, u, p, y):
     _, g1, _, delta, _, f = _joint(x, p)
     gamma = x[X.angle]
@@ -89,7 +88,7 @@ def backlash_out(t, x, u, p, y):
     y[Y.joint_deflection] = delta
 
 
-@njit(cache=True)
+@kernel
 def backlash_rhs(t, x, u, p, y, dx):
     g1 = y[Y.lever_gain]
     f = y[Y.joint_force]

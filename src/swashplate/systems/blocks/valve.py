@@ -14,9 +14,8 @@
 
 from __future__ import annotations
 
-from numba import njit
-
 from ...control.cascade import pi_loop
+from ...physics.jit import kernel
 from ...physics.valve import (
     centering_spring_force,
     chamber_pressure_rate,
@@ -46,7 +45,7 @@ VALVE_LAYOUT = Layout(
 XV, UV, YV, PV = VALVE_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def valve_out(t, x, u, p, y):
     qa, qb = four_way_valve_flows(spool_opening(x[XV.spool_position]), u[UV.pressure_a], u[UV.pressure_b],
                                   p[PV.supply_pressure], p[PV.tank_pressure], p[PV.flow_coefficient],
@@ -56,7 +55,7 @@ def valve_out(t, x, u, p, y):
     y[YV.spool_position] = x[XV.spool_position]
 
 
-@njit(cache=True)
+@kernel
 def valve_rhs(t, x, u, p, y, dx):
     dx[XV.spool_position] = x[XV.spool_velocity]
     dx[XV.spool_velocity] = spool_acceleration(u[UV.spool_cmd], x[XV.spool_position], x[XV.spool_velocity],
@@ -82,7 +81,7 @@ CYLINDER_LAYOUT = Layout(
 XC, UC, YC, PC = CYLINDER_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def cylinder_out(t, x, u, p, y):
     pa = x[XC.pressure_a]
     pb = x[XC.pressure_b]
@@ -92,7 +91,7 @@ def cylinder_out(t, x, u, p, y):
     y[YC.hydraulic_force] = p[PC.area] * (pa - pb)
 
 
-@njit(cache=True)
+@kernel
 def cylinder_rhs(t, x, u, p, y, dx):
     pa = x[XC.pressure_a]
     pb = x[XC.pressure_b]
@@ -120,7 +119,7 @@ PISTON_LAYOUT = Layout(
 XF, UF, YF, PF = PISTON_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def piston_out(t, x, u, p, y):
     f_s = centering_spring_force(u[UF.position], p[PF.spring_stiffness], p[PF.spring_preload], p[PF.spring_smoothing])
     y[YF.force] = u[UF.hydraulic_force] - f_s - p[PF.damping] * u[UF.velocity]
@@ -140,12 +139,12 @@ LOOP_LAYOUT = Layout(
 XL, UL, YL, PL = LOOP_LAYOUT.indices()
 
 
-@njit(cache=True)
+@kernel
 def loop_out(t, x, u, p, y):
     y[YL.spool_cmd] = pi_loop(u[UL.angle_cmd] - u[UL.angle], x[XL.integral], p[PL.kp], p[PL.ti], p[PL.limit], 0.0)[0]
 
 
-@njit(cache=True)
+@kernel
 def loop_rhs(t, x, u, p, y, dx):
     dx[XL.integral] = pi_loop(u[UL.angle_cmd] - u[UL.angle], x[XL.integral], p[PL.kp], p[PL.ti], p[PL.limit],
                               0.0)[1]
