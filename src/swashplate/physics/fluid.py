@@ -34,8 +34,15 @@ __all__ = [
 
 @njit(cache=True)
 def softplus(x: float, w: float) -> float:
-    """Smooth ramp ``w·ln(1 + e^{x/w})`` ≈ ``max(x, 0)``, overflow-safe; width ``w`` > 0."""
+    """Smooth ramp ``w·ln(1 + e^{x/w})`` ≈ ``max(x, 0)``, overflow-safe; width ``w`` > 0.
+
+    Beyond ``|x/w| > 40`` the correction ``w e^{-|x|/w}`` is below half an ulp of ``x`` (above) and ``log1p`` of it
+    is itself (below), so those branches return the same double without the two transcendental calls."""
     u = x / w
+    if u > 40.0:
+        return x
+    if u < -40.0:
+        return w * math.exp(u)
     if u > 0.0:
         return x + w * math.log1p(math.exp(-u))
     return w * math.log1p(math.exp(u))

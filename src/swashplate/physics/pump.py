@@ -98,6 +98,7 @@ __all__ = [
     "piston_kinematics",
     "chamber_volume",
     "port_area_geometric",
+    "port_area_wrapped",
     "port_areas_geometric",
     "port_areas_table",
     "piston_force",
@@ -156,6 +157,40 @@ def _wrap_centered(psi: float) -> float:
 
 
 @njit(cache=True)
+def port_area_wrapped(
+    psi: float,
+    port_angle: float,
+    window_angle: float,
+    window_area: float,
+    groove_angle: float,
+    groove_area: float,
+    eps: float,
+) -> float:
+    """:func:`port_area_geometric` for ``ψ`` already wrapped into ``[-π/2, 3π/2)`` (the chamber loop advances
+    the wrapped angle by ``2π/z`` per piston instead of wrapping each one), m² (V1). Exactly 0 while the window's
+    leading edge (or the groove's tip) has not reached the port and once its trailing edge has left it."""
+    a = 0.5 * math.pi - 0.5 * port_angle
+    b = 0.5 * math.pi + 0.5 * port_angle
+    hw = 0.5 * window_angle
+    lead = psi + hw
+    grooved = groove_area > 0.0 and groove_angle > 0.0
+    if lead <= (a - groove_angle if grooved else a) or psi - hw >= b:
+        return 0.0  # before the opening edge (and the groove), or past the closing edge (o = 0 there)
+    o = (
+        smooth_ramp(lead - a, eps)
+        - smooth_ramp(psi - hw - a, eps)
+        - smooth_ramp(lead - b + eps, eps)
+        + smooth_ramp(psi - hw - b + eps, eps)
+    )
+    area = window_area * max(o, 0.0) / window_angle  # max: rounding of the cancelling linear parts (~1e-20 m²)
+    if grooved:
+        c = smooth_ramp(lead - (a - groove_angle), eps) - smooth_ramp(lead - a, eps)
+        fade = 1.0 - min(max((psi - hw - a) / eps, 0.0), 1.0)
+        area += groove_area * (c / groove_angle) ** 2 * fade
+    return area
+
+
+@njit(cache=True)
 def port_area_geometric(
     psi: float,
     port_angle: float,
@@ -166,23 +201,8 @@ def port_area_geometric(
     eps: float,
 ) -> float:
     """Opening area of one kidney port centred at ``ψ = π/2`` to a chamber at port-frame angle ``ψ``, m² (V1)."""
-    psi = _wrap_centered(psi)
-    a = 0.5 * math.pi - 0.5 * port_angle
-    b = 0.5 * math.pi + 0.5 * port_angle
-    hw = 0.5 * window_angle
-    o = (
-        smooth_ramp(psi + hw - a, eps)
-        - smooth_ramp(psi - hw - a, eps)
-        - smooth_ramp(psi + hw - b + eps, eps)
-        + smooth_ramp(psi - hw - b + eps, eps)
-    )
-    area = window_area * max(o, 0.0) / window_angle  # max: rounding of the cancelling linear parts (~1e-20 m²)
-    if groove_area > 0.0 and groove_angle > 0.0:
-        lead = psi + hw
-        c = smooth_ramp(lead - (a - groove_angle), eps) - smooth_ramp(lead - a, eps)
-        fade = 1.0 - min(max((psi - hw - a) / eps, 0.0), 1.0)
-        area += groove_area * (c / groove_angle) ** 2 * fade
-    return area
+    return port_area_wrapped(_wrap_centered(psi), port_angle, window_angle, window_area, groove_angle, groove_area,
+                             eps)
 
 
 @njit(cache=True)
@@ -215,15 +235,21 @@ def port_areas_table(phi_i: float, ang: np.ndarray, area_a: np.ndarray, area_b: 
     th = phi_i % TWO_PI
     if th < ang[0]:
         th += TWO_PI
-    # find k with ang[k] <= th < ang[k+1] (ang[n] = ang[0] + 2π)
-    lo = 0
-    hi = n
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ang[mid] <= th:
-            lo = mid
-        else:
-            hi = mid
+    # find k with ang[k] <= th < ang[k+1] (ang[n] = ang[0] + 2π): first guess as if the grid were uniform
+    # (exact for the generated tables), then bisection between the bounds the guess gives
+    k = 0
+    if n > 1:
+        k = min(max(int((th - ang[0]) * (n - 1) / (ang[n - 1] - ang[0])), 0), n - 1)
+    if ang[k] <= th and (k + 1 >= n or th < ang[k + 1]):
+        lo = k
+    else:
+        lo, hi = (0, k) if ang[k] > th else (k + 1, n)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if ang[mid] <= th:
+                lo = mid
+            else:
+                hi = mid
     k = lo
     k1 = k + 1
     a0 = ang[k]

@@ -394,9 +394,9 @@ def evaluate(t, x, u, p, po, w, dx):
 
 @njit(cache=True)
 def rhs(t, x, u, p, po):
-    dx = np.empty(NX)
-    w = np.empty(NW)
-    evaluate(t, x, u, p, po, w, dx)
+    buf = np.empty(NX + NW)  # one allocation: dx, then the signal scratch
+    dx = buf[:NX]
+    evaluate(t, x, u, p, po, buf[NX:], dx)
     return dx
 
 

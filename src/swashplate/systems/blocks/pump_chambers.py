@@ -27,17 +27,9 @@ from functools import cache
 
 import numpy as np
 
-from ...physics.fluid import orifice_flow, volume_pressure_rate
+from ...physics.fluid import softplus, volume_pressure_rate
 from ...physics.jit import kernel
-from ...physics.pump import (
-    moment_arm,
-    piston_force,
-    piston_kinematics,
-    port_areas_geometric,
-    port_areas_table,
-    slipper_friction,
-    torque_arm,
-)
+from ...physics.pump import _wrap_centered, port_area_wrapped, port_areas_table
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["chambers_spec", "pump_chambers", "SLIPPER_FORCE_SMOOTHING_N", "PRESSURE_ATOL_PA", "ANGLE_ATOL_RAD",
@@ -91,11 +83,17 @@ NP0 = len(HEAD.params)
 
 @kernel
 def chambers_out(t, x, u, p, y):
+    """The chamber loop, arranged to be cheap (same equations as the functions of :mod:`swashplate.physics.pump`,
+    same numbers to rounding): the swash angle's ``tan``/``cos`` once per call; ``cos φ_i``, ``sin φ_i`` by
+    rotating the first piston's pair by ``2π/z``; the port-frame angle advanced by ``2π/z`` and wrapped by one
+    subtraction; the orifice equation skipped for a closed port (it passes exactly 0) and its ``(Δp² + Δp_t²)^¼``
+    as two square roots; no array is created."""
     z = int(p[P.z])
     area = p[P.area]
     radius = p[P.radius]
     mass = p[P.mass]
     p_case = p[P.case_pressure]
+    v0 = p[P.v0]
     table = p[P.table] == 1.0
     nt = int(p[P.n_table])
     tab_ang = p[NP0:NP0 + nt]
@@ -110,6 +108,25 @@ def chambers_out(t, x, u, p, y):
     p_a = u[U.line_a]
     p_b = u[U.line_b]
     sgn_w = 1.0 if omega >= 0.0 else -1.0
+    # per call: the swash angle's functions (K1-K3, M1, T1) and the orifice constant
+    tg = math.tan(gamma)
+    cg = math.cos(gamma)
+    sec2 = 1.0 + tg * tg
+    td = gdot * sec2
+    tdd = gddot * sec2 + 2.0 * gdot * gdot * sec2 * tg
+    arm_r = radius / (cg * cg)
+    cq = p[P.cd] * math.sqrt(2.0 / p[P.density])
+    dpt2 = p[P.orifice_transition] * p[P.orifice_transition]
+    fric_v = p[P.slipper_viscous] * abs(omega) * radius
+    mu = p[P.slipper_mu]
+    e_pivot = p[P.pivot_offset]
+    g_leak = p[P.leakage]
+    step = 2.0 * math.pi / z
+    c_step = math.cos(step)
+    s_step = math.sin(step)
+    ci = math.cos(phi)
+    si = math.sin(phi)
+    psi = _wrap_centered(phi - p[P.timing])  # piston 0 in port A's frame
     qa_t = 0.0
     qb_t = 0.0
     ql_t = 0.0
@@ -120,21 +137,30 @@ def chambers_out(t, x, u, p, y):
     torque = p[P.shaft_viscous] * omega
     jadd = 0.0
     store = 0.0
-    step = 2.0 * math.pi / z
     for i in range(z):
-        phii = phi + step * i
-        xp, v, acc = piston_kinematics(phii, omega, alpha, gamma, gdot, gddot, radius)
-        vol = p[P.v0] + area * xp
+        xp = radius * tg * ci
+        v = radius * (td * ci - tg * omega * si)
+        acc = radius * (tdd * ci - 2.0 * td * omega * si - tg * alpha * si - tg * omega * omega * ci)
+        vol = v0 + area * xp
         dvdt = area * v
         if table:
-            aa, ab = port_areas_table(phii, tab_ang, tab_a, tab_b)
+            aa, ab = port_areas_table(phi + step * i, tab_ang, tab_a, tab_b)
         else:
-            aa, ab = port_areas_geometric(phii, p[P.timing], p[P.port_angle], p[P.window_angle], p[P.window_area],
-                                          p[P.groove_angle], p[P.groove_area], p[P.port_smoothing])
+            psi_b = psi - math.pi if psi >= 0.5 * math.pi else psi + math.pi
+            aa = port_area_wrapped(psi, p[P.port_angle], p[P.window_angle], p[P.window_area], p[P.groove_angle],
+                                   p[P.groove_area], p[P.port_smoothing])
+            ab = port_area_wrapped(psi_b, p[P.port_angle], p[P.window_angle], p[P.window_area], p[P.groove_angle],
+                                   p[P.groove_area], p[P.port_smoothing])
         pc = x[NX0 + i]
-        qa = orifice_flow(pc - p_a, p[P.cd] * aa, p[P.density], p[P.orifice_transition])
-        qb = orifice_flow(pc - p_b, p[P.cd] * ab, p[P.density], p[P.orifice_transition])
-        ql = p[P.leakage] * (pc - p_case)
+        qa = 0.0
+        if aa != 0.0:
+            dp = pc - p_a
+            qa = cq * aa * dp / math.sqrt(math.sqrt(dp * dp + dpt2))
+        qb = 0.0
+        if ab != 0.0:
+            dp = pc - p_b
+            qb = cq * ab * dp / math.sqrt(math.sqrt(dp * dp + dpt2))
+        ql = g_leak * (pc - p_case)
         net = -dvdt - qa - qb - ql
         y[NY0 + i], rate = volume_pressure_rate(pc, net, vol, p[P.bulk_modulus], p[P.air_fraction],
                                                 p[P.air_reference_pressure], p[P.polytropic_index],
@@ -144,15 +170,19 @@ def chambers_out(t, x, u, p, y):
         ql_t += ql
         qd_t -= dvdt
         store += rate
-        arm = moment_arm(phii, gamma, radius)
+        arm = arm_r * ci
         mp += (pc - p_case) * area * arm
         mi += -mass * acc * arm
         jadd += mass * arm * arm
-        n_force = piston_force(pc, p_case, area, mass, acc)
-        fric = slipper_friction(n_force, omega, radius, p[P.slipper_mu], p[P.slipper_viscous],
-                                SLIPPER_FORCE_SMOOTHING_N)
-        mf -= p[P.pivot_offset] * fric * math.sin(phii) * sgn_w
-        torque += n_force * torque_arm(phii, gamma, radius) + fric * radius * sgn_w
+        n_force = (pc - p_case) * area - mass * acc
+        fric = mu * softplus(n_force, SLIPPER_FORCE_SMOOTHING_N) + fric_v
+        mf -= e_pivot * fric * si * sgn_w
+        torque += n_force * (radius * tg * si) + fric * radius * sgn_w
+        # next piston: rotate (cos, sin) by 2π/z, advance the wrapped port-frame angle
+        ci, si = ci * c_step - si * s_step, si * c_step + ci * s_step
+        psi += step
+        if psi >= 1.5 * math.pi:
+            psi -= 2.0 * math.pi
     y[Y.port_a_flow] = qa_t
     y[Y.port_b_flow] = qb_t
     y[Y.leakage_flow] = ql_t
