@@ -180,3 +180,57 @@ def smooth_valve_flow(dp: float, p_crack: float, gain: float, width: float) -> f
     Jelali & Kroll, *Hydraulic Servo-systems*, 2003, §4.)
     """
     return gain * smooth_ramp(dp - p_crack, width)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Derivatives (hand-derived from the functions above; used by the blocks' analytic Jacobians, tested against
+# finite differences in tests/test_jacobians.py)
+
+
+@njit(cache=True)
+def smooth_ramp_slope(x: float, w: float) -> float:
+    """``d/dx`` :func:`smooth_ramp`: 0 for ``x ≤ 0``, ``x/w`` on ``(0, w)``, 1 beyond."""
+    if x <= 0.0:
+        return 0.0
+    if x < w:
+        return x / w
+    return 1.0
+
+
+@njit(cache=True)
+def orifice_flow_slopes(dp: float, cd_area: float, rho: float, dp_transition: float) -> tuple[float, float]:
+    """``(∂Q/∂Δp, ∂Q/∂(C_d A))`` of :func:`orifice_flow`: with ``S = Δp² + Δp_t²``,
+    ``∂Q/∂Δp = C_d A sqrt(2/ρ) S^{-1/4} (1 - Δp²/(2S))`` and ``∂Q/∂(C_d A) = sqrt(2/ρ) Δp S^{-1/4}``."""
+    s = dp * dp + dp_transition * dp_transition
+    g = math.sqrt(2.0 / rho) / math.sqrt(math.sqrt(s))
+    return cd_area * g * (1.0 - 0.5 * dp * dp / s), g * dp
+
+
+@njit(cache=True)
+def effective_bulk_modulus_slope(
+    p: float, k_liquid: float, air_fraction: float, p_ref: float, polytropic_n: float, p_floor: float
+) -> tuple[float, float]:
+    """``(K_eff, dK_eff/dp)`` of :func:`effective_bulk_modulus`: with ``N = V_l + V_g``,
+    ``D = V_l/K_l + V_g/(n p_e)``, ``dV_g/dp_e = -V_g/(n p_e)``, ``dD/dp_e = -V_g (1 + 1/n)/(n p_e²)`` and
+    ``dp_e/dp = σ((p - p_floor)/p_floor)`` (the logistic :func:`sigmoid`)."""
+    if air_fraction <= 0.0:
+        return k_liquid, 0.0
+    pe = p_floor + softplus(p - p_floor, p_floor)
+    dpe = sigmoid(p - p_floor, p_floor)
+    vg = air_fraction * (p_ref / pe) ** (1.0 / polytropic_n)
+    vl = 1.0 - air_fraction
+    num = vl + vg
+    den = vl / k_liquid + vg / (polytropic_n * pe)
+    dnum = -vg / (polytropic_n * pe)
+    dden = -vg * (1.0 + 1.0 / polytropic_n) / (polytropic_n * pe * pe)
+    return num / den, (dnum * den - num * dden) / (den * den) * dpe
+
+
+@njit(cache=True)
+def cavitation_factor_slope(p: float, net_inflow: float, p_cav: float) -> tuple[float, float]:
+    """``(c, dc/dp)`` of :func:`cavitation_factor` (``c`` does not vary with the inflow on either side of 0; the
+    rate ``c · Q`` is continuous there): ``dc/dp = p_cav σ(p/p_cav)/(p⁺ + p_cav)²`` when emptying, else 0."""
+    if net_inflow >= 0.0:
+        return 1.0, 0.0
+    pp = softplus(p, p_cav)
+    return pp / (pp + p_cav), p_cav * sigmoid(p, p_cav) / ((pp + p_cav) * (pp + p_cav))

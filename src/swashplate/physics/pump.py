@@ -89,7 +89,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fluid import smooth_ramp, softplus
+from .fluid import smooth_ramp, smooth_ramp_slope, softplus
 from .jit import kernel
 
 __all__ = [
@@ -318,3 +318,84 @@ def kinematic_ripple(z: int) -> float:
 def kinematic_ripple_order(z: int) -> int:
     """Order (multiple of shaft frequency) of the kinematic flow ripple's fundamental: 2z (odd z), z (even)."""
     return 2 * z if z % 2 else z
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Slopes of the valve-plate areas (hand-derived; the chambers' analytic Jacobian uses them)
+
+
+@njit(cache=True)
+def port_area_wrapped_slope(
+    psi: float,
+    port_angle: float,
+    window_angle: float,
+    window_area: float,
+    groove_angle: float,
+    groove_area: float,
+    eps: float,
+) -> tuple[float, float]:
+    """``(A, dA/dψ)`` of :func:`port_area_wrapped` (V1 differentiated edge by edge: ``r'`` of each smoothed
+    ramp, the groove's ``2 a_g c c'/L_g²`` times its fade plus its fade's slope ``-1/ε`` inside the fade)."""
+    a = 0.5 * math.pi - 0.5 * port_angle
+    b = 0.5 * math.pi + 0.5 * port_angle
+    hw = 0.5 * window_angle
+    lead = psi + hw
+    grooved = groove_area > 0.0 and groove_angle > 0.0
+    if lead <= (a - groove_angle if grooved else a) or psi - hw >= b:
+        return 0.0, 0.0
+    o = (
+        smooth_ramp(lead - a, eps)
+        - smooth_ramp(psi - hw - a, eps)
+        - smooth_ramp(lead - b + eps, eps)
+        + smooth_ramp(psi - hw - b + eps, eps)
+    )
+    do = (
+        smooth_ramp_slope(lead - a, eps)
+        - smooth_ramp_slope(psi - hw - a, eps)
+        - smooth_ramp_slope(lead - b + eps, eps)
+        + smooth_ramp_slope(psi - hw - b + eps, eps)
+    )
+    area = 0.0
+    slope = 0.0
+    if o > 0.0:
+        area = window_area * o / window_angle
+        slope = window_area * do / window_angle
+    if grooved:
+        c = smooth_ramp(lead - (a - groove_angle), eps) - smooth_ramp(lead - a, eps)
+        dc = smooth_ramp_slope(lead - (a - groove_angle), eps) - smooth_ramp_slope(lead - a, eps)
+        q = (psi - hw - a) / eps
+        fade = 1.0 - min(max(q, 0.0), 1.0)
+        dfade = -1.0 / eps if 0.0 < q < 1.0 else 0.0
+        area += groove_area * (c / groove_angle) ** 2 * fade
+        slope += groove_area * (2.0 * c * dc / (groove_angle * groove_angle) * fade + (c / groove_angle) ** 2 * dfade)
+    return area, slope
+
+
+@njit(cache=True)
+def port_areas_table_slope(phi_i: float, ang: np.ndarray, area_a: np.ndarray, area_b: np.ndarray):
+    """``(A_A, A_B, dA_A/dφ, dA_B/dφ)`` of :func:`port_areas_table` (the slopes of the linear segment)."""
+    n = ang.shape[0]
+    th = phi_i % TWO_PI
+    if th < ang[0]:
+        th += TWO_PI
+    lo = 0
+    hi = n
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ang[mid] <= th:
+            lo = mid
+        else:
+            hi = mid
+    k = lo
+    k1 = k + 1
+    if k1 < n:
+        a1 = ang[k1]
+        j = k1
+    else:
+        a1 = ang[0] + TWO_PI
+        j = 0
+    d = a1 - ang[k]
+    f = (th - ang[k]) / d
+    sa = (area_a[j] - area_a[k]) / d
+    sb = (area_b[j] - area_b[k]) / d
+    return area_a[k] + f * (area_a[j] - area_a[k]), area_b[k] + f * (area_b[j] - area_b[k]), sa, sb

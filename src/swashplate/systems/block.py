@@ -19,6 +19,9 @@ The kernels have the python-control form (``nlsys(updfcn, outfcn)``), in place a
     outputs(t, x, u, p, y)        y = h(t, x, u, p)
     rhs(t, x, u, p, y, dx)        dx = f(t, x, u, p); ``y`` holds this block's outputs at the same (t, x, u),
                                   computed just before, so shared terms need not be computed twice
+    jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu)   optional: the four partial-derivative matrices (dense,
+                                  zeroed by the caller); blocks without one are differentiated by central differences
+                                  (the composed Jacobian: :mod:`swashplate.systems.jacobian`)
 
 ``x``, ``u``, ``y``, ``dx`` are views of the composed system's vectors, ``p`` the block's parameter vector (the
 declared parameters first, then an optional variable-length tail: tables, signal samples). ``feedthrough`` says
@@ -129,8 +132,8 @@ class Layout:
         return p
 
     def spec(self, output_kernel: Callable, rhs_kernel: Callable | None = None, *, feedthrough: bool = True,
-             doc: str = "") -> BlockSpec:
-        return BlockSpec(self, output_kernel, rhs_kernel, feedthrough, doc)
+             doc: str = "", jacobian: Callable | None = None) -> BlockSpec:
+        return BlockSpec(self, output_kernel, rhs_kernel, feedthrough, doc, jacobian)
 
 
 @dataclass(frozen=True)
@@ -142,6 +145,9 @@ class BlockSpec:
     rhs_kernel: Callable | None = None
     feedthrough: bool = True
     doc: str = ""
+    #: optional ``jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu)`` filling the zeroed dense ∂f/∂x, ∂f/∂u, ∂h/∂x,
+    #: ∂h/∂u (:mod:`swashplate.systems.jacobian`); without it the composition differentiates the block locally
+    jacobian_kernel: Callable | None = None
 
     def __post_init__(self) -> None:
         if bool(self.layout.states) != (self.rhs_kernel is not None):

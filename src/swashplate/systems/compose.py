@@ -13,6 +13,8 @@ set or table length never recompiles), the structural sparsity of the Jacobian, 
 
     rhs(t, x, u, p, po) -> dx             the composed right-hand side (what the solver layer integrates)
     evaluate(t, x, u, p, po, w, dx)       in place: all outputs and inputs into ``w``, derivatives into ``dx``
+    jacobian(t, x, u, p, po) -> J         d rhs/dx by the chain rule over the blocks' Jacobians
+                                          (:mod:`swashplate.systems.jacobian`; ``jacobian_fd``: forward differences)
     sample(ts, X, u, p, po) -> Y          every output at sampled states, shape (n_outputs, n_t)
 
 Kernel source is generated from the composition (one straight-line function calling each block's compiled
@@ -38,6 +40,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .block import Block
+from .jacobian import jacobian_source
 from .ode_system import to_ode_system  # noqa: F401  (re-exported: compose -> OdeSystem in one import)
 
 __all__ = ["compose", "System", "parse_connections", "to_ode_system"]
@@ -366,6 +369,7 @@ class System:
             calls_rhs.append(f"    {fr}(t, x[{xs}], w[{i0}:{i0 + len(b.spec.inputs)}], p[po[{k}]:po[{k + 1}]], "
                              f"w[{self._yo[k]}:{self._yo[k + 1]}], dx[{xs}])  # {b.name}")
         nw = ny + self.n_block_inputs
+        jac_text = jacobian_source(self, ref)
         body_out = "\n".join(calls_out) or "    pass"
         body_rhs = "\n".join(calls_rhs) or "    pass"
         atol_text = "".join(f"{float(a)!r}, " for a in self.atol)
@@ -373,6 +377,7 @@ class System:
 import numpy as np
 from numba import njit
 from swashplate.physics.jit import kernel
+from swashplate.systems.jacobian import accumulate_block, accumulate_product
 {chr(10).join(imports)}
 
 NX = {self.n_states}
@@ -416,6 +421,8 @@ def jacobian_fd(t, x, u, p, po):
     return jac
 
 
+{jac_text}
+
 @njit(cache=True)
 def sample(ts, xs, u, p, po):
     n = ts.shape[0]
@@ -433,7 +440,8 @@ def sample(ts, xs, u, p, po):
 
     @cached_property
     def kernels(self):
-        """The generated module (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian_fd``)."""
+        """The generated module (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian``,
+        ``jacobian_fd``)."""
         src = self._source_text()
         digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
         modname = f"_swashplate_system_{digest}"

@@ -27,9 +27,21 @@ from functools import cache
 
 import numpy as np
 
-from ...physics.fluid import softplus, volume_pressure_rate
+from ...physics.fluid import (
+    cavitation_factor_slope,
+    effective_bulk_modulus_slope,
+    sigmoid,
+    softplus,
+    volume_pressure_rate,
+)
 from ...physics.jit import kernel
-from ...physics.pump import _wrap_centered, port_area_wrapped, port_areas_table
+from ...physics.pump import (
+    _wrap_centered,
+    port_area_wrapped,
+    port_area_wrapped_slope,
+    port_areas_table,
+    port_areas_table_slope,
+)
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["chambers_spec", "pump_chambers", "SLIPPER_FORCE_SMOOTHING_N", "PRESSURE_ATOL_PA", "ANGLE_ATOL_RAD",
@@ -204,6 +216,205 @@ def chambers_rhs(t, x, u, p, y, dx):
         dx[NX0 + i] = y[NY0 + i]
 
 
+@kernel
+def chambers_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Analytic Jacobian of the chamber set, **hand-derived** from :func:`chambers_out` (K1-K3, V1, the orifice,
+    the effective bulk modulus and the cavitation clamp, M1, T1 differentiated term by term; tested against finite
+    differences in ``tests/test_jacobians.py``). Chamber ``i``'s pressure rate depends on its own pressure, the
+    shaft angle and the inputs only, so ``∂f/∂x`` is an arrow: a diagonal plus the shaft-angle column. Fills the
+    (zeroed) ``dfdx`` (nx, nx), ``dfdu`` (nx, nu), ``dydx`` (ny, nx), ``dydu`` (ny, nu)."""
+    z = int(p[P.z])
+    area = p[P.area]
+    radius = p[P.radius]
+    mass = p[P.mass]
+    p_case = p[P.case_pressure]
+    v0 = p[P.v0]
+    table = p[P.table] == 1.0
+    nt = int(p[P.n_table])
+    tab_ang = p[NP0:NP0 + nt]
+    tab_a = p[NP0 + nt:NP0 + 2 * nt]
+    tab_b = p[NP0 + 2 * nt:NP0 + 3 * nt]
+    phi = x[X.shaft_angle]
+    omega = u[U.speed]
+    alpha = u[U.shaft_acceleration]
+    gamma = u[U.angle]
+    gdot = u[U.rate]
+    gddot = u[U.acceleration]
+    p_a = u[U.line_a]
+    p_b = u[U.line_b]
+    sgn_w = 1.0 if omega >= 0.0 else -1.0
+    tg = math.tan(gamma)
+    cg = math.cos(gamma)
+    sec2 = 1.0 + tg * tg
+    td = gdot * sec2
+    tdd = gddot * sec2 + 2.0 * gdot * gdot * sec2 * tg
+    dsec2 = 2.0 * tg * sec2  # d sec²γ / dγ
+    td_g = gdot * dsec2
+    tdd_g = gddot * dsec2 + 2.0 * gdot * gdot * (dsec2 * tg + sec2 * sec2)
+    tdd_gd = 4.0 * gdot * sec2 * tg
+    arm_r = radius / (cg * cg)
+    arm_r_g = 2.0 * arm_r * tg
+    cq = p[P.cd] * math.sqrt(2.0 / p[P.density])
+    dpt2 = p[P.orifice_transition] * p[P.orifice_transition]
+    fric_v = p[P.slipper_viscous] * abs(omega) * radius
+    fric_v_w = p[P.slipper_viscous] * radius * sgn_w
+    mu = p[P.slipper_mu]
+    e_pivot = p[P.pivot_offset]
+    g_leak = p[P.leakage]
+    step = 2.0 * math.pi / z
+    c_step = math.cos(step)
+    s_step = math.sin(step)
+    ci = math.cos(phi)
+    si = math.sin(phi)
+    psi = _wrap_centered(phi - p[P.timing])
+    XP = X.shaft_angle
+    UG, UGD, UGDD, UW, UAL, UA, UB = U.angle, U.rate, U.acceleration, U.speed, U.shaft_acceleration, U.line_a, U.line_b
+    for i in range(z):
+        c = ci
+        s = si
+        xp = radius * tg * c
+        xp_p = -radius * tg * s
+        xp_g = radius * sec2 * c
+        v_p = radius * (-td * s - tg * omega * c)
+        v_g = radius * (td_g * c - sec2 * omega * s)
+        v_gd = radius * sec2 * c
+        v_w = -radius * tg * s
+        v = radius * (td * c - tg * omega * s)
+        acc = radius * (tdd * c - 2.0 * td * omega * s - tg * alpha * s - tg * omega * omega * c)
+        acc_p = radius * (-tdd * s - 2.0 * td * omega * c - tg * alpha * c + tg * omega * omega * s)
+        acc_g = radius * (tdd_g * c - 2.0 * td_g * omega * s - sec2 * alpha * s - sec2 * omega * omega * c)
+        acc_gd = radius * (tdd_gd * c - 2.0 * sec2 * omega * s)
+        acc_gdd = radius * sec2 * c
+        acc_w = radius * (-2.0 * td * s - 2.0 * tg * omega * c)
+        acc_al = -radius * tg * s
+        vol = v0 + area * xp
+        if table:
+            aa, ab, daa, dab = port_areas_table_slope(phi + step * i, tab_ang, tab_a, tab_b)
+        else:
+            psi_b = psi - math.pi if psi >= 0.5 * math.pi else psi + math.pi
+            aa, daa = port_area_wrapped_slope(psi, p[P.port_angle], p[P.window_angle], p[P.window_area],
+                                              p[P.groove_angle], p[P.groove_area], p[P.port_smoothing])
+            ab, dab = port_area_wrapped_slope(psi_b, p[P.port_angle], p[P.window_angle], p[P.window_area],
+                                              p[P.groove_angle], p[P.groove_area], p[P.port_smoothing])
+        pc = x[NX0 + i]
+        col = NX0 + i
+        dp = pc - p_a
+        sq = math.sqrt(math.sqrt(dp * dp + dpt2))
+        qa = cq * aa * dp / sq
+        qa_dp = cq * aa / sq * (1.0 - 0.5 * dp * dp / (dp * dp + dpt2))
+        qa_p = cq * dp / sq * daa
+        dp = pc - p_b
+        sq = math.sqrt(math.sqrt(dp * dp + dpt2))
+        qb = cq * ab * dp / sq
+        qb_dp = cq * ab / sq * (1.0 - 0.5 * dp * dp / (dp * dp + dpt2))
+        qb_p = cq * dp / sq * dab
+        ql = g_leak * (pc - p_case)
+        net = -area * v - qa - qb - ql
+        net_p = -area * v_p - qa_p - qb_p
+        net_i = -qa_dp - qb_dp - g_leak
+        k, k_i = effective_bulk_modulus_slope(pc, p[P.bulk_modulus], p[P.air_fraction], p[P.air_reference_pressure],
+                                              p[P.polytropic_index], p[P.cavitation_pressure])
+        cf, cf_i = cavitation_factor_slope(pc, net, p[P.cavitation_pressure])
+        rate = net * cf
+        kv = k / vol
+        # pressure rate r_i = K/V * rate: rows NY0 + i of y and NX0 + i of f
+        r_p = kv * net_p * cf - kv / vol * area * xp_p * rate
+        r_i = k_i / vol * rate + kv * (net_i * cf + net * cf_i)
+        r_g = -kv * area * v_g * cf - kv / vol * area * xp_g * rate
+        r_gd = -kv * area * v_gd * cf
+        r_w = -kv * area * v_w * cf
+        r_pa = kv * qa_dp * cf
+        r_pb = kv * qb_dp * cf
+        row = NY0 + i
+        dydx[row, XP] = r_p
+        dydx[row, col] = r_i
+        dydu[row, UG] = r_g
+        dydu[row, UGD] = r_gd
+        dydu[row, UW] = r_w
+        dydu[row, UA] = r_pa
+        dydu[row, UB] = r_pb
+        dfdx[col, XP] = r_p
+        dfdx[col, col] = r_i
+        dfdu[col, UG] = r_g
+        dfdu[col, UGD] = r_gd
+        dfdu[col, UW] = r_w
+        dfdu[col, UA] = r_pa
+        dfdu[col, UB] = r_pb
+        # flows
+        dydx[Y.port_a_flow, XP] += qa_p
+        dydx[Y.port_a_flow, col] = qa_dp
+        dydu[Y.port_a_flow, UA] -= qa_dp
+        dydx[Y.port_b_flow, XP] += qb_p
+        dydx[Y.port_b_flow, col] = qb_dp
+        dydu[Y.port_b_flow, UB] -= qb_dp
+        dydx[Y.leakage_flow, col] = g_leak
+        dydx[Y.displacement_flow, XP] -= area * v_p
+        dydu[Y.displacement_flow, UG] -= area * v_g
+        dydu[Y.displacement_flow, UGD] -= area * v_gd
+        dydu[Y.displacement_flow, UW] -= area * v_w
+        dydx[Y.compression_flow, XP] += net_p * cf
+        dydx[Y.compression_flow, col] = net_i * cf + net * cf_i
+        dydu[Y.compression_flow, UG] -= area * v_g * cf
+        dydu[Y.compression_flow, UGD] -= area * v_gd * cf
+        dydu[Y.compression_flow, UW] -= area * v_w * cf
+        dydu[Y.compression_flow, UA] += qa_dp * cf
+        dydu[Y.compression_flow, UB] += qb_dp * cf
+        # moments (M1) and shaft torque (T1)
+        arm = arm_r * c
+        arm_p = -arm_r * s
+        arm_g = arm_r_g * c
+        dpc = pc - p_case
+        dydx[Y.moment_pressure, XP] += dpc * area * arm_p
+        dydx[Y.moment_pressure, col] = area * arm
+        dydu[Y.moment_pressure, UG] += dpc * area * arm_g
+        dydx[Y.moment_inertia, XP] -= mass * (acc_p * arm + acc * arm_p)
+        dydu[Y.moment_inertia, UG] -= mass * (acc_g * arm + acc * arm_g)
+        dydu[Y.moment_inertia, UGD] -= mass * acc_gd * arm
+        dydu[Y.moment_inertia, UGDD] -= mass * acc_gdd * arm
+        dydu[Y.moment_inertia, UW] -= mass * acc_w * arm
+        dydu[Y.moment_inertia, UAL] -= mass * acc_al * arm
+        dydx[Y.reflected_inertia, XP] += 2.0 * mass * arm * arm_p
+        dydu[Y.reflected_inertia, UG] += 2.0 * mass * arm * arm_g
+        n_force = dpc * area - mass * acc
+        fric = mu * softplus(n_force, SLIPPER_FORCE_SMOOTHING_N) + fric_v
+        mu_s = mu * sigmoid(n_force, SLIPPER_FORCE_SMOOTHING_N)  # d fric / d N
+        f_p = -mass * acc_p * mu_s
+        f_i = area * mu_s
+        f_g = -mass * acc_g * mu_s
+        f_gd = -mass * acc_gd * mu_s
+        f_gdd = -mass * acc_gdd * mu_s
+        f_w = -mass * acc_w * mu_s + fric_v_w
+        f_al = -mass * acc_al * mu_s
+        ef = -e_pivot * sgn_w
+        dydx[Y.moment_friction, XP] += ef * (f_p * s + fric * c)
+        dydx[Y.moment_friction, col] = ef * f_i * s
+        dydu[Y.moment_friction, UG] += ef * f_g * s
+        dydu[Y.moment_friction, UGD] += ef * f_gd * s
+        dydu[Y.moment_friction, UGDD] += ef * f_gdd * s
+        dydu[Y.moment_friction, UW] += ef * f_w * s
+        dydu[Y.moment_friction, UAL] += ef * f_al * s
+        ta = radius * tg * s  # torque arm
+        rs = radius * sgn_w
+        dydx[Y.shaft_torque, XP] += -mass * acc_p * ta + n_force * radius * tg * c + f_p * rs
+        dydx[Y.shaft_torque, col] = area * ta + f_i * rs
+        dydu[Y.shaft_torque, UG] += -mass * acc_g * ta + n_force * radius * sec2 * s + f_g * rs
+        dydu[Y.shaft_torque, UGD] += -mass * acc_gd * ta + f_gd * rs
+        dydu[Y.shaft_torque, UGDD] += -mass * acc_gdd * ta + f_gdd * rs
+        dydu[Y.shaft_torque, UW] += -mass * acc_w * ta + f_w * rs
+        dydu[Y.shaft_torque, UAL] += -mass * acc_al * ta + f_al * rs
+        ci, si = ci * c_step - si * s_step, si * c_step + ci * s_step
+        psi += step
+        if psi >= 1.5 * math.pi:
+            psi -= 2.0 * math.pi
+    dydu[Y.shaft_torque, UW] += p[P.shaft_viscous]
+    for j in range(dydx.shape[1]):
+        dydx[Y.moment, j] = dydx[Y.moment_pressure, j] + dydx[Y.moment_inertia, j] + dydx[Y.moment_friction, j]
+    for j in range(dydu.shape[1]):
+        dydu[Y.moment, j] = dydu[Y.moment_pressure, j] + dydu[Y.moment_inertia, j] + dydu[Y.moment_friction, j]
+    dydx[Y.shaft_angle, XP] = 1.0
+    dfdu[X.shaft_angle, UW] = 1.0
+
+
 @cache
 def chambers_spec(z: int):
     """The chamber-set block for ``z`` pistons (one kernel for every z)."""
@@ -214,7 +425,7 @@ def chambers_spec(z: int):
         outputs=HEAD.outputs + tuple(Var(f"pressure_rate_{i + 1}", "Pa/s") for i in range(z)),
         params=HEAD.params,
     )
-    return layout.spec(chambers_out, chambers_rhs, doc=__doc__)
+    return layout.spec(chambers_out, chambers_rhs, doc=__doc__, jacobian=chambers_jacobian)
 
 
 def pump_chambers(params, *, area, v0, leakage, table=None, name: str = "pump", x0=None, **values) -> Block:

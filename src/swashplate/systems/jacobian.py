@@ -1,0 +1,167 @@
+"""The composed system's Jacobian ``∂f/∂x``, assembled by the chain rule through the connections.
+
+Each block gives (optionally) a compiled Jacobian kernel with the block-kernel form
+
+    jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu)     the block's ∂f/∂x, ∂f/∂u, ∂h/∂x, ∂h/∂u into the
+                                                        zeroed dense matrices (nx, nx), (nx, nu), (ny, nx), (ny, nu)
+
+(``y``: the block's outputs at the same point, as for ``rhs``); a block without one is differentiated locally by
+central differences of its own ``outputs``/``rhs`` kernels (steps ``max(1e-6 |x_j|, atol_j)`` on a state,
+``1e-6 |u_j| + 1e-9`` on an input). The composition then follows the evaluation order of
+:mod:`~swashplate.systems.compose`: ``D = dw/dx`` for every signal slot ``w`` (outputs and gathered inputs) —
+a block's outputs ``D_y = ∂h/∂x (own columns) + ∂h/∂u · D_u``, an input row the row of the output feeding it,
+an external input zero — and finally each block's rows ``J = ∂f/∂x (own columns) + ∂f/∂u · D_u``. The result is
+dense with the structural zeros of :meth:`~swashplate.systems.compose.System.jacobian_sparsity` (the pump's is
+an arrow: chambers couple only through the lines, the shaft angle and the swash angle).
+
+:func:`jacobian_source` writes that as straight-line code into the composition's generated module (function
+``jacobian(t, x, u, p, po) -> J``, the ``jac_kernel`` form of :class:`~swashplate.systems.ode_system.OdeSystem`).
+"""
+
+from __future__ import annotations
+
+from ..physics.jit import kernel
+
+__all__ = ["accumulate_block", "accumulate_product", "jacobian_source"]
+
+
+@kernel
+def accumulate_block(dst, r0, c0, m):
+    """``dst[r0 + i, c0 + j] += m[i, j]``."""
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            dst[r0 + i, c0 + j] += m[i, j]
+
+
+@kernel
+def accumulate_product(dst, r0, m, d, i0):
+    """``dst[r0 + i, :] += Σ_j m[i, j] d[i0 + j, :]`` (skipping zero entries of the small block matrix ``m``)."""
+    nc = dst.shape[1]
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            mij = m[i, j]
+            if mij != 0.0:
+                for c in range(nc):
+                    dst[r0 + i, c] += mij * d[i0 + j, c]
+
+
+_FD = '''
+
+@njit(cache=True)
+def _fd{k}(t, x, u, p, y, A, B, C, E, atol):
+    """Central differences of block {name}'s kernels (it gives no Jacobian)."""
+    nx = x.shape[0]
+    nu = u.shape[0]
+    ny = y.shape[0]
+    xx = x.copy()
+    uu = u.copy()
+    yp = np.empty(ny)
+    ym = np.empty(ny)
+    fp = np.empty(nx)
+    fm = np.empty(nx)
+    for j in range(nx + nu):
+        if j < nx:
+            h = max(1e-6 * abs(x[j]), atol[j])
+            xx[j] = x[j] + h
+        else:
+            h = 1e-6 * abs(u[j - nx]) + 1e-9
+            uu[j - nx] = u[j - nx] + h
+        {fo}(t, xx, uu, p, yp){rhs_p}
+        if j < nx:
+            xx[j] = x[j] - h
+        else:
+            uu[j - nx] = u[j - nx] - h
+        {fo}(t, xx, uu, p, ym){rhs_m}
+        if j < nx:
+            xx[j] = x[j]
+        else:
+            uu[j - nx] = u[j - nx]
+        for i in range(ny):
+            if j < nx:
+                C[i, j] = (yp[i] - ym[i]) / (2.0 * h)
+            else:
+                E[i, j - nx] = (yp[i] - ym[i]) / (2.0 * h)
+        for i in range(nx):
+            if j < nx:
+                A[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+            else:
+                B[i, j - nx] = (fp[i] - fm[i]) / (2.0 * h)
+'''
+
+
+def jacobian_source(system, ref) -> str:
+    """The generated ``jacobian`` (and one ``_fdK`` per block without a Jacobian kernel) for ``system``;
+    ``ref(fn, what)`` gives the import alias of a block kernel (compose's)."""
+    ny = system.n_outputs
+    xo, yo, io = system._xo, system._yo, system._io
+    helpers, body, gathers_late = [], [], []
+
+    def gather(k):
+        b = system.blocks[k]
+        lines = []
+        for j in range(len(b.spec.inputs)):
+            src = system._source.get((k, j))
+            if src is not None:
+                lines.append(f"    D[{ny + io[k] + j}, :] = D[{yo[src[0]] + src[1]}, :]  # {b.name}.{b.spec.inputs[j].name}")
+        return lines
+
+    def local(k):
+        b = system.blocks[k]
+        sp = b.spec
+        nx, nu, nyk = len(sp.states), len(sp.inputs), len(sp.outputs)
+        i0 = ny + io[k]
+        args = (f"t, x[{xo[k]}:{xo[k + 1]}], w[{i0}:{i0 + nu}], p[po[{k}]:po[{k + 1}]], w[{yo[k]}:{yo[k + 1]}], "
+                f"A{k}, B{k}, C{k}, E{k}")
+        lines = [f"    A{k} = np.zeros(({nx}, {nx}))", f"    B{k} = np.zeros(({nx}, {nu}))",
+                 f"    C{k} = np.zeros(({nyk}, {nx}))", f"    E{k} = np.zeros(({nyk}, {nu}))"]
+        jk = getattr(sp, "jacobian_kernel", None)
+        if jk is not None:
+            lines.append(f"    {ref(jk, f'{sp.kind}.jacobian_kernel')}({args})  # {b.name}: analytic")
+        else:
+            fo = ref(sp.output_kernel, f"{sp.kind}.output_kernel")
+            if sp.rhs_kernel is not None:
+                fr = ref(sp.rhs_kernel, f"{sp.kind}.rhs_kernel")
+                rhs_p, rhs_m = f"\n        {fr}(t, xx, uu, p, yp, fp)", f"\n        {fr}(t, xx, uu, p, ym, fm)"
+            else:
+                rhs_p = rhs_m = ""
+            helpers.append(_FD.format(k=k, name=b.name, fo=fo, rhs_p=rhs_p, rhs_m=rhs_m))
+            lines.append(f"    _fd{k}({args}, ATOL_ARR[{xo[k]}:{xo[k + 1]}])  # {b.name}: central differences")
+        # outputs: own state columns, then through the inputs (feedthrough blocks only)
+        if nx:
+            lines.append(f"    accumulate_block(D, {yo[k]}, {xo[k]}, C{k})")
+        if sp.feedthrough and nu:
+            lines.append(f"    accumulate_product(D, {yo[k]}, E{k}, D, {i0})")
+        return lines
+
+    for k in system._order:
+        if system.blocks[k].spec.feedthrough:
+            body += gather(k)
+        body += local(k)
+    for k in system._order:
+        if not system.blocks[k].spec.feedthrough:
+            gathers_late += gather(k)
+    body += gathers_late
+    for k, b in enumerate(system.blocks):
+        nx, nu = len(b.spec.states), len(b.spec.inputs)
+        if not nx:
+            continue
+        body.append(f"    accumulate_block(J, {xo[k]}, {xo[k]}, A{k})")
+        if nu:
+            body.append(f"    accumulate_product(J, {xo[k]}, B{k}, D, {ny + io[k]})")
+    lines = "\n".join(body) or "    pass"
+    return "".join(helpers) + f'''
+
+ATOL_ARR = np.array(ATOL + (0.0,))
+
+
+@njit(cache=True)
+def jacobian(t, x, u, p, po):
+    """d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian)."""
+    w = np.empty(NW)
+    dx = np.empty(NX)
+    evaluate(t, x, u, p, po, w, dx)
+    D = np.zeros((NW, NX))
+    J = np.zeros((NX, NX))
+{lines}
+    return J
+'''
