@@ -48,12 +48,14 @@ class OdeSystem:
 
 
 def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
-                  check=None, metadata=None, fd_jacobian: bool = False):
+                  check=None, metadata=None, fd_jacobian: bool = False, jacobian: bool = False):
     """The :class:`OdeSystem` the solver layer integrates for a composed
     :class:`~swashplate.systems.compose.System` (re-exported there): the composed kernel with
     its arguments ``(u, p, po)``; outputs by qualified name (every block output and state) and under ``aliases``
-    (``{name: (qualified output, scale)}``), with units. ``fd_jacobian``: set ``OdeSystem.jac`` to the generated
-    compiled forward-difference Jacobian (one call instead of n + 1 right-hand sides from the scipy backends)."""
+    (``{name: (qualified output, scale)}``), with units. ``jacobian``: set ``OdeSystem.jac`` to the composed
+    chain-rule Jacobian (:mod:`swashplate.systems.jacobian`: the blocks' analytic Jacobians, block-local central
+    differences for the others; one compiled call); ``fd_jacobian``: to the generated compiled forward-difference
+    one instead (n + 1 right-hand sides in one compiled call)."""
     uvec = system._u(u)
     args = (uvec, system.p, system.po)
     k = system.kernels
@@ -68,6 +70,9 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         return k.rhs(t, y, *args)
 
     def jac(t, y):
+        return k.jacobian(t, np.ascontiguousarray(y, dtype=float), *args)
+
+    def jac_fd(t, y):
         return k.jacobian_fd(t, np.ascontiguousarray(y, dtype=float), *args)
 
     def outputs(ts, ys):
@@ -93,5 +98,5 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         metadata={"system": system, **(metadata or {})},
         kernel=k.rhs,
         kernel_args=args,
-        jac=jac if fd_jacobian else None,
+        jac=jac if jacobian else (jac_fd if fd_jacobian else None),
     )

@@ -333,8 +333,8 @@ def pump_composition(model: PumpModel, t0: float = 0.0, name: str = "pump") -> S
 
 
 def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pump") -> OdeSystem:
-    """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; its compiled finite-difference
-    Jacobian on ``OdeSystem.jac``; named outputs :func:`pump_aliases`)."""
+    """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; the composed Jacobian on
+    ``OdeSystem.jac``: chambers and circuit hand-derived; named outputs :func:`pump_aliases`)."""
     system = pump_composition(model, name=name)
     return to_ode_system(
         system,
@@ -343,5 +343,5 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
         breakpoints=model.swash.breakpoints(),
         check=pressure_check(model, system),
         metadata=dict(model.metadata),
-        fd_jacobian=True,
+        jacobian=True,
     )

@@ -1,0 +1,143 @@
+"""Analytic block Jacobians against central finite differences, and the composed chain-rule Jacobian against the
+composition's own forward differences (issue 10 item 2)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from swashplate.params.tables import read_valve_plate_table
+from swashplate.systems.blocks.pump_chambers import Y as CY
+from swashplate.systems.pump import pump_composition, pump_model
+
+
+def _block_fd(block, x, u):
+    """Central differences of a block's outputs and derivatives over its states, then its inputs."""
+    sp = block.spec
+    nx, ny = len(sp.states), len(sp.outputs)
+
+    def ev(xx, uu):
+        y, f = np.zeros(ny), np.zeros(nx)
+        sp.output_kernel(0.0, xx, uu, block.p, y)
+        if sp.rhs_kernel is not None:
+            sp.rhs_kernel(0.0, xx, uu, block.p, y, f)
+        return y, f
+
+    cols_y, cols_f = [], []
+    for j in range(nx + len(u)):
+        v = x if j < nx else u
+        i = j if j < nx else j - nx
+        h = 1e-7 * abs(v[i]) + 1e-9
+        vp, vm = v.copy(), v.copy()
+        vp[i] += h
+        vm[i] -= h
+        yp, fp = ev(vp, u) if j < nx else ev(x, vp)
+        ym, fm = ev(vm, u) if j < nx else ev(x, vm)
+        cols_y.append((yp - ym) / (2 * h))
+        cols_f.append((fp - fm) / (2 * h))
+    return np.array(cols_y).T, np.array(cols_f).T, ev(x, u)[0]
+
+
+def _analytic(block, x, u, y):
+    sp = block.spec
+    nx, nu, ny = len(sp.states), len(sp.inputs), len(sp.outputs)
+    a, b, c, e = np.zeros((nx, nx)), np.zeros((nx, nu)), np.zeros((ny, nx)), np.zeros((ny, nu))
+    sp.jacobian_kernel(0.0, x, u, block.p, y, a, b, c, e)
+    return np.hstack([c, e]), np.hstack([a, b])
+
+
+def _row_error(analytic, numeric, scale):
+    """Largest |analytic - numeric| entry of each row, in units of the row's largest sensitivity (entries scaled by
+    the variable's magnitude, so rows mixing rad and Pa columns compare like with like)."""
+    a, n = analytic * scale, numeric * scale
+    return np.max(np.abs(a - n), axis=1) / (np.max(np.abs(n), axis=1) + 1e-300)
+
+
+def _chambers(paper_params, kind):
+    model = pump_model(paper_params, speed_rad_s=1500 * math.pi / 30, delivery_pressure_pa=35e6)
+    b = model.chambers.with_params(pivot_offset=0.003, slipper_mu=0.05)
+    if kind == "table":
+        from swashplate.systems.blocks.pump_chambers import pump_chambers
+
+        tab = read_valve_plate_table("examples/hopsan_inline/valve_plate.csv")
+        p = dataclasses.replace(paper_params, valve_plate=dataclasses.replace(paper_params.valve_plate, kind="table"))
+        b = pump_chambers(p, area=model.piston_area_m2, v0=b.param("v0"), leakage=2e-13, table=tab)
+    return b
+
+
+@pytest.mark.parametrize("kind", ["geometric", "table"])
+def test_chamber_jacobian_matches_finite_differences(paper_params, kind):
+    b = _chambers(paper_params, kind)
+    rng = np.random.default_rng(3)
+    nx = len(b.spec.states)
+    checked = 0
+    for _ in range(12):
+        x = np.concatenate([[rng.uniform(0, 7)], rng.uniform(1e6, 3.5e7, nx - 1)])
+        u = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-3, 3), rng.uniform(-300, 300), rng.uniform(-200, 200),
+                      rng.uniform(-50, 50), 3.2e7, 2.1e6])
+        ny_fd, nf_fd, y0 = _block_fd(b, x, u)
+        ay, af = _analytic(b, x, u, y0)
+        scale = np.concatenate([np.abs(x), np.abs(u)]) + 1.0
+        err_y = _row_error(ay, ny_fd, scale)
+        err_f = _row_error(af, nf_fd, scale)
+        # the displacement flow -sum dV_i/dt is identically zero for z >= 3 (sum cos = sum sin = 0): its finite
+        # differences are rounding noise, its analytic derivatives that noise's size
+        err_y[CY.displacement_flow] = 0.0
+        assert np.max(np.abs(ay[CY.displacement_flow])) < 1e-15
+        assert err_y.max() < 1e-5, (int(err_y.argmax()), err_y.max())
+        assert err_f.max() < 1e-5, (int(err_f.argmax()), err_f.max())
+        checked += 1
+    assert checked == 12
+
+
+def test_chamber_jacobian_is_an_arrow(paper_params):
+    """Chamber i's pressure rate depends on its own pressure and the shaft angle only (among the states)."""
+    b = _chambers(paper_params, "geometric")
+    nx = len(b.spec.states)
+    x = np.concatenate([[0.3], np.linspace(2e6, 3.4e7, nx - 1)])
+    u = np.array([0.3, 0.0, 0.0, 157.0, 0.0, 3.2e7, 2e6])
+    y = np.zeros(len(b.spec.outputs))
+    b.spec.output_kernel(0.0, x, u, b.p, y)
+    _, af = _analytic(b, x, u, y)
+    a = af[:, :nx]
+    off = a[1:, 1:] - np.diag(np.diag(a[1:, 1:]))
+    assert np.all(off == 0.0)
+    assert np.all(np.diag(a[1:, 1:]) != 0.0)
+    assert np.all(a[1:, 0] != 0.0)  # every chamber sees the shaft angle (kinematics, ports)
+
+
+@pytest.mark.parametrize("load_kind", ["orifice", "relief"])
+def test_circuit_jacobian_matches_finite_differences(paper_params, load_kind):
+    p = dataclasses.replace(paper_params, circuit=dataclasses.replace(paper_params.circuit, load_kind=load_kind))
+    b = pump_model(p, speed_rad_s=157.0, delivery_pressure_pa=35e6).circuit
+    # off the valves' corners (charge pressure, cracking pressures): there the one-sided slopes differ
+    for x in ([3.2e7, 2.05e6], [1.9e6, 2.1e6], [4.3e7, 1e6], [5e3, 3.2e7], [3.3e7, 3.1e7]):
+        x = np.array(x)
+        u = np.array([1e-3, -1.1e-3])
+        ny_fd, nf_fd, y0 = _block_fd(b, x, u)
+        ay, af = _analytic(b, x, u, y0)
+        scale = np.concatenate([np.abs(x), np.abs(u)]) + 1.0
+        assert _row_error(ay, ny_fd, scale).max() < 1e-5
+        assert _row_error(af, nf_fd, scale).max() < 1e-5
+
+
+def test_composed_jacobian_matches_forward_differences_and_the_sparsity(paper_params):
+    """The pump with its volume counters: analytic chambers and circuit, the counters by the block-local fallback."""
+    model = pump_model(paper_params, swash=math.radians(18), speed_rad_s=1500 * math.pi / 30,
+                       delivery_pressure_pa=35e6, accumulate=True)
+    s = pump_composition(model)
+    k = s.kernels
+    x = s.x0.copy()
+    x[s.state_index("pump.pressure_3")] *= 0.97
+    x[s.state_index("circuit.line_b")] += 5e3  # off the check valve's corner at the charge pressure
+    jac = k.jacobian(0.0, x, s.u0, s.p, s.po)
+    fd = k.jacobian_fd(0.0, x, s.u0, s.p, s.po)
+    scale = np.abs(x) + 1e3 * s.atol
+    err = _row_error(jac, fd, scale)
+    err[s.state_index("volumes.displaced")] = 0.0  # the displacement flow: identically zero, its FD is noise
+    assert err.max() < 1e-3, {n: e for n, e in zip(s.state_names, err, strict=True) if e > 1e-4}
+    assert not np.any((jac != 0.0) & ~s.jacobian_sparsity())
+    # the counters' rows come from the fallback: d(displaced volume)/dt = displacement flow, a function of the shaft
+    # angle only (and that sum is identically zero), the port counters follow the chambers' pressures
+    assert np.any(jac[s.state_index("volumes.port_a"), :] != 0.0)
