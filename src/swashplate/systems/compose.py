@@ -13,8 +13,7 @@ set or table length never recompiles), the structural sparsity of the Jacobian, 
 
     rhs(t, x, u, p, po) -> dx             the composed right-hand side (what the solver layer integrates)
     evaluate(t, x, u, p, po, w, dx)       in place: all outputs and inputs into ``w``, derivatives into ``dx``
-    jacobian(t, x, u, p, po) -> J         d rhs/dx by the chain rule over the blocks' Jacobians
-                                          (:mod:`swashplate.systems.jacobian`; ``jacobian_fd``: forward differences)
+    jacobian(t, x, u, p, po) -> J         d rhs/dx, chain rule over the blocks (:mod:`~swashplate.systems.jacobian`)
     sample(ts, X, u, p, po) -> Y          every output at sampled states, shape (n_outputs, n_t)
 
 Kernel source is generated from the composition (one straight-line function calling each block's compiled
@@ -101,6 +100,14 @@ def _cache_dir() -> Path:
     d = os.environ.get(CACHE_ENV)
     base = Path(d) if d else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "swashplate"
     return base / "systems"
+
+
+def _numba_cached(path: Path, fn: str) -> bool:
+    """Whether numba's disk cache holds a compiled ``fn`` of the generated module at ``path`` (index present)."""
+    where = [path.parent / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        where.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    return any(any(w.rglob(f"{path.stem}.{fn}-*.nbi")) for w in where if w.is_dir())
 
 
 @dataclass(frozen=True)
@@ -458,6 +465,9 @@ def sample(ts, xs, u, p, po):
         module = importlib.util.module_from_spec(spec)
         sys.modules[modname] = module
         spec.loader.exec_module(module)
+        if not _numba_cached(path, "rhs"):
+            print(f"compiling the model kernels of {self.name} (first run only: then loaded from {d})",
+                  file=sys.stderr, flush=True)
         return module
 
     # ---------------------------------------------------------------------------------------------- evaluation

@@ -134,7 +134,10 @@ def jacobian_source(system, ref) -> str:
         return lines
 
     for k in system._order:
-        if system.blocks[k].spec.feedthrough:
+        sp = system.blocks[k].spec
+        if not sp.states and not sp.feedthrough:
+            continue  # a source: its outputs depend on t alone, their rows of D stay zero
+        if sp.feedthrough:
             body += gather(k)
         body += local(k)
     for k in system._order:
@@ -158,8 +161,7 @@ ATOL_ARR = np.array(ATOL + (0.0,))
 def jacobian(t, x, u, p, po):
     """d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian)."""
     w = np.empty(NW)
-    dx = np.empty(NX)
-    evaluate(t, x, u, p, po, w, dx)
+    outputs(t, x, u, p, po, w)
     D = np.zeros((NW, NX))
     J = np.zeros((NX, NX))
 {lines}
