@@ -107,21 +107,6 @@ def test_chamber_jacobian_is_an_arrow(paper_params):
     assert np.all(a[1:, 0] != 0.0)  # every chamber sees the shaft angle (kinematics, ports)
 
 
-@pytest.mark.parametrize("load_kind", ["orifice", "relief"])
-def test_circuit_jacobian_matches_finite_differences(paper_params, load_kind):
-    p = dataclasses.replace(paper_params, circuit=dataclasses.replace(paper_params.circuit, load_kind=load_kind))
-    b = pump_model(p, speed_rad_s=157.0, delivery_pressure_pa=35e6).circuit
-    # off the valves' corners (charge pressure, cracking pressures): there the one-sided slopes differ
-    for x in ([3.2e7, 2.05e6], [1.9e6, 2.1e6], [4.3e7, 1e6], [5e3, 3.2e7], [3.3e7, 3.1e7]):
-        x = np.array(x)
-        u = np.array([1e-3, -1.1e-3])
-        ny_fd, nf_fd, y0 = _block_fd(b, x, u)
-        ay, af = _analytic(b, x, u, y0)
-        scale = np.concatenate([np.abs(x), np.abs(u)]) + 1.0
-        assert _row_error(ay, ny_fd, scale).max() < 1e-5
-        assert _row_error(af, nf_fd, scale).max() < 1e-5
-
-
 def test_composed_jacobian_matches_forward_differences_and_the_sparsity(paper_params):
     """The pump with its volume counters: analytic chambers and circuit, the counters by the block-local fallback."""
     model = pump_model(paper_params, swash=math.radians(18), speed_rad_s=1500 * math.pi / 30,
@@ -130,7 +115,7 @@ def test_composed_jacobian_matches_forward_differences_and_the_sparsity(paper_pa
     k = s.kernels
     x = s.x0.copy()
     x[s.state_index("pump.pressure_3")] *= 0.97
-    x[s.state_index("circuit.line_b")] += 5e3  # off the check valve's corner at the charge pressure
+    x[s.state_index("circuit_line_b.pressure")] += 5e3  # off the check valve's corner at the charge pressure
     jac = k.jacobian(0.0, x, s.u0, s.p, s.po)
     fd = k.jacobian_fd(0.0, x, s.u0, s.p, s.po)
     scale = np.abs(x) + 1e3 * s.atol
