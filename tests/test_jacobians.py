@@ -107,8 +107,48 @@ def test_chamber_jacobian_is_an_arrow(paper_params):
     assert np.all(a[1:, 0] != 0.0)  # every chamber sees the shaft angle (kinematics, ports)
 
 
+_ELEMENTS = {
+    "laminar_orifice": {"conductance": 2e-11},
+    "orifice": {"cd_area": 3e-6, "transition": 2e4},
+    "check_valve": {"cracking": 0.0, "gain": 1e-9},
+    "relief_valve": {"cracking": 3e6, "gain": 1e-9, "bidirectional": 1.0},
+    "charge_pump": {"displacement": 1e-5},
+    "flushing_valve": {"conductance": 1e-11, "shift": 1e6},
+}
+
+
+@pytest.mark.parametrize("kind", sorted(_ELEMENTS))
+def test_circuit_element_jacobians_match_finite_differences(paper_params, kind):
+    from swashplate.systems.blocks.circuit_elements import ELEMENT_SPECS, circuit_block
+
+    b = circuit_block("e", ELEMENT_SPECS[kind], paper_params, **_ELEMENTS[kind])
+    rng = np.random.default_rng(5)
+    for _ in range(20):  # pressures off the valves' corners with probability 1
+        u = np.concatenate([rng.uniform(1e5, 4e7, 2), rng.uniform(1e5, 4e7, len(b.spec.inputs) - 2)])
+        if kind == "charge_pump":
+            u[2] = rng.uniform(-300, 300)
+        ny_fd, _, y0 = _block_fd(b, np.zeros(0), u)
+        ay, _ = _analytic(b, np.zeros(0), u, y0)
+        assert _row_error(ay, ny_fd, np.abs(u) + 1.0).max() < 1e-5
+
+
+def test_line_volume_jacobian_matches_finite_differences(paper_params):
+    from swashplate.systems.blocks.circuit_elements import circuit_block, volume_spec
+
+    b = circuit_block("v", volume_spec(3), paper_params, volume=1e-3)
+    for pressure, q in ((3.2e7, (1e-3, -4e-4, -5e-4)), (2e3, (-1e-4, 2e-5, 0.0)), (2e6, (1e-5, 1e-5, 1e-5))):
+        x = np.array([pressure])
+        u = np.array(q)
+        ny_fd, nf_fd, y0 = _block_fd(b, x, u)
+        ay, af = _analytic(b, x, u, y0)
+        scale = np.concatenate([np.abs(x), np.abs(u)]) + 1e-6
+        assert _row_error(af, nf_fd, scale).max() < 1e-5
+        assert _row_error(ay, ny_fd, scale).max() < 1e-9
+
+
 def test_composed_jacobian_matches_forward_differences_and_the_sparsity(paper_params):
-    """The pump with its volume counters: analytic chambers and circuit, the counters by the block-local fallback."""
+    """The pump with its volume counters: chambers and circuit elements analytic, the counters by the block-local
+    central differences."""
     model = pump_model(paper_params, swash=math.radians(18), speed_rad_s=1500 * math.pi / 30,
                        delivery_pressure_pa=35e6, accumulate=True)
     s = pump_composition(model)

@@ -32,10 +32,19 @@ port b and the inflows ``into_a = -flow``, ``into_b = flow`` of the two nodes):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from functools import cache
 
-from ...physics.fluid import orifice_flow, smooth_valve_flow, volume_pressure_rate
+from ...physics.fluid import (
+    cavitation_factor_slope,
+    effective_bulk_modulus_slope,
+    orifice_flow,
+    orifice_flow_slopes,
+    smooth_ramp_slope,
+    smooth_valve_flow,
+    volume_pressure_rate,
+)
 from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 from .pump_chambers import FLUID_PARAMS, PRESSURE_ATOL_PA
@@ -71,7 +80,7 @@ def volume_spec(n_ports: int):
     """A line volume with ``n_ports`` inflow inputs ``q_1 .. q_n`` (m^3/s, positive into the volume)."""
     layout = Layout(VOLUME.kind, states=VOLUME.states, inputs=tuple(Var(f"q_{k + 1}", "m^3/s") for k in range(n_ports)),
                     outputs=VOLUME.outputs, params=VOLUME.params)
-    return layout.spec(volume_out, volume_rhs, feedthrough=False, doc=__doc__)
+    return layout.spec(volume_out, volume_rhs, feedthrough=False, doc=__doc__, jacobian=volume_jacobian)
 
 
 _TANK = Layout("tank", outputs=(Var("pressure", "Pa"),), params=(Param("pressure", "Pa"),))
@@ -183,3 +192,104 @@ ELEMENT_SPECS = {
 def circuit_block(name: str, spec, params, x0=None, **values) -> Block:
     """A circuit block named ``name`` of ``spec`` with its parameters from ``values`` (and ``params``)."""
     return Block(name, spec, spec.layout.pack(params, **values), x0)
+
+
+# ---------------------------------------------------------------------------------------------------- Jacobians
+# Hand-derived from the kernels above (tests/test_jacobians.py checks them against finite differences); the
+# composition (swashplate.systems.jacobian) chains them with the chambers' through the node pressures.
+
+
+@kernel
+def volume_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """``d/dp [K(p)/V · Q c(p, Q)] = (K'/V) Q c + (K/V) Q c'``, ``d/dq_k = (K/V) c`` (``Q = Σ q_k``)."""
+    net = 0.0
+    for k in range(u.shape[0]):
+        net += u[k]
+    k_eff, dk = effective_bulk_modulus_slope(x[0], p[VP.bulk_modulus], p[VP.air_fraction], p[VP.air_reference_pressure],
+                                             p[VP.polytropic_index], p[VP.cavitation_pressure])
+    c, dc = cavitation_factor_slope(x[0], net, p[VP.cavitation_pressure])
+    v = p[VP.volume]
+    dfdx[0, 0] = dk / v * net * c + k_eff / v * net * dc
+    for k in range(u.shape[0]):
+        dfdu[0, k] = k_eff / v * c
+    dydx[0, 0] = 1.0
+
+
+@kernel
+def _set_slopes(dydu, g_a, g_b):
+    """Rows of ``(flow, into_a, into_b) = (q, -q, q)`` for ``∂q/∂p_a = g_a``, ``∂q/∂p_b = g_b``."""
+    dydu[0, 0] = g_a
+    dydu[0, 1] = g_b
+    dydu[1, 0] = -g_a
+    dydu[1, 1] = -g_b
+    dydu[2, 0] = g_a
+    dydu[2, 1] = g_b
+
+
+@kernel
+def laminar_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """``∂q/∂p_a = G = -∂q/∂p_b``."""
+    _set_slopes(dydu, p[0], -p[0])
+
+
+@kernel
+def orifice_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """The orifice's ``∂Q/∂Δp`` (:func:`~swashplate.physics.fluid.orifice_flow_slopes`)."""
+    g = orifice_flow_slopes(u[0] - u[1], p[0], p[1], p[2])[0]
+    _set_slopes(dydu, g, -g)
+
+
+@kernel
+def check_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """``G r'(Δp - p_crack, w)``."""
+    g = p[1] * smooth_ramp_slope(u[0] - u[1] - p[0], p[2])
+    _set_slopes(dydu, g, -g)
+
+
+@kernel
+def relief_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """``G r'(Δp - p_crack, w)`` (``+ G r'(-Δp - p_crack, w)`` when bidirectional)."""
+    dp = u[0] - u[1]
+    g = p[1] * smooth_ramp_slope(dp - p[0], p[2])
+    if p[3] != 0.0:
+        g += p[1] * smooth_ramp_slope(-dp - p[0], p[2])
+    _set_slopes(dydu, g, -g)
+
+
+@kernel
+def charge_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """``∂q/∂ω = D / 2π``."""
+    g = p[0] / (2.0 * math.pi)
+    dydu[0, 2] = g
+    dydu[1, 2] = -g
+    dydu[2, 2] = g
+
+
+@kernel
+def _step_slope(x, width):
+    if x <= 0.0 or x >= width:
+        return 0.0
+    v = x / width
+    return 6.0 * v * (1.0 - v) / width
+
+
+@kernel
+def flushing_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """``q_a = G s(p_b - p_a)(p_a - p_out)``, ``q_b = G s(p_a - p_b)(p_b - p_out)`` differentiated (``s'`` of the
+    smooth step); rows ``(q_a + q_b, -q_a, -q_b, q_a + q_b)``."""
+    g, w = p[0], p[1]
+    sa, dsa = smooth_step(u[1] - u[0], w), _step_slope(u[1] - u[0], w)
+    sb, dsb = smooth_step(u[0] - u[1], w), _step_slope(u[0] - u[1], w)
+    da = (g * (sa - dsa * (u[0] - u[2])), g * dsa * (u[0] - u[2]), -g * sa)  # d q_a / d(p_a, p_b, p_out)
+    db = (g * dsb * (u[1] - u[2]), g * (sb - dsb * (u[1] - u[2])), -g * sb)
+    for j in range(3):
+        dydu[0, j] = da[j] + db[j]
+        dydu[1, j] = -da[j]
+        dydu[2, j] = -db[j]
+        dydu[3, j] = da[j] + db[j]
+
+
+for _kind, _jac in (("laminar_orifice", laminar_jacobian), ("orifice", orifice_jacobian),
+                    ("check_valve", check_jacobian), ("relief_valve", relief_jacobian),
+                    ("charge_pump", charge_jacobian), ("flushing_valve", flushing_jacobian)):
+    ELEMENT_SPECS[_kind] = dataclasses.replace(ELEMENT_SPECS[_kind], jacobian_kernel=_jac)
