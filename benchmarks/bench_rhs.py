@@ -40,7 +40,7 @@ from swashplate.physics.pump import (
     slipper_friction,
     torque_arm,
 )
-from swashplate.systems.blocks.pump_chambers import NP0, NX0, NY0, SLIPPER_FORCE_SMOOTHING_N, P, U, X, Y
+from swashplate.systems.blocks.pump_chambers import NP0, NX0, NY0, SLIPPER_FORCE_SMOOTHING_N, P, U, X, write_totals
 
 
 def build_systems():
@@ -176,18 +176,7 @@ def _chambers_out_previous(t, x, u, p, y):
                                 SLIPPER_FORCE_SMOOTHING_N)
         mf -= p[P.pivot_offset] * fric * math.sin(phii) * sgn_w
         torque += n_force * torque_arm(phii, gamma, radius) + fric * radius * sgn_w
-    y[Y.port_a_flow] = qa_t
-    y[Y.port_b_flow] = qb_t
-    y[Y.leakage_flow] = ql_t
-    y[Y.displacement_flow] = qd_t
-    y[Y.compression_flow] = store
-    y[Y.moment_pressure] = mp
-    y[Y.moment_inertia] = mi
-    y[Y.moment_friction] = mf
-    y[Y.moment] = mp + mi + mf
-    y[Y.shaft_torque] = torque
-    y[Y.reflected_inertia] = jadd
-    y[Y.shaft_angle] = phi
+    write_totals(y, qa_t, qb_t, ql_t, qd_t, store, mp, mi, mf, torque, jadd, phi)
 
 
 def _previous_kernel(fn, tag: str):

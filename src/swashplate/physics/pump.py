@@ -98,7 +98,8 @@ __all__ = [
     "piston_kinematics",
     "chamber_volume",
     "port_area_geometric",
-    "port_area_wrapped",
+    "port_area_wrapped_slope",
+    "port_areas_table_slope",
     "port_areas_geometric",
     "port_areas_table",
     "piston_force",
@@ -157,40 +158,6 @@ def _wrap_centered(psi: float) -> float:
 
 
 @njit(cache=True)
-def port_area_wrapped(
-    psi: float,
-    port_angle: float,
-    window_angle: float,
-    window_area: float,
-    groove_angle: float,
-    groove_area: float,
-    eps: float,
-) -> float:
-    """:func:`port_area_geometric` for ``ψ`` already wrapped into ``[-π/2, 3π/2)`` (the chamber loop advances
-    the wrapped angle by ``2π/z`` per piston instead of wrapping each one), m² (V1). Exactly 0 while the window's
-    leading edge (or the groove's tip) has not reached the port and once its trailing edge has left it."""
-    a = 0.5 * math.pi - 0.5 * port_angle
-    b = 0.5 * math.pi + 0.5 * port_angle
-    hw = 0.5 * window_angle
-    lead = psi + hw
-    grooved = groove_area > 0.0 and groove_angle > 0.0
-    if lead <= (a - groove_angle if grooved else a) or psi - hw >= b:
-        return 0.0  # before the opening edge (and the groove), or past the closing edge (o = 0 there)
-    o = (
-        smooth_ramp(lead - a, eps)
-        - smooth_ramp(psi - hw - a, eps)
-        - smooth_ramp(lead - b + eps, eps)
-        + smooth_ramp(psi - hw - b + eps, eps)
-    )
-    area = window_area * max(o, 0.0) / window_angle  # max: rounding of the cancelling linear parts (~1e-20 m²)
-    if grooved:
-        c = smooth_ramp(lead - (a - groove_angle), eps) - smooth_ramp(lead - a, eps)
-        fade = 1.0 - min(max((psi - hw - a) / eps, 0.0), 1.0)
-        area += groove_area * (c / groove_angle) ** 2 * fade
-    return area
-
-
-@njit(cache=True)
 def port_area_geometric(
     psi: float,
     port_angle: float,
@@ -201,8 +168,8 @@ def port_area_geometric(
     eps: float,
 ) -> float:
     """Opening area of one kidney port centred at ``ψ = π/2`` to a chamber at port-frame angle ``ψ``, m² (V1)."""
-    return port_area_wrapped(_wrap_centered(psi), port_angle, window_angle, window_area, groove_angle, groove_area,
-                             eps)
+    return port_area_wrapped_slope(_wrap_centered(psi), port_angle, window_angle, window_area, groove_angle,
+                                   groove_area, eps)[0]
 
 
 @njit(cache=True)
@@ -231,36 +198,8 @@ def port_areas_table(phi_i: float, ang: np.ndarray, area_a: np.ndarray, area_b: 
     ``ang`` (rad) must be strictly increasing within ``[0, 2π)``; ``area_a`` is the delivery (port A) column,
     ``area_b`` the suction (port B) column.
     """
-    n = ang.shape[0]
-    th = phi_i % TWO_PI
-    if th < ang[0]:
-        th += TWO_PI
-    # find k with ang[k] <= th < ang[k+1] (ang[n] = ang[0] + 2π): first guess as if the grid were uniform
-    # (exact for the generated tables), then bisection between the bounds the guess gives
-    k = 0
-    if n > 1:
-        k = min(max(int((th - ang[0]) * (n - 1) / (ang[n - 1] - ang[0])), 0), n - 1)
-    if ang[k] <= th and (k + 1 >= n or th < ang[k + 1]):
-        lo = k
-    else:
-        lo, hi = (0, k) if ang[k] > th else (k + 1, n)
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if ang[mid] <= th:
-                lo = mid
-            else:
-                hi = mid
-    k = lo
-    k1 = k + 1
-    a0 = ang[k]
-    if k1 < n:
-        a1 = ang[k1]
-        j = k1
-    else:
-        a1 = ang[0] + TWO_PI
-        j = 0
-    f = (th - a0) / (a1 - a0)
-    return area_a[k] + f * (area_a[j] - area_a[k]), area_b[k] + f * (area_b[j] - area_b[k])
+    aa, ab, _, _ = port_areas_table_slope(phi_i, ang, area_a, area_b)
+    return aa, ab
 
 
 @njit(cache=True)
@@ -325,17 +264,14 @@ def kinematic_ripple_order(z: int) -> int:
 
 
 @njit(cache=True)
-def port_area_wrapped_slope(
-    psi: float,
-    port_angle: float,
-    window_angle: float,
-    window_area: float,
-    groove_angle: float,
-    groove_area: float,
-    eps: float,
-) -> tuple[float, float]:
-    """``(A, dA/dψ)`` of :func:`port_area_wrapped` (V1 differentiated edge by edge: ``r'`` of each smoothed
-    ramp, the groove's ``2 a_g c c'/L_g²`` times its fade plus its fade's slope ``-1/ε`` inside the fade)."""
+def port_area_wrapped_slope(psi: float, port_angle: float, window_angle: float, window_area: float,
+                            groove_angle: float, groove_area: float, eps: float) -> tuple[float, float]:
+    """``(A, dA/dψ)``: :func:`port_area_geometric` for ``ψ`` already wrapped into ``[-π/2, 3π/2)`` (the chamber
+    loop advances the wrapped angle by ``2π/z`` per piston instead of wrapping each one), and its slope (V1
+    differentiated edge by edge: ``r'`` of each smoothed ramp, the groove's ``2 a_g c c'/L_g²`` times its fade
+    plus its fade's slope ``-1/ε`` inside the fade). Exactly 0 while the window's leading edge (or the groove's
+    tip) has not reached the port and once its trailing edge has left it. (A caller using only ``A`` pays for
+    nothing else: the slope terms are pure and compiled away.)"""
     a = 0.5 * math.pi - 0.5 * port_angle
     b = 0.5 * math.pi + 0.5 * port_angle
     hw = 0.5 * window_angle
@@ -371,22 +307,28 @@ def port_area_wrapped_slope(
     return area, slope
 
 
-@njit(cache=True)
+@kernel
 def port_areas_table_slope(phi_i: float, ang: np.ndarray, area_a: np.ndarray, area_b: np.ndarray):
-    """``(A_A, A_B, dA_A/dφ, dA_B/dφ)`` of :func:`port_areas_table` (the slopes of the linear segment)."""
+    """``(A_A, A_B, dA_A/dφ, dA_B/dφ)`` of :func:`port_areas_table` (the values and slopes of the linear
+    segment ``φ_i`` lies on)."""
     n = ang.shape[0]
     th = phi_i % TWO_PI
     if th < ang[0]:
         th += TWO_PI
-    lo = 0
-    hi = n
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ang[mid] <= th:
-            lo = mid
-        else:
-            hi = mid
-    k = lo
+    # find k with ang[k] <= th < ang[k+1] (ang[n] = ang[0] + 2π): first guess as if the grid were uniform
+    # (exact for the generated tables), then bisection between the bounds the guess gives
+    k = 0
+    if n > 1:
+        k = min(max(int((th - ang[0]) * (n - 1) / (ang[n - 1] - ang[0])), 0), n - 1)
+    if not (ang[k] <= th and (k + 1 >= n or th < ang[k + 1])):
+        lo, hi = (0, k) if ang[k] > th else (k + 1, n)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if ang[mid] <= th:
+                lo = mid
+            else:
+                hi = mid
+        k = lo
     k1 = k + 1
     if k1 < n:
         a1 = ang[k1]

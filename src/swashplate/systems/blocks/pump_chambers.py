@@ -37,7 +37,6 @@ from ...physics.fluid import (
 from ...physics.jit import kernel
 from ...physics.pump import (
     _wrap_centered,
-    port_area_wrapped,
     port_area_wrapped_slope,
     port_areas_table,
     port_areas_table_slope,
@@ -94,51 +93,71 @@ NP0 = len(HEAD.params)
 
 
 @kernel
+def _geometry(p):
+    """``(z, A, R, m, p_case, V_0, table?, table angles, port A areas, port B areas)`` from the parameters."""
+    nt = int(p[P.n_table])
+    return (int(p[P.z]), p[P.area], p[P.radius], p[P.mass], p[P.case_pressure], p[P.v0], p[P.table] == 1.0,
+            p[NP0:NP0 + nt], p[NP0 + nt:NP0 + 2 * nt], p[NP0 + 2 * nt:NP0 + 3 * nt])
+
+
+@kernel
+def _inputs(u):
+    """``(γ, γ̇, γ̈, ω, ω̇, p_A, p_B)``."""
+    return (u[U.angle], u[U.rate], u[U.acceleration], u[U.speed], u[U.shaft_acceleration], u[U.line_a],
+            u[U.line_b])
+
+
+@kernel
+def _swash_terms(gamma, gdot, gddot, radius):
+    """Per call: ``tan γ``, ``sec²γ``, ``Ṫ``, ``T̈`` (K2, K3) and the moment arm's ``R / cos²γ`` (M1)."""
+    tg = math.tan(gamma)
+    cg = math.cos(gamma)
+    sec2 = 1.0 + tg * tg
+    return tg, sec2, gdot * sec2, gddot * sec2 + 2.0 * gdot * gdot * sec2 * tg, radius / (cg * cg)
+
+
+@kernel
+def _loop_start(p, z, phi, omega, radius):
+    """Per call: the orifice constant ``C_d sqrt(2/ρ)`` and ``Δp_t²``, the slipper's viscous drag, ``μ``, the pivot
+    offset, the leakage conductance; the piston pitch ``2π/z`` and its cos/sin; piston 0's cos/sin and its angle
+    in port A's frame."""
+    step = 2.0 * math.pi / z
+    return (p[P.cd] * math.sqrt(2.0 / p[P.density]), p[P.orifice_transition] * p[P.orifice_transition],
+            p[P.slipper_viscous] * abs(omega) * radius, p[P.slipper_mu], p[P.pivot_offset], p[P.leakage], step,
+            math.cos(step), math.sin(step), math.cos(phi), math.sin(phi), _wrap_centered(phi - p[P.timing]))
+
+
+@kernel
+def write_totals(y, qa, qb, ql, qd, store, mp, mi, mf, torque, jadd, phi):
+    """The chamber set's summed outputs (flows, moment parts and their sum, shaft torque, reflected inertia)."""
+    y[Y.port_a_flow] = qa
+    y[Y.port_b_flow] = qb
+    y[Y.leakage_flow] = ql
+    y[Y.displacement_flow] = qd
+    y[Y.compression_flow] = store
+    y[Y.moment_pressure] = mp
+    y[Y.moment_inertia] = mi
+    y[Y.moment_friction] = mf
+    y[Y.moment] = mp + mi + mf
+    y[Y.shaft_torque] = torque
+    y[Y.reflected_inertia] = jadd
+    y[Y.shaft_angle] = phi
+
+
+@kernel
 def chambers_out(t, x, u, p, y):
     """The chamber loop, arranged to be cheap (same equations as the functions of :mod:`swashplate.physics.pump`,
     same numbers to rounding): the swash angle's ``tan``/``cos`` once per call; ``cos φ_i``, ``sin φ_i`` by
     rotating the first piston's pair by ``2π/z``; the port-frame angle advanced by ``2π/z`` and wrapped by one
     subtraction; the orifice equation skipped for a closed port (it passes exactly 0) and its ``(Δp² + Δp_t²)^¼``
     as two square roots; no array is created."""
-    z = int(p[P.z])
-    area = p[P.area]
-    radius = p[P.radius]
-    mass = p[P.mass]
-    p_case = p[P.case_pressure]
-    v0 = p[P.v0]
-    table = p[P.table] == 1.0
-    nt = int(p[P.n_table])
-    tab_ang = p[NP0:NP0 + nt]
-    tab_a = p[NP0 + nt:NP0 + 2 * nt]
-    tab_b = p[NP0 + 2 * nt:NP0 + 3 * nt]
+    z, area, radius, mass, p_case, v0, table, tab_ang, tab_a, tab_b = _geometry(p)
     phi = x[X.shaft_angle]
-    omega = u[U.speed]
-    alpha = u[U.shaft_acceleration]
-    gamma = u[U.angle]
-    gdot = u[U.rate]
-    gddot = u[U.acceleration]
-    p_a = u[U.line_a]
-    p_b = u[U.line_b]
+    gamma, gdot, gddot, omega, alpha, p_a, p_b = _inputs(u)
     sgn_w = 1.0 if omega >= 0.0 else -1.0
     # per call: the swash angle's functions (K1-K3, M1, T1) and the orifice constant
-    tg = math.tan(gamma)
-    cg = math.cos(gamma)
-    sec2 = 1.0 + tg * tg
-    td = gdot * sec2
-    tdd = gddot * sec2 + 2.0 * gdot * gdot * sec2 * tg
-    arm_r = radius / (cg * cg)
-    cq = p[P.cd] * math.sqrt(2.0 / p[P.density])
-    dpt2 = p[P.orifice_transition] * p[P.orifice_transition]
-    fric_v = p[P.slipper_viscous] * abs(omega) * radius
-    mu = p[P.slipper_mu]
-    e_pivot = p[P.pivot_offset]
-    g_leak = p[P.leakage]
-    step = 2.0 * math.pi / z
-    c_step = math.cos(step)
-    s_step = math.sin(step)
-    ci = math.cos(phi)
-    si = math.sin(phi)
-    psi = _wrap_centered(phi - p[P.timing])  # piston 0 in port A's frame
+    tg, sec2, td, tdd, arm_r = _swash_terms(gamma, gdot, gddot, radius)
+    cq, dpt2, fric_v, mu, e_pivot, g_leak, step, c_step, s_step, ci, si, psi = _loop_start(p, z, phi, omega, radius)
     qa_t = 0.0
     qb_t = 0.0
     ql_t = 0.0
@@ -159,10 +178,10 @@ def chambers_out(t, x, u, p, y):
             aa, ab = port_areas_table(phi + step * i, tab_ang, tab_a, tab_b)
         else:
             psi_b = psi - math.pi if psi >= 0.5 * math.pi else psi + math.pi
-            aa = port_area_wrapped(psi, p[P.port_angle], p[P.window_angle], p[P.window_area], p[P.groove_angle],
-                                   p[P.groove_area], p[P.port_smoothing])
-            ab = port_area_wrapped(psi_b, p[P.port_angle], p[P.window_angle], p[P.window_area], p[P.groove_angle],
-                                   p[P.groove_area], p[P.port_smoothing])
+            aa = port_area_wrapped_slope(psi, p[P.port_angle], p[P.window_angle], p[P.window_area],
+                                         p[P.groove_angle], p[P.groove_area], p[P.port_smoothing])[0]
+            ab = port_area_wrapped_slope(psi_b, p[P.port_angle], p[P.window_angle], p[P.window_area],
+                                         p[P.groove_angle], p[P.groove_area], p[P.port_smoothing])[0]
         pc = x[NX0 + i]
         qa = 0.0
         if aa != 0.0:
@@ -195,18 +214,7 @@ def chambers_out(t, x, u, p, y):
         psi += step
         if psi >= 1.5 * math.pi:
             psi -= 2.0 * math.pi
-    y[Y.port_a_flow] = qa_t
-    y[Y.port_b_flow] = qb_t
-    y[Y.leakage_flow] = ql_t
-    y[Y.displacement_flow] = qd_t
-    y[Y.compression_flow] = store
-    y[Y.moment_pressure] = mp
-    y[Y.moment_inertia] = mi
-    y[Y.moment_friction] = mf
-    y[Y.moment] = mp + mi + mf
-    y[Y.shaft_torque] = torque
-    y[Y.reflected_inertia] = jadd
-    y[Y.shaft_angle] = phi
+    write_totals(y, qa_t, qb_t, ql_t, qd_t, store, mp, mi, mf, torque, jadd, phi)
 
 
 @kernel
@@ -223,50 +231,18 @@ def chambers_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
     differences in ``tests/test_jacobians.py``). Chamber ``i``'s pressure rate depends on its own pressure, the
     shaft angle and the inputs only, so ``∂f/∂x`` is an arrow: a diagonal plus the shaft-angle column. Fills the
     (zeroed) ``dfdx`` (nx, nx), ``dfdu`` (nx, nu), ``dydx`` (ny, nx), ``dydu`` (ny, nu)."""
-    z = int(p[P.z])
-    area = p[P.area]
-    radius = p[P.radius]
-    mass = p[P.mass]
-    p_case = p[P.case_pressure]
-    v0 = p[P.v0]
-    table = p[P.table] == 1.0
-    nt = int(p[P.n_table])
-    tab_ang = p[NP0:NP0 + nt]
-    tab_a = p[NP0 + nt:NP0 + 2 * nt]
-    tab_b = p[NP0 + 2 * nt:NP0 + 3 * nt]
+    z, area, radius, mass, p_case, v0, table, tab_ang, tab_a, tab_b = _geometry(p)
     phi = x[X.shaft_angle]
-    omega = u[U.speed]
-    alpha = u[U.shaft_acceleration]
-    gamma = u[U.angle]
-    gdot = u[U.rate]
-    gddot = u[U.acceleration]
-    p_a = u[U.line_a]
-    p_b = u[U.line_b]
+    gamma, gdot, gddot, omega, alpha, p_a, p_b = _inputs(u)
     sgn_w = 1.0 if omega >= 0.0 else -1.0
-    tg = math.tan(gamma)
-    cg = math.cos(gamma)
-    sec2 = 1.0 + tg * tg
-    td = gdot * sec2
-    tdd = gddot * sec2 + 2.0 * gdot * gdot * sec2 * tg
+    tg, sec2, td, tdd, arm_r = _swash_terms(gamma, gdot, gddot, radius)
     dsec2 = 2.0 * tg * sec2  # d sec²γ / dγ
     td_g = gdot * dsec2
     tdd_g = gddot * dsec2 + 2.0 * gdot * gdot * (dsec2 * tg + sec2 * sec2)
     tdd_gd = 4.0 * gdot * sec2 * tg
-    arm_r = radius / (cg * cg)
     arm_r_g = 2.0 * arm_r * tg
-    cq = p[P.cd] * math.sqrt(2.0 / p[P.density])
-    dpt2 = p[P.orifice_transition] * p[P.orifice_transition]
-    fric_v = p[P.slipper_viscous] * abs(omega) * radius
+    cq, dpt2, fric_v, mu, e_pivot, g_leak, step, c_step, s_step, ci, si, psi = _loop_start(p, z, phi, omega, radius)
     fric_v_w = p[P.slipper_viscous] * radius * sgn_w
-    mu = p[P.slipper_mu]
-    e_pivot = p[P.pivot_offset]
-    g_leak = p[P.leakage]
-    step = 2.0 * math.pi / z
-    c_step = math.cos(step)
-    s_step = math.sin(step)
-    ci = math.cos(phi)
-    si = math.sin(phi)
-    psi = _wrap_centered(phi - p[P.timing])
     XP = X.shaft_angle
     UG, UGD, UGDD, UW, UAL, UA, UB = U.angle, U.rate, U.acceleration, U.speed, U.shaft_acceleration, U.line_a, U.line_b
     for i in range(z):
