@@ -52,7 +52,7 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
     """The :class:`OdeSystem` the solver layer integrates for a composed
     :class:`~swashplate.systems.compose.System` (re-exported there): the composed kernel with
     its arguments ``(u, p, po)``; outputs by qualified name (every block output and state) and under ``aliases``
-    (``{name: (qualified output, scale)}``), with units. ``jacobian``: set ``OdeSystem.jac`` to the composed
+    (``{name: (qualified output, scale)}``), with units. ``jacobian``: set ``OdeSystem.jac`` (and ``jac_kernel``) to the composed
     chain-rule Jacobian (:mod:`swashplate.systems.jacobian`: the blocks' analytic Jacobians, block-local central
     differences for the others; one compiled call); ``fd_jacobian``: to the generated compiled forward-difference
     one instead (n + 1 right-hand sides in one compiled call)."""
@@ -99,4 +99,5 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         kernel=k.rhs,
         kernel_args=args,
         jac=jac if jacobian else (jac_fd if fd_jacobian else None),
+        jac_kernel=k.jacobian if jacobian else None,
     )

@@ -332,9 +332,15 @@ def pump_composition(model: PumpModel, t0: float = 0.0, name: str = "pump") -> S
     return compose(blocks, conns, name=name)
 
 
-def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pump") -> OdeSystem:
-    """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; the composed Jacobian on
-    ``OdeSystem.jac``: chambers and circuit hand-derived; named outputs :func:`pump_aliases`)."""
+def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pump",
+                jacobian: str = "fd") -> OdeSystem:
+    """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; named outputs
+    :func:`pump_aliases`). ``OdeSystem.jac``: ``jacobian="fd"`` the compiled forward-difference Jacobian (what
+    the golden numbers were recorded with), ``"analytic"`` the composed one (chambers and circuit elements
+    hand-derived, :mod:`swashplate.systems.jacobian`; also ``OdeSystem.jac_kernel`` for the compiled
+    integrators)."""
+    if jacobian not in ("fd", "analytic"):
+        raise ValueError(f"pump_system: jacobian={jacobian!r}, allowed 'fd', 'analytic'")
     system = pump_composition(model, name=name)
     return to_ode_system(
         system,
@@ -343,5 +349,6 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
         breakpoints=model.swash.breakpoints(),
         check=pressure_check(model, system),
         metadata=dict(model.metadata),
-        jacobian=True,
+        jacobian=jacobian == "analytic",
+        fd_jacobian=jacobian == "fd",
     )
