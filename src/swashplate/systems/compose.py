@@ -465,7 +465,7 @@ def sample(ts, xs, u, p, po):
         module = importlib.util.module_from_spec(spec)
         sys.modules[modname] = module
         spec.loader.exec_module(module)
-        if not _numba_cached(path, "rhs"):
+        if sys.stderr.isatty() and not _numba_cached(path, "rhs"):  # a terminal: captured output stays as it was
             print(f"compiling the model kernels of {self.name} (first run only: then loaded from {d})",
                   file=sys.stderr, flush=True)
         return module
