@@ -13,6 +13,11 @@ from swashplate.solve import SolverOptions, simulate
 from swashplate.systems.pump import SwashInput, lumped_moment_from_result, pump_model, pump_system
 
 FAST = SolverOptions(progress=False, sample_rate_hz=100_000)
+#: The rigid-oil checks against the kinematic closed forms integrate with Rodas4 (a Jacobian every step): on 100x
+#: stiffer oil (1.6e11 Pa) the default ROS34PW2 overstates the dense-output flow ripple of 9 pistons (9.9 % against
+#: the kinematic 1.53 %; LSODA and Rodas4 give 1.65 %) and understates the mean flow by 5e-4, even with a fresh
+#: Jacobian every step (2.8 %): a known limit of the default on extreme stiffness (README, Benchmarks).
+RIGID = SolverOptions(progress=False, sample_rate_hz=100_000, method="Rodas4")
 
 
 def ideal(z: int, eps_deg: float = 0.1):
@@ -36,7 +41,7 @@ def ideal(z: int, eps_deg: float = 0.1):
 @pytest.mark.parametrize("z", [5, 8, 9])
 def test_ideal_pump_flow_and_ripple_approach_kinematics(z):
     # low pressure difference (charge 2 MPa, loading valve ~0.3 MPa above): compression effects vanish
-    run = run_pump(ideal(z), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12, options=FAST)
+    run = run_pump(ideal(z), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12, options=RIGID)
     s = run.summary
     p = ideal(z)
     closed_form = z * math.pi / 4 * p.pump.piston_diameter_m**2 * 2 * p.pump.pitch_radius_m * math.tan(
@@ -62,7 +67,8 @@ def test_ripple_excess_stays_small_whatever_the_port_smoothing():
     within 0.2 point of the kinematic non-uniformity for a 0.1 deg and a 0.25 deg edge alike."""
     kin = kinematic_ripple(9) * 100
     for eps_deg in (0.1, 0.25):
-        r = run_pump(ideal(9, eps_deg), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12, options=FAST)
+        r = run_pump(ideal(9, eps_deg), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12,
+                     options=RIGID)
         assert kin <= r.summary["flow_ripple_pct"] < kin + 0.2, eps_deg
 
 
