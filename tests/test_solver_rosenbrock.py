@@ -162,8 +162,8 @@ def test_step_cap_and_bad_options_and_missing_kernel():
 
 
 def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
-    run, generated = E.runner(vdp)
-    assert generated and run.__module__.startswith("_swashplate_rosenbrock_")  # generated module, cache=True
+    run, kind = E.runner(vdp)
+    assert kind == "generated" and run.__module__.startswith("_swashplate_rosenbrock_")  # generated, cache=True
 
     def not_importable():
         @njit
@@ -173,8 +173,8 @@ def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
         return k
 
     k = not_importable()
-    run2, generated2 = E.runner(k)
-    assert not generated2 and not run2.__module__.startswith("_swashplate_rosenbrock_")
+    run2, kind2 = E.runner(k)
+    assert kind2 == "process" and not run2.__module__.startswith("_swashplate_rosenbrock_")
     ts, sol, *_ = R.solve(k, 0.0, 1.0, np.ones(1), 1e-8, 1e-12)
     assert abs(sol(1.0)[0] - math.exp(-1.0)) < 1e-7
 

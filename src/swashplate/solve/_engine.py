@@ -380,28 +380,46 @@ _PARAMS = ("args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, t_pause
            "ts, ys, q1s, q2s")
 
 
-def runner(kernel, jac_kernel=None):
-    """``(run, generated)``: the compiled entry point for ``kernel``, shared by every tableau. An importable kernel
-    gets a generated, disk-cached entry module (``generated`` True); others (closures, ``__main__``) fall back to
+def runner(kernel, jac_kernel=None, args=None):
+    """``(run, kind)``: the compiled entry point for ``kernel``, shared by every tableau.
+
+    ``kind`` ``"shared"``: kernel arguments ``args`` in the composed form ``(u, p, po)`` (every model of the
+    package): the one entry point of :mod:`._shared`, compiled once for every model (the kernel is called through a
+    function pointer). ``"generated"``: another importable kernel gets a generated, disk-cached entry module with
+    the kernel inlined (:mod:`._codegen`). ``"process"``: others (closures, ``__main__``) fall back to
     :data:`advance`, compiled per process."""
     from pathlib import Path
 
+    from numba.core import config
+
+    from . import _shared
     from ._codegen import generated_entry
 
-    key = (kernel, jac_kernel)
+    shared = args is not None and _shared.accepts(tuple(args)) and not config.DISABLE_JIT
+    key = (kernel, jac_kernel, shared)
     r = _RUNNERS.get(key)
-    if r is None:
-        own = [Path(__file__), Path(__file__).with_name("_linalg.py")]
-        run = generated_entry("_swashplate_rosenbrock_", advance_inline, _PARAMS, kernel, jac_kernel, own)
-        generated = run is not None
-        if run is None:
-            jac = no_jac if jac_kernel is None else jac_kernel
-            use_jac = jac_kernel is not None
+    if r is not None:
+        return r
+    jac = no_jac if jac_kernel is None else jac_kernel
+    use_jac = jac_kernel is not None
+    if shared:
+        jac = _shared.no_jac if jac_kernel is None else jac_kernel
 
-            def run(*a):
-                return advance(kernel, jac, use_jac, *a)
+        def run(*a):
+            return _shared.entry()(kernel, jac, use_jac, *a)
 
-        r = _RUNNERS[key] = (run, generated)
+        r = _RUNNERS[key] = (run, "shared")
+        return r
+    own = [Path(__file__), Path(__file__).with_name("_linalg.py")]
+    run = generated_entry("_swashplate_rosenbrock_", advance_inline, _PARAMS, kernel, jac_kernel, own)
+    kind = "generated"
+    if run is None:
+        kind = "process"
+
+        def run(*a):
+            return advance(kernel, jac, use_jac, *a)
+
+    r = _RUNNERS[key] = (run, kind)
     return r
 
 
@@ -417,8 +435,8 @@ def solve(name: str, tab: tuple, kernel, t0, t1, y0, rtol, atol, *, args=(), jac
     max_steps = ROSENBROCK_MAX_STEPS if max_steps is None else int(max_steps)
     y = np.array(y0, dtype=float)
     n = y.shape[0]
-    atol = np.ascontiguousarray(np.broadcast_to(np.asarray(atol, dtype=float), y.shape))
-    run, _ = runner(kernel, jac_kernel)
+    atol = np.array(np.broadcast_to(np.asarray(atol, dtype=float), y.shape))  # writeable: the entry's type
+    run, _ = runner(kernel, jac_kernel, tuple(args))
     ist = np.zeros(N_IST, dtype=np.int64)
     fst = np.zeros(N_FST)
     fst[F_T] = t0

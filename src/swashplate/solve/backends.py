@@ -133,16 +133,26 @@ def _check_options(system, options: dict, allowed: set, method: str) -> None:
 _ANNOUNCED: set = set()
 
 
-def _announce(method: str, system, run, generated: bool) -> None:
-    """One line on the terminal when the compiled integrator is about to be compiled for this model."""
+def _announce(method: str, system, run, kind: str) -> None:
+    """One line on the terminal when the compiled integrator is about to be compiled (``kind`` of
+    :func:`~swashplate.solve._engine.runner`: ``shared`` once per install for every model, ``generated`` once per
+    model, ``process`` once per process)."""
+    from . import _shared
     from ._codegen import is_cached
 
-    if run in _ANNOUNCED:  # one entry point serves both compiled methods
+    key = "shared" if kind == "shared" else run
+    if key in _ANNOUNCED:  # one entry point serves both compiled methods
         return
-    _ANNOUNCED.add(run)
-    if generated and is_cached(run):
+    _ANNOUNCED.add(key)
+    if kind == "shared":
+        if _shared.is_cached():
+            return
+        print(f"compiling the compiled integrator (Rodas4, ROS34PW2) for every model (once per install, then loaded "
+              f"from the disk cache, ~{COMPILE_SECONDS[method]} s)", file=sys.stderr, flush=True)
         return
-    where = "once, then loaded from the disk cache" if generated else "once per process: kernel not importable"
+    if kind == "generated" and is_cached(run):
+        return
+    where = "once, then loaded from the disk cache" if kind == "generated" else "once per process: kernel not importable"
     print(f"compiling the {method} integrator for {system.name} ({where}, ~{COMPILE_SECONDS[method]} s)",
           file=sys.stderr, flush=True)
 
@@ -158,8 +168,8 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
 
         _need_kernel(system, method)
         _check_options(system, options, allowed, method)
-        entry, generated = _engine.runner(system.kernel, system.jac_kernel)
-        _announce(method, system, entry, generated)
+        entry, kind = _engine.runner(system.kernel, system.jac_kernel, tuple(system.kernel_args))
+        _announce(method, system, entry, kind)
         t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(
             system.kernel, t0, t1, y0, rtol, atol * atol_factor, args=system.kernel_args, jac_kernel=system.jac_kernel,
             max_step=max_step, progress=progress, **options,
