@@ -28,7 +28,9 @@ import time
 
 
 def run_case(case: str, method: str, scale: float = 1.0):
-    """One run: (simulated s, wall s, steps, rhs calls)."""
+    """One run: (simulated s, wall s end to end, steps, rhs calls, integration wall s). End to end: building the
+    model (its kernels loaded from the caches), integrating, computing the outputs; integration: the solver's own
+    wall time (``SolverStats.wall_time_s``: the steps and the dense-output sampling)."""
     import math
 
     from swashplate.experiments.pump import pump_system_with_jacobian
@@ -55,7 +57,7 @@ def run_case(case: str, method: str, scale: float = 1.0):
     else:
         raise ValueError(case)
     wall = time.perf_counter() - t0
-    return float(res.time_s[-1] - res.time_s[0]), wall, res.stats.steps, res.stats.rhs_calls
+    return float(res.time_s[-1] - res.time_s[0]), wall, res.stats.steps, res.stats.rhs_calls, res.stats.wall_time_s
 
 
 CASES = ("pump", "mechanism", "mechanism+pump", "mechanism+pump+compensation")
@@ -111,20 +113,25 @@ def main() -> None:
     methods = a.methods.split(",")
     if "LSODA" not in methods:
         methods.insert(0, "LSODA")
-    print(f"{'case':30s} {'backend':10s} {'sim-s/wall-s':>12s} {'wall s':>8s} {'steps':>7s} {'RHS calls':>10s} "
-          f"{'x LSODA':>8s} {'x pure Py':>10s}")
+    print("sim-s/wall-s: end to end (model build from the caches + integration + outputs) and integration only "
+          "(the solver's steps and dense output); x LSODA on both; x pure Py end to end")
+    print(f"{'case':30s} {'backend':10s} {'sim-s/wall-s':>12s} {'integr.':>8s} {'wall s':>8s} {'steps':>7s} "
+          f"{'RHS calls':>10s} {'x LSODA':>8s} {'(integr.)':>9s} {'x pure Py':>10s}")
     for case in a.cases.split(","):
         py = python_rate(case)
-        rates = {}
+        rates, irates = {}, {}
         for m in methods:
             run_case(case, m, 0.1)  # compile / load caches
             runs = [run_case(case, m) for _ in range(a.repeat)]
             wall = statistics.median(r[1] for r in runs)
-            sim, _, steps, rhs = runs[0]
-            rates[m] = sim / wall
-            print(f"{case:30s} {m:10s} {rates[m]:12.3f} {wall:8.2f} {steps:7d} {rhs:10d} "
-                  f"{rates[m] / rates['LSODA']:8.2f} {rates[m] / py:10.1f}", flush=True)
-        print(f"{case:30s} {'pure Py':10s} {py:12.4f} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} {1.0:10.1f}")
+            iwall = statistics.median(r[4] for r in runs)
+            sim, _, steps, rhs, _ = runs[0]
+            rates[m], irates[m] = sim / wall, sim / iwall
+            print(f"{case:30s} {m:10s} {rates[m]:12.3f} {irates[m]:8.3f} {wall:8.2f} {steps:7d} {rhs:10d} "
+                  f"{rates[m] / rates['LSODA']:8.2f} {irates[m] / irates['LSODA']:9.2f} {rates[m] / py:10.1f}",
+                  flush=True)
+        print(f"{case:30s} {'pure Py':10s} {py:12.4f} {'':8s} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} "
+              f"{'':9s} {1.0:10.1f}")
     if a.reproduce:
         reproduce_wall()  # warm the caches
         new, old = reproduce_wall(), reproduce_wall(lsoda=True)
