@@ -12,14 +12,21 @@ from swashplate.io import read_csv_columns
 from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
 
 
+# compiled kernels in the composed form (t, y, u, p, po) of every model: one shared integrator entry point
 @njit(cache=True)
-def _oscillator_kernel(t, y, zeta, wn):  # compiled form of the oscillator, for backends that need one (Rodas4)
+def _oscillator_kernel(t, y, u, p, po):  # compiled form of the oscillator, for backends that need one (Rodas4)
+    zeta, wn = p[0], p[1]
     return np.array([y[1], -2 * zeta * wn * y[1] - wn**2 * y[0]])
 
 
 @njit(cache=True)
-def _broken_kernel(t, y):
+def _broken_kernel(t, y, u, p, po):
     return np.array([np.nan]) if t > 0.5 else np.array([1.0])
+
+
+def _args(*p):
+    """``(u, p, po)`` of a composed-form kernel with the parameters ``p``."""
+    return np.zeros(1), np.array(p, dtype=float), np.zeros(1, dtype=np.int64)
 
 
 def _oscillator(zeta=0.05, wn=2 * math.pi * 10):
@@ -30,7 +37,7 @@ def _oscillator(zeta=0.05, wn=2 * math.pi * 10):
         return {"x_m": y[0], "v_m_s": y[1]}
 
     return OdeSystem("oscillator", rhs, np.array([1.0, 0.0]), np.array([1e-9, 1e-9]), ("x", "v"), ("m", "m/s"),
-                     outputs, {"x_m": "m", "v_m_s": "m/s"}, kernel=_oscillator_kernel, kernel_args=(zeta, wn))
+                     outputs, {"x_m": "m", "v_m_s": "m/s"}, kernel=_oscillator_kernel, kernel_args=_args(zeta, wn))
 
 
 @pytest.mark.parametrize("method", sorted(BACKENDS))
@@ -50,7 +57,7 @@ def test_non_finite_right_hand_side_raises_solver_error(method):
         return np.array([np.nan]) if t > 0.5 else np.array([1.0])
 
     sys_ = OdeSystem("broken", rhs, np.array([1.0]), np.array([1e-9]), ("y",), ("-",), lambda t, y: {"y": y[0]},
-                     {"y": "-"}, kernel=_broken_kernel)
+                     {"y": "-"}, kernel=_broken_kernel, kernel_args=_args())
     with pytest.raises(SolverError, match=r"broken: .*(failed|non-finite)"):
         simulate(sys_, 2.0, SolverOptions(method=method, progress=False))
 

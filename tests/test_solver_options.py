@@ -11,17 +11,20 @@ from swashplate.solve import OdeSystem, SolverOptions, simulate
 
 
 @njit(cache=True)
-def vdp_kernel(t, y, mu):
+def vdp_kernel(t, y, u, p, po):  # the composed form of every model: one shared integrator entry point
+    mu = p[0]
     return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
 
 
 def _vdp(mu=100.0, jac=None):
+    args = (np.zeros(1), np.array([mu], dtype=float), np.zeros(1, dtype=np.int64))
+
     def rhs(t, y):
-        return vdp_kernel(t, y, mu)
+        return vdp_kernel(t, y, *args)
 
     return OdeSystem("vdp", rhs, np.array([2.0, 0.0]), np.full(2, 1e-8), ("x", "v"), ("-", "-"),
                      lambda t, Y: {"x": Y[0], "v": Y[1]}, {"x": "-", "v": "-"}, jac=jac,
-                     kernel=vdp_kernel, kernel_args=(mu,))
+                     kernel=vdp_kernel, kernel_args=args)
 
 
 @pytest.mark.parametrize("method", ["LSODA", "Radau", "ROS34PW2"])

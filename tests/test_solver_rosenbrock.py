@@ -15,25 +15,50 @@ from swashplate.solve import _engine as E
 from swashplate.solve import rosenbrock as R
 
 
+# The kernels take the composed form (t, y, u, p, po) of every model of the package (u, p float vectors, po an
+# int64 vector): they share the one compiled integrator entry point (_shared) instead of a copy per kernel.
+def _args(*p):
+    """``(u, p, po)`` with the parameters ``p``."""
+    return np.zeros(1), np.array(p, dtype=float), np.zeros(1, dtype=np.int64)
+
+
+def _linear_args(A, b, w):
+    """``(u, p, po)`` of :func:`linear`: ``p = [A (row-major), b, w]``."""
+    return _args(*np.ravel(A), *b, w)
+
+
 @njit(cache=True)
-def vdp(t, y, mu):
+def vdp(t, y, u, p, po):
+    mu = p[0]
     return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
 
 
 @njit(cache=True)
-def linear(t, y, A, b, w):
-    """y' = A y + b sin(w t)."""
+def linear(t, y, u, p, po):
+    """y' = A y + b sin(w t), p = [A (n*n, row-major), b (n), w]."""
+    n = y.shape[0]
+    A = p[: n * n].reshape(n, n)
+    b = p[n * n: n * n + n]
+    w = p[n * n + n]
     return A @ y + b * math.sin(w * t)
 
 
 @njit(cache=True)
-def linear_jac(t, y, A, b, w):
-    return A.copy()
+def linear_jac(t, y, u, p, po):
+    n = y.shape[0]
+    return p[: n * n].reshape(n, n).copy()
 
 
 @njit(cache=True)
-def nan_kernel(t, y, t_bad):
+def nan_kernel(t, y, u, p, po):
+    t_bad = p[0]
     return np.full(y.shape[0], np.nan) if t > t_bad else -y
+
+
+@njit(cache=True)
+def decay(t, y):
+    """Not in the composed form: the per-kernel entry points (generated, process)."""
+    return -y
 
 
 def _stiff_matrix():
@@ -52,7 +77,8 @@ def test_registered_and_documented():
 def vdp_reference():
     mu, T = 1e3, 2000.0
     y0 = np.array([2.0, 0.0])
-    ref = solve_ivp(lambda t, y: vdp(t, y, mu), (0, T), y0, method="Radau", rtol=1e-10, atol=1e-10,
+    args = _args(mu)
+    ref = solve_ivp(lambda t, y: vdp(t, y, *args), (0, T), y0, method="Radau", rtol=1e-10, atol=1e-10,
                     jac=lambda t, y: np.array([[0.0, 1.0], [-2 * mu * y[0] * y[1] - 1, mu * (1 - y[0] ** 2)]]),
                     dense_output=True)
     return mu, T, y0, ref
@@ -64,7 +90,7 @@ def test_van_der_pol_error_scales_with_tolerance(vdp_reference):
     errs, steps = [], []
     tq = np.linspace(0, T, 2001)
     for tol in tols:
-        ts, sol, nfev, njev, nrej, status, msg = R.solve(vdp, 0.0, T, y0, tol, tol, args=(mu,))
+        ts, sol, nfev, njev, nrej, status, msg = R.solve(vdp, 0.0, T, y0, tol, tol, args=_args(mu))
         assert status == 0, msg
         errs.append(np.max(np.abs(sol(T) - ref.y[:, -1])))
         steps.append(len(ts) - 1)
@@ -84,11 +110,12 @@ def test_fourth_order_with_fixed_steps(nonautonomous):
     A = np.array([[-1.0, 2.0], [-2.0, -1.0]])
     b = np.array([1.0, 0.5]) if nonautonomous else np.zeros(2)
     y0 = np.array([1.0, 0.0])
-    ref = solve_ivp(lambda t, y: linear(t, y, A, b, 3.0), (0, 2), y0, method="DOP853", rtol=1e-13, atol=1e-13)
+    args = _linear_args(A, b, 3.0)
+    ref = solve_ivp(lambda t, y: linear(t, y, *args), (0, 2), y0, method="DOP853", rtol=1e-13, atol=1e-13)
     errs = []
     hs = [0.1, 0.05, 0.025]
     for h in hs:
-        ts, sol, *_ = R.solve(linear, 0.0, 2.0, y0, 0.1, 1e10, args=(A, b, 3.0), max_step=h, first_step=h)
+        ts, sol, *_ = R.solve(linear, 0.0, 2.0, y0, 0.1, 1e10, args=args, max_step=h, first_step=h)
         assert np.allclose(np.diff(ts), h)
         errs.append(np.max(np.abs(sol(2.0) - ref.y[:, -1])))
     order = np.log(errs[0] / errs[-1]) / np.log(hs[0] / hs[-1])
@@ -98,9 +125,9 @@ def test_fourth_order_with_fixed_steps(nonautonomous):
 def test_linear_stiff_problem_against_expm_and_dense_output():
     A = _stiff_matrix()
     y0 = np.array([1.0, -0.5, 0.25, 2.0])
-    zero = np.zeros(4)
+    args = _linear_args(A, np.zeros(4), 0.0)
     T = 2.0
-    ts, sol, nfev, njev, nrej, status, msg = R.solve(linear, 0.0, T, y0, 1e-8, 1e-10, args=(A, zero, 0.0))
+    ts, sol, nfev, njev, nrej, status, msg = R.solve(linear, 0.0, T, y0, 1e-8, 1e-10, args=args)
     assert status == 0, msg
     # points between the steps (midpoints and quarter points), past the fast transient
     mid = np.concatenate([ts[:-1] + f * np.diff(ts) for f in (0.25, 0.5, 0.75)])
@@ -112,8 +139,7 @@ def test_linear_stiff_problem_against_expm_and_dense_output():
     # L-stability: a step far beyond 1/|lambda_max| = 1e-6 s is taken without blowing up
     assert np.max(np.diff(ts)) > 1e-3
     # the compiled analytic Jacobian gives the same answer with fewer right-hand side calls
-    ts2, sol2, nfev2, njev2, *_ = R.solve(linear, 0.0, T, y0, 1e-8, 1e-10, args=(A, zero, 0.0),
-                                          jac_kernel=linear_jac)
+    ts2, sol2, nfev2, njev2, *_ = R.solve(linear, 0.0, T, y0, 1e-8, 1e-10, args=args, jac_kernel=linear_jac)
     assert np.max(np.abs(sol2(mid) - exact)) < 1e-6 * scale
     assert nfev2 < nfev and njev2 > 0
 
@@ -129,7 +155,7 @@ def _system(kernel, args, y0, name="test", jac_kernel=None):
 def test_through_simulate_matches_exact_solution():
     A = _stiff_matrix()
     y0 = np.array([1.0, -0.5, 0.25, 2.0])
-    res = simulate(_system(linear, (A, np.zeros(4), 0.0), y0), 1.0,
+    res = simulate(_system(linear, _linear_args(A, np.zeros(4), 0.0), y0), 1.0,
                    SolverOptions(method="Rodas4", rtol=1e-8, sample_rate_hz=200, progress=False))
     exact = np.column_stack([scipy.linalg.expm(A * t) @ y0 for t in res.time_s])
     assert np.max(np.abs(res.states - exact)) < 1e-6
@@ -137,23 +163,23 @@ def test_through_simulate_matches_exact_solution():
 
 
 def test_non_finite_right_hand_side_fails_cleanly():
-    ts, sol, nfev, njev, nrej, status, msg = R.solve(nan_kernel, 0.0, 1.0, np.ones(2), 1e-6, 1e-9, args=(0.3,))
+    ts, sol, nfev, njev, nrej, status, msg = R.solve(nan_kernel, 0.0, 1.0, np.ones(2), 1e-6, 1e-9, args=_args(0.3))
     assert status == R.STATUS_NONFINITE and "not finite" in msg
     assert 0.29 < ts[-1] <= 0.3 and np.all(np.isfinite(sol(ts)))
     with pytest.raises(SolverError, match=r"nan: Rodas4 failed at t = 0\.3.*not finite"):
-        simulate(_system(nan_kernel, (0.3,), [1.0, 1.0], name="nan"), 1.0,
+        simulate(_system(nan_kernel, _args(0.3), [1.0, 1.0], name="nan"), 1.0,
                  SolverOptions(method="Rodas4", progress=False))
 
 
 def test_step_cap_and_bad_options_and_missing_kernel():
     ts, sol, nfev, njev, nrej, status, msg = R.solve(vdp, 0.0, 100.0, np.array([2.0, 0.0]), 1e-8, 1e-8,
-                                                     args=(1e3,), max_steps=10)
+                                                     args=_args(1e3), max_steps=10)
     assert status == R.STATUS_MAX_STEPS and "max_steps = 10" in msg and len(ts) == 11
     with pytest.raises(SolverError, match="max_steps"):
-        simulate(_system(vdp, (1e3,), [2.0, 0.0], name="capped"), 100.0,
+        simulate(_system(vdp, _args(1e3), [2.0, 0.0], name="capped"), 100.0,
                  SolverOptions(method="Rodas4", progress=False, backend_options={"max_steps": 10}))
     with pytest.raises(SolverError, match="not understood by Rodas4"):
-        simulate(_system(vdp, (1e3,), [2.0, 0.0]), 1.0,
+        simulate(_system(vdp, _args(1e3), [2.0, 0.0]), 1.0,
                  SolverOptions(method="Rodas4", progress=False, backend_options={"order": 5}))
     no_kernel = OdeSystem("plain", lambda t, y: -y, np.ones(1), np.full(1, 1e-9), ("y",), ("-",),
                           lambda t, Y: {"y": Y[0]}, {"y": "-"})
@@ -162,7 +188,11 @@ def test_step_cap_and_bad_options_and_missing_kernel():
 
 
 def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
-    run, kind = E.runner(vdp)
+    # the composed form (u, p, po) gets the one shared entry point, with or without a Jacobian kernel
+    assert E.runner(vdp, None, _args(1e3))[1] == "shared"
+    assert E.runner(linear, linear_jac, _linear_args(np.eye(2), np.zeros(2), 0.0))[1] == "shared"
+    # any other form: a generated entry module per importable kernel (compiled on its first call, not here)
+    run, kind = E.runner(decay, None, ())
     assert kind == "generated" and run.__module__.startswith("_swashplate_rosenbrock_")  # generated, cache=True
 
     def not_importable():

@@ -13,27 +13,46 @@ from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
 from swashplate.solve import rosw as W
 
 
+# The kernels take the composed form (t, y, u, p, po) of every model of the package (u, p float vectors, po an
+# int64 vector): they share the one compiled integrator entry point (_shared) instead of a copy per kernel.
+def _args(*p):
+    """``(u, p, po)`` with the parameters ``p``."""
+    return np.zeros(1), np.array(p, dtype=float), np.zeros(1, dtype=np.int64)
+
+
+def _linear_args(A, b, w):
+    """``(u, p, po)`` of :func:`linear`: ``p = [A (row-major), b, w]``."""
+    return _args(*np.ravel(A), *b, w)
+
+
 @njit(cache=True)
-def vdp(t, y, mu):
+def vdp(t, y, u, p, po):
+    mu = p[0]
     return np.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
 
 
 @njit(cache=True)
-def linear(t, y, A, b, w):
-    """y' = A y + b sin(w t)."""
+def linear(t, y, u, p, po):
+    """y' = A y + b sin(w t), p = [A (n*n, row-major), b (n), w]."""
+    n = y.shape[0]
+    A = p[: n * n].reshape(n, n)
+    b = p[n * n: n * n + n]
+    w = p[n * n + n]
     return A @ y + b * math.sin(w * t)
 
 
 @njit(cache=True)
-def wrong_jac(t, y, A, b, w):
+def wrong_jac(t, y, u, p, po):
     """A deliberately poor Jacobian: 60 % of A plus a coupling A does not have."""
-    J = 0.6 * A
+    n = y.shape[0]
+    J = 0.6 * p[: n * n].reshape(n, n)
     J[0, 1] += 0.5
     return J
 
 
 @njit(cache=True)
-def nan_kernel(t, y, t_bad):
+def nan_kernel(t, y, u, p, po):
+    t_bad = p[0]
     return np.full(y.shape[0], np.nan) if t > t_bad else -y
 
 
@@ -55,10 +74,11 @@ def test_third_order_with_fixed_steps_even_with_a_wrong_jacobian(jac):
     A = np.array([[-1.0, 2.0], [-2.0, -1.0]])
     b = np.array([1.0, 0.5])
     y0 = np.array([1.0, 0.0])
-    ref = solve_ivp(lambda t, y: linear(t, y, A, b, 3.0), (0, 2), y0, method="DOP853", rtol=1e-13, atol=1e-13)
+    args = _linear_args(A, b, 3.0)
+    ref = solve_ivp(lambda t, y: linear(t, y, *args), (0, 2), y0, method="DOP853", rtol=1e-13, atol=1e-13)
     errs, hs = [], [0.1, 0.05, 0.025, 0.0125]
     for h in hs:
-        ts, sol, nfev, njev, *_ = W.solve(linear, 0.0, 2.0, y0, 0.1, 1e10, args=(A, b, 3.0), max_step=h,
+        ts, sol, nfev, njev, *_ = W.solve(linear, 0.0, 2.0, y0, 0.1, 1e10, args=args, max_step=h,
                                           first_step=h, jac_kernel=jac, jac_max_age=10**9)
         assert np.allclose(np.diff(ts), h) and njev == 1
         errs.append(np.max(np.abs(sol(2.0) - ref.y[:, -1])))
@@ -69,13 +89,14 @@ def test_third_order_with_fixed_steps_even_with_a_wrong_jacobian(jac):
 def test_van_der_pol_against_radau_and_jacobian_reuse():
     mu, T = 1e3, 2000.0
     y0 = np.array([2.0, 0.0])
-    ref = solve_ivp(lambda t, y: vdp(t, y, mu), (0, T), y0, method="Radau", rtol=1e-10, atol=1e-10,
+    args = _args(mu)
+    ref = solve_ivp(lambda t, y: vdp(t, y, *args), (0, T), y0, method="Radau", rtol=1e-10, atol=1e-10,
                     jac=lambda t, y: np.array([[0.0, 1.0], [-2 * mu * y[0] * y[1] - 1, mu * (1 - y[0] ** 2)]]),
                     dense_output=True)
     tq = np.linspace(0, T, 2001)
     errs = []
     for tol in (1e-6, 1e-8):
-        ts, sol, nfev, njev, nrej, status, msg, nlu = W.solve(vdp, 0.0, T, y0, tol, tol, args=(mu,))
+        ts, sol, nfev, njev, nrej, status, msg, nlu = W.solve(vdp, 0.0, T, y0, tol, tol, args=args)
         assert status == 0, msg
         errs.append(np.max(np.abs(sol(T) - ref.y[:, -1])))
         assert errs[-1] < 100 * tol
@@ -96,14 +117,14 @@ def _system(kernel, args, y0, name="test", jac_kernel=None):
 
 
 def test_non_finite_right_hand_side_raises_solver_error_with_the_time():
-    ts, sol, nfev, njev, nrej, status, msg, _ = W.solve(nan_kernel, 0.0, 1.0, np.ones(2), 1e-6, 1e-9, args=(0.3,))
+    ts, sol, nfev, njev, nrej, status, msg, _ = W.solve(nan_kernel, 0.0, 1.0, np.ones(2), 1e-6, 1e-9, args=_args(0.3))
     assert status == W.STATUS_NONFINITE and "not finite" in msg
     assert 0.29 < ts[-1] <= 0.3 and np.all(np.isfinite(sol(ts)))
     with pytest.raises(SolverError, match=r"nan: ROS34PW2 failed at t = 0\.3.*not finite"):
-        simulate(_system(nan_kernel, (0.3,), [1.0, 1.0], name="nan"), 1.0,
+        simulate(_system(nan_kernel, _args(0.3), [1.0, 1.0], name="nan"), 1.0,
                  SolverOptions(method="ROS34PW2", progress=False))
     with pytest.raises(SolverError, match="not understood by ROS34PW2"):
-        simulate(_system(vdp, (1e3,), [2.0, 0.0]), 1.0,
+        simulate(_system(vdp, _args(1e3), [2.0, 0.0]), 1.0,
                  SolverOptions(method="ROS34PW2", progress=False, backend_options={"order": 5}))
 
 
