@@ -17,6 +17,7 @@ The Rodas4 and ROS34PW2 tableaus have the same types, so both methods share it.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import os
@@ -125,6 +126,28 @@ def entry():
     spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[path.stem] = module
-    spec.loader.exec_module(module)
+    with _compile_lock(path.with_suffix(".lock")):  # one process compiles, the others wait and load its cache
+        spec.loader.exec_module(module)
     _ENTRY = module.run
     return _ENTRY
+
+
+@contextlib.contextmanager
+def _compile_lock(path: Path):
+    """An exclusive ``flock`` on ``path`` (nothing where the platform or file system has none): parallel processes
+    of one run (pytest or pool workers) would otherwise each compile the entry point at the same time."""
+    try:
+        import fcntl
+
+        f = open(path, "a")  # noqa: SIM115 - held for the block
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        f.close()  # releases the lock
