@@ -23,3 +23,15 @@ def run_cli(capsys):
         return code, cap.out, cap.err
 
     return run
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests that share a module-scoped fixture (one simulation, one ``reproduce`` run) go to one xdist worker
+    (``make test`` runs ``--dist loadgroup``): otherwise each worker that gets one of them builds the fixture again
+    (two 2-minute ``reproduce`` runs instead of one). Tests with an explicit ``xdist_group`` keep theirs."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is not None:
+            continue
+        defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
+        if any(d[-1].scope == "module" for d in defs.values() if d):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
