@@ -340,9 +340,10 @@ def exp_bode_small(params, settings: ReproSettings) -> ExperimentOutput:
     return out
 
 
-def run_paper_experiment(name: str, params, settings: ReproSettings) -> ExperimentOutput:
-    """Run one experiment of :data:`~swashplate.experiments.registry.PAPER`, render its figures (PNG and SVG) and
-    check its declared numbers (a top-level function, so a process pool can call it)."""
+def run_paper_experiment(name: str, params, settings: ReproSettings, figures: bool = True) -> ExperimentOutput:
+    """Run one experiment of :data:`~swashplate.experiments.registry.PAPER`, render its figures (PNG and SVG;
+    ``figures=False``: none, for a run whose rows and numbers only are used) and check its declared numbers (a
+    top-level function, so a process pool can call it)."""
     import time
 
     from ..report.paper_figures import render_all
@@ -354,7 +355,7 @@ def run_paper_experiment(name: str, params, settings: ReproSettings) -> Experime
     if missing:
         raise MetricMissingError(f"paper experiment {name!r} produced no number {missing[0]!r} (declared in "
                                  "swashplate.experiments.registry.PAPER): rename it in the registry too")
-    out.figures = render_all(_resolve(entry.figures)(out.data))
+    out.figures = render_all(_resolve(entry.figures)(out.data)) if figures else {}
     out.data = None
     out.wall_time_s = time.perf_counter() - t0
     return out

@@ -128,14 +128,16 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
     results: dict[tuple[str, str], ExperimentOutput] = {}
     if workers <= 1:
         for job in jobs:
-            results[job] = run_paper_experiment(job[0], sets[job[1]], settings)
+            results[job] = run_paper_experiment(job[0], sets[job[1]], settings, job[1] == "assumed")
             if progress:
                 progress(job[0])
     else:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_sigint) as pool:
             with ctrl_c_blocked():  # the workers (started by submit) ignore a terminal's Ctrl-C from the start
-                futs = {pool.submit(run_paper_experiment, n, sets[which], settings): (n, which) for n, which in jobs}
+                # the calibrated runs give rows and numbers only: their figures would be drawn and dropped
+                futs = {pool.submit(run_paper_experiment, n, sets[which], settings, which == "assumed"): (n, which)
+                        for n, which in jobs}
             for f in as_completed(futs):
                 job = futs[f]
                 results[job] = f.result()
