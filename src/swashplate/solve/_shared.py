@@ -17,7 +17,6 @@ The Rodas4 and ROS34PW2 tableaus have the same types, so both methods share it.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import importlib.util
 import os
@@ -26,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit, typeof, types
+
+from ._codegen import compile_lock
 
 __all__ = ["accepts", "entry", "is_cached", "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
 
@@ -126,28 +127,7 @@ def entry():
     spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[path.stem] = module
-    with _compile_lock(path.with_suffix(".lock")):  # one process compiles, the others wait and load its cache
+    with compile_lock(path.with_suffix(".lock")):  # one process compiles, the others wait and load its cache
         spec.loader.exec_module(module)
     _ENTRY = module.run
     return _ENTRY
-
-
-@contextlib.contextmanager
-def _compile_lock(path: Path):
-    """An exclusive ``flock`` on ``path`` (nothing where the platform or file system has none): parallel processes
-    of one run (pytest or pool workers) would otherwise each compile the entry point at the same time."""
-    try:
-        import fcntl
-
-        f = open(path, "a")  # noqa: SIM115 - held for the block
-    except (ImportError, OSError):
-        yield
-        return
-    try:
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX)
-        except OSError:
-            pass
-        yield
-    finally:
-        f.close()  # releases the lock
