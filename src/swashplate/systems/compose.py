@@ -110,25 +110,6 @@ def _numba_cached(path: Path, fn: str) -> bool:
     return any(any(w.rglob(f"{path.stem}.{fn}-*.nbi")) for w in where if w.is_dir())
 
 
-def _jit_disabled() -> bool:
-    from numba.core import config
-
-    return bool(config.DISABLE_JIT)
-
-
-def _types(*names: str) -> tuple:
-    from numba import types
-
-    t = {"f": types.float64, "v": types.float64[::1], "m": types.float64[:, ::1], "i": types.int64[::1]}
-    return tuple(t[n] for n in names)
-
-
-#: Argument types of the generated ``rhs(t, x, u, p, po)`` and ``sample(ts, X, u, p, po)`` as every caller passes
-#: them (contiguous arrays; the solver layer's shared entry point calls ``rhs`` with exactly these).
-_RHS_TYPES = _types("f", "v", "v", "v", "i")
-_SAMPLE_TYPES = _types("v", "m", "v", "v", "i")
-
-
 @dataclass(frozen=True)
 class _Slot:
     block: int
@@ -484,17 +465,9 @@ def sample(ts, xs, u, p, po):
         module = importlib.util.module_from_spec(spec)
         sys.modules[modname] = module
         spec.loader.exec_module(module)
-        from ..solve._codegen import compile_lock
-
-        # the kernels every run calls, compiled (or loaded) now under a lock: parallel processes building the same
-        # model compile it once, the others wait and load it
-        with compile_lock(path.with_suffix(".lock")):
-            if sys.stderr.isatty() and not _numba_cached(path, "rhs"):  # a terminal: captured output stays as it was
-                print(f"compiling the model kernels of {self.name} (first run only: then loaded from {d})",
-                      file=sys.stderr, flush=True)
-            if not _jit_disabled():
-                module.rhs.compile(_RHS_TYPES)
-                module.sample.compile(_SAMPLE_TYPES)
+        if sys.stderr.isatty() and not _numba_cached(path, "rhs"):  # a terminal: captured output stays as it was
+            print(f"compiling the model kernels of {self.name} (first run only: then loaded from {d})",
+                  file=sys.stderr, flush=True)
         return module
 
     # ---------------------------------------------------------------------------------------------- evaluation
