@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._linalg import all_finite, grow, lu_factor, lu_solve
+from ._linalg import all_finite, grow, grow_rows, lu_factor, lu_solve
 
 __all__ = ["advance", "advance_inline", "dense_eval", "no_jac", "STATUS_MESSAGES", "STATUS_RUNNING", "Tableau"]
 
@@ -84,6 +84,33 @@ def _store(a, vals):
         a[k] = vals[k]
 
 
+# Element loops instead of slice assignment (``a[:] = b``): the same copies, but numba's slice assignment compiles
+# a shape-mismatch error path with string formatting for every array type, ~10 s of the entry point's compilation.
+@njit(inline="always")
+def _copy(dst, src):
+    if src.shape[0] != dst.shape[0]:
+        raise ValueError("the kernel returned an array of the wrong length")
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(inline="always")
+def _copy_row(dst, r, src):
+    if src.shape[0] != dst.shape[1]:
+        raise ValueError("the kernel returned an array of the wrong length")
+    for i in range(dst.shape[1]):
+        dst[r, i] = src[i]
+
+
+@njit(inline="always")
+def _copy2(dst, src):
+    if src.shape[0] != dst.shape[0] or src.shape[1] != dst.shape[1]:
+        raise ValueError("the jacobian kernel returned an array of the wrong shape")
+    for i in range(dst.shape[0]):
+        for j in range(dst.shape[1]):
+            dst[i, j] = src[i, j]
+
+
 @njit(inline="always")
 def _first_step(kernel, args, t, y, f0, rtol, atol, span, max_step, err_exp, yy):
     """Initial step (Hairer, Nørsett & Wanner I, §II.4): ``h = min(100 h_a, h_b)``; 1 right-hand side call."""
@@ -120,12 +147,12 @@ def _jacobian(kernel, jac, use_jac, args, t, t1, y, f0, rtol, atol, J, ft, yy):
     sq = math.sqrt(np.finfo(np.float64).eps)
     calls = 1
     if use_jac:
-        J[:, :] = jac(t, y, *args)
+        _copy2(J, jac(t, y, *args))
     else:
         for j in range(n):
             yj = y[j]
             dj = sq * max(abs(yj), atol[j] / rtol)
-            yy[:] = y
+            _copy(yy, y)
             yy[j] = yj + dj
             dj = yy[j] - yj
             fj = kernel(t, yy, *args)
@@ -162,7 +189,7 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
     nfev = ist[I_NFEV]
     if ist[I_STARTED] == 0:
         ist[I_STARTED] = 1
-        f0[:] = kernel(t, y, *args)
+        _copy(f0, kernel(t, y, *args))
         nfev += 1
         if not all_finite(f0):
             ist[I_NFEV] = nfev
@@ -236,14 +263,14 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
         ok = True
         for st in range(ns):
             if st == 0:
-                U[0, :] = f0
+                _copy_row(U, 0, f0)
             else:
                 for i in range(n):
                     v = y[i]
                     for j in range(st):
                         v += TA[st, j] * U[j, i]
                     yy[i] = v
-                U[st, :] = kernel(t + TCI[st] * h, yy, *args)
+                _copy_row(U, st, kernel(t + TCI[st] * h, yy, *args))
                 nfev += 1
             hd = TD[st] * h
             for i in range(n):
@@ -271,7 +298,7 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
             ok = math.isfinite(err)
         tn = t + h
         if ok and err <= 1.0:
-            fnew[:] = kernel(tn, ynew, *args)
+            _copy(fnew, kernel(tn, ynew, *args))
             nfev += 1
             ok = all_finite(fnew)
         if not ok:
@@ -297,9 +324,9 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
             erracc = max(1e-2, err)
             m += 1
             ts = grow(ts, m + 1)
-            ys = grow(ys, m + 1)
-            q1s = grow(q1s, m)
-            q2s = grow(q2s, m)
+            ys = grow_rows(ys, m + 1)
+            q1s = grow_rows(q1s, m)
+            q2s = grow_rows(q2s, m)
             for i in range(n):
                 if n_h > 0:
                     a = 0.0
@@ -315,9 +342,9 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
                 q2s[m - 1, i] = b
             t = t1 if tn >= t1 or h == t1 - t else tn  # the last step lands on t1 exactly
             ts[m] = t
-            y[:] = ynew
-            f0[:] = fnew
-            ys[m, :] = y
+            _copy(y, ynew)
+            _copy(f0, fnew)
+            _copy_row(ys, m, y)
             if reject:
                 hnew = min(hnew, h)
             elif h < hnew < hold * h:

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["lu_factor", "lu_solve", "all_finite", "grow"]
+__all__ = ["lu_factor", "lu_solve", "all_finite", "grow", "grow_rows"]
 
 
 @njit(cache=True)
@@ -77,9 +77,23 @@ def all_finite(x):
 
 @njit(cache=True)
 def grow(a, m):
-    """``a`` with room for at least ``m`` rows (its first axis doubled when it has fewer; the rows kept)."""
+    """1-D ``a`` with room for at least ``m`` entries (doubled when it has fewer; the entries kept). Element loops,
+    not ``b[:k] = a``: numba's slice assignment compiles a formatted shape error for every array type."""
     if m <= a.shape[0]:
         return a
-    b = np.empty((max(m, 2 * a.shape[0]),) + a.shape[1:])
-    b[: a.shape[0]] = a
+    b = np.empty(max(m, 2 * a.shape[0]))
+    for i in range(a.shape[0]):
+        b[i] = a[i]
+    return b
+
+
+@njit(cache=True)
+def grow_rows(a, m):
+    """2-D ``a`` with room for at least ``m`` rows (its first axis doubled when it has fewer; the rows kept)."""
+    if m <= a.shape[0]:
+        return a
+    b = np.empty((max(m, 2 * a.shape[0]), a.shape[1]))
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            b[i, j] = a[i, j]
     return b
