@@ -408,7 +408,9 @@ def evaluate(t, x, u, p, po, w, dx):
 def rhs(t, x, u, p, po):
     buf = np.empty(NX + NW)  # one allocation: dx, then the signal scratch
     dx = buf[:NX]
-    evaluate(t, x, u, p, po, buf[NX:], dx)
+    w = buf[NX:]
+    outputs(t, x, u, p, po, w)  # evaluate's body written out: one compiled function less on the way
+{body_rhs}
     return dx
 
 
