@@ -64,13 +64,13 @@ def run({params}):
 
 
 def accepts(args) -> bool:
-    """Whether the kernel arguments after ``(t, x)`` are in the composed form ``(u, p, po)`` (contiguous float,
-    float and int64 vectors)."""
+    """Whether the kernel arguments after ``(t, x)`` are in the composed form ``(u, p, po)`` (contiguous, writeable
+    float, float and int64 vectors; anything else takes the per-kernel entry points)."""
     if not isinstance(args, tuple) or len(args) != 3:
         return False
     kinds = (np.float64, np.float64, np.int64)
     return all(isinstance(a, np.ndarray) and a.ndim == 1 and a.dtype == k and a.flags.c_contiguous
-               for a, k in zip(args, kinds, strict=True))
+               and a.flags.writeable for a, k in zip(args, kinds, strict=True))  # numba types read-only apart
 
 
 def signature() -> tuple:
