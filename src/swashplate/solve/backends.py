@@ -48,8 +48,9 @@ from ._constants import ROSW_ATOL_FACTOR
 
 __all__ = ["BackendResult", "BACKENDS", "COMPILE_SECONDS"]
 
-#: Rough cold compile time of a compiled integrator's per-model entry point on a 2-core machine (seconds).
-COMPILE_SECONDS = {"Rodas4": 25, "ROS34PW2": 25}
+#: Rough cold compile time of a compiled integrator entry point on a 2-core machine (seconds): the shared one (every
+#: composed model, once per install) or a per-kernel one.
+COMPILE_SECONDS = {"Rodas4": 20, "ROS34PW2": 20}
 
 
 @dataclass(frozen=True)
