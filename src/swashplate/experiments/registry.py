@@ -199,6 +199,8 @@ class PaperExperiment:
     run: str  # "module:function": (params, ReproSettings) -> ExperimentOutput
     figures: str  # "module:function": ExperimentOutput.data -> {stem: figure}
     numbers: tuple[str, ...] = field(default=())
+    #: Rough wall time with warm caches on the 2-core machine (s): ``reproduce``'s pool starts the longest first.
+    cost_s: float = 1.0
 
 
 _SPEED = Option("speed_rpm", float, None, "pump shaft speed, rpm (default: circuit.shaft_speed_rad_s, its speed "
@@ -336,34 +338,34 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
 
 _PAPER = ".paper"
 _FIGS = "..report.paper_figures"
-#: In the order the pool runs them: longest first, so it finishes early.
+#: In the report's order; the pool runs them longest first (``cost_s``, measured 2026-12-17), so it finishes early.
 PAPER: dict[str, PaperExperiment] = {e.name: e for e in (
     PaperExperiment("bode_large", "Frequency response, full +-18 deg swing (Fig. 10)", f"{_PAPER}:exp_bode_large",
-                    f"{_FIGS}:bode_figures", ("em_cutoff_hz", "valve_cutoff_hz")),
+                    f"{_FIGS}:bode_figures", ("em_cutoff_hz", "valve_cutoff_hz"), cost_s=10),
     PaperExperiment("bode_small", "Frequency response, small signal (1 deg about 9 deg)", f"{_PAPER}:exp_bode_small",
-                    f"{_FIGS}:bode_figures", ("em_phase_margin_deg", "valve_phase_margin_deg")),
+                    f"{_FIGS}:bode_figures", ("em_phase_margin_deg", "valve_phase_margin_deg"), cost_s=9.5),
     PaperExperiment("hysteresis", "Piezo hysteresis identification (Figs 3-5, Table 2)", f"{_PAPER}:exp_hysteresis",
                     f"{_FIGS}:hysteresis_figures",
-                    ("pso_fitness_improved", "pso_fitness_standard", "pso_fitness_reference", "pso_seeds")),
+                    ("pso_fitness_improved", "pso_fitness_standard", "pso_fitness_reference", "pso_seeds"), cost_s=41),
     PaperExperiment("switching", "Full-displacement switching without / with stiffness compensation (Figs 12-13)",
                     f"{_PAPER}:exp_switching", f"{_FIGS}:switching_figures",
                     ("switching_overshoot_pct", "switching_overshoot_compensated_pct", "switching_settling_time_s",
                      "switching_settling_time_compensated_s", "switching_overshoot_paper_controller_pct",
                      "switching_overshoot_paper_controller_compensated_pct", "switching_unloaded_time_s",
                      "switching_unloaded_time_compensated_s", "switching_ripple_vibration_mdeg",
-                     "switching_ripple_vibration_compensated_mdeg")),
+                     "switching_ripple_vibration_compensated_mdeg"), cost_s=15),
     PaperExperiment("step_comparison", "0 -> 18 deg step: electromechanical vs valve-controlled (Fig. 9)",
                     f"{_PAPER}:exp_step_comparison", f"{_FIGS}:step_comparison_figures",
                     ("em_response_time_s", "em_settling_time_s", "valve_response_time_s", "valve_settling_time_s",
-                     "pump_mean_moment_nm")),
+                     "pump_mean_moment_nm"), cost_s=10),
     PaperExperiment("pump", "The 9-piston pump: flow, pressure, swash moment (paper section 5)", f"{_PAPER}:exp_pump",
-                    f"{_FIGS}:pump_figures"),
+                    f"{_FIGS}:pump_figures", cost_s=4),
     PaperExperiment("friction", "Step with and without friction (Fig. 11)", f"{_PAPER}:exp_friction",
                     f"{_FIGS}:friction_figures",
                     ("friction_overshoot_pct", "no_friction_overshoot_pct", "friction_excess_variation_deg",
-                     "no_friction_excess_variation_deg")),
+                     "no_friction_excess_variation_deg"), cost_s=1.6),
     PaperExperiment("piezo_control", "Composite piezo force control (Fig. 6)", f"{_PAPER}:exp_piezo_control",
-                    f"{_FIGS}:piezo_control_figures"),
+                    f"{_FIGS}:piezo_control_figures", cost_s=2),
 )}
 
 

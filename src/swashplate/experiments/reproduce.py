@@ -122,6 +122,7 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
     jobs = [(n, "assumed") for n in names]
     if calibrated is not None:
         jobs += [(n, "calibrated") for n in names if n in CALIBRATED_EXPERIMENTS]
+    jobs.sort(key=lambda job: -PAPER[job[0]].cost_s)  # longest first (stable: ours before the calibrated run)
     sets = {"assumed": params, "calibrated": calibrated}
     workers = default_workers() if workers is None else workers
     t0 = time.perf_counter()
