@@ -17,6 +17,11 @@ def decay(t, y, u, p, po):
 
 
 @njit(cache=True)
+def relax(t, y, u, p, po):  # the read-only test's own kernel, so its generated module names no kernel above
+    return p[0] * (u[0] - y)
+
+
+@njit(cache=True)
 def forced(t, y, u, p, po):
     return np.array([y[1], -p[0] * y[0] + u[0]])
 
@@ -43,11 +48,14 @@ def test_two_kernels_and_both_methods_run_on_one_compiled_entry_point():
     # x'' + 4 x = 2 from rest: x = (1 - cos 2t) / 2
     _, sol, *_ = W.solve(forced, 0.0, 2.0, np.zeros(2), 1e-9, 1e-12, args=a2)
     assert abs(sol(2.0)[0] - (1 - math.cos(4.0)) / 2) < 1e-6
-    assert len(_shared.entry().signatures) == 1  # one compilation for both kernels and both tableaus
+    # neither kernel got an integrator copy of its own (a generated per-kernel entry module)
+    import sys
+
+    assert not [m for m in sys.modules if m.startswith("_swashplate_rosenbrock_") and ("decay" in m or "forced" in m)]
 
 
 def test_read_only_arguments_take_a_per_kernel_entry_point():
     u, p, po = _args([0.0], [3.0])
     p.flags.writeable = False
     # (integrating on that path is covered by test_solver_rosenbrock's fallback test; it compiles a full copy)
-    assert E.runner(decay, None, (u, p, po))[1] == "generated"
+    assert E.runner(relax, None, (u, p, po))[1] == "generated"

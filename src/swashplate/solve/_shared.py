@@ -18,15 +18,12 @@ The Rodas4 and ROS34PW2 tableaus have the same types, so both methods share it.
 from __future__ import annotations
 
 import hashlib
-import importlib.util
-import os
-import sys
 from pathlib import Path
 
 import numpy as np
 from numba import njit, typeof, types
 
-from ._codegen import compile_lock
+from ._codegen import load_generated, numba_cached
 
 __all__ = ["accepts", "entry", "is_cached", "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
 
@@ -37,7 +34,6 @@ _MAT = types.float64[:, ::1]
 RHS_SIGNATURE = _VEC(types.float64, _VEC, _VEC, _VEC, _IVEC)
 #: ``jacobian(t, x, u, p, po) -> J``.
 JAC_SIGNATURE = _MAT(types.float64, _VEC, _VEC, _VEC, _IVEC)
-
 
 
 @njit(cache=True)
@@ -97,10 +93,7 @@ def _path() -> Path:
 def is_cached() -> bool:
     """Whether numba's disk cache holds the compiled entry point of this integrator version."""
     p = _path()
-    where = [p.parent / "__pycache__"]
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        where.append(Path(os.environ["NUMBA_CACHE_DIR"]))
-    return p.is_file() and any(any(w.rglob(f"{p.stem}.run-*.nbi")) for w in where if w.is_dir())
+    return p.is_file() and numba_cached(p, "run")
 
 
 _ENTRY = None
@@ -116,18 +109,7 @@ def entry():
 
     path = _path()
     src = _TEMPLATE.format(digest=path.stem[len(_PREFIX):], params="kernel, jac, use_jac, " + _PARAMS)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not path.is_file() or path.read_text() != src:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(src)
-        os.replace(tmp, path)
-        for old in path.parent.glob(f"{_PREFIX}*.py"):  # earlier integrator versions
-            if old != path:
-                old.unlink(missing_ok=True)
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[path.stem] = module
-    with compile_lock(path.with_suffix(".lock")):  # one process compiles, the others wait and load its cache
-        spec.loader.exec_module(module)
+    # under a lock: one process compiles, the others wait and load its cache; older integrator versions removed
+    module = load_generated(path, src, stale=f"{_PREFIX}*.py", lock=True)
     _ENTRY = module.run
     return _ENTRY

@@ -27,7 +27,6 @@ algebraic loop and is refused.
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import os
 import sys
 from collections.abc import Iterable, Mapping
@@ -100,14 +99,6 @@ def _cache_dir() -> Path:
     d = os.environ.get(CACHE_ENV)
     base = Path(d) if d else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "swashplate"
     return base / "systems"
-
-
-def _numba_cached(path: Path, fn: str) -> bool:
-    """Whether numba's disk cache holds a compiled ``fn`` of the generated module at ``path`` (index present)."""
-    where = [path.parent / "__pycache__"]
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        where.append(Path(os.environ["NUMBA_CACHE_DIR"]))
-    return any(any(w.rglob(f"{path.stem}.{fn}-*.nbi")) for w in where if w.is_dir())
 
 
 @dataclass(frozen=True)
@@ -456,18 +447,12 @@ def sample(ts, xs, u, p, po):
         modname = f"_swashplate_system_{digest}"
         if modname in sys.modules:
             return sys.modules[modname]
+        from ..solve._codegen import load_generated, numba_cached
+
         d = _cache_dir()
         path = d / f"{modname}.py"
-        d.mkdir(parents=True, exist_ok=True)
-        if not path.is_file() or path.read_text() != src:
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(src)
-            os.replace(tmp, path)
-        spec = importlib.util.spec_from_file_location(modname, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[modname] = module
-        spec.loader.exec_module(module)
-        if sys.stderr.isatty() and not _numba_cached(path, "rhs"):  # a terminal: captured output stays as it was
+        module = load_generated(path, src)
+        if sys.stderr.isatty() and not numba_cached(path, "rhs"):  # a terminal: captured output stays as it was
             print(f"compiling the model kernels of {self.name} (first run only: then loaded from {d})",
                   file=sys.stderr, flush=True)
         return module
