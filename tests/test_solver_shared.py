@@ -48,10 +48,12 @@ def test_two_kernels_and_both_methods_run_on_one_compiled_entry_point():
     # x'' + 4 x = 2 from rest: x = (1 - cos 2t) / 2
     _, sol, *_ = W.solve(forced, 0.0, 2.0, np.zeros(2), 1e-9, 1e-12, args=a2)
     assert abs(sol(2.0)[0] - (1 - math.cos(4.0)) / 2) < 1e-6
-    # neither kernel got an integrator copy of its own (a generated per-kernel entry module)
+    # neither kernel got an integrator copy of its own (a generated per-kernel entry module, named after it)
+    import re
     import sys
 
-    assert not [m for m in sys.modules if m.startswith("_swashplate_rosenbrock_") and ("decay" in m or "forced" in m)]
+    tags = [re.sub(r"\W", "_", f"{k.py_func.__module__}_{k.py_func.__qualname__}") for k in (decay, forced)]
+    assert not [m for m in sys.modules if m.startswith("_swashplate_rosenbrock_") and any(t in m for t in tags)]
 
 
 def test_read_only_arguments_take_a_per_kernel_entry_point():

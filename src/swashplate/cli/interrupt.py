@@ -11,6 +11,7 @@ to the whole process group, and dies at once on SIGTERM, even inside compiled co
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 import signal
@@ -108,6 +109,13 @@ def stop_children(grace_s: float = GRACE_S) -> None:
     psutil.wait_procs(alive, timeout=1.0)
 
 
+def _quiet_libraries() -> None:
+    """Once interrupted, the workers we stop make distributed's scheduler (in this process) log errors about tasks
+    it can no longer gather: expected, and not the one line the user gets (seen in a fresh-clone CI run)."""
+    if "distributed" in sys.modules:
+        logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
+
+
 def _remove_staging() -> None:
     from .output import STAGING
 
@@ -143,6 +151,7 @@ def handle_signals() -> Iterator[None]:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         threading.Thread(target=watchdog, args=(signum,), daemon=True).start()
+        _quiet_libraries()
         stop_children()
         raise Interrupted(signum)
 
