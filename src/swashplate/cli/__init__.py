@@ -81,6 +81,21 @@ def _interrupted(signum: int, argv: list[str] | None) -> int:
     return code
 
 
+#: Commands that never run the compiled integrator (nothing to compile ahead for them).
+NO_INTEGRATOR_COMMANDS = frozenset({"params", "identify", "pso-compare", "fmu"})
+
+
+def _compile_integrator_in_background(args: list[str]) -> None:
+    """On the first run after install, start compiling the integrator on the other core at once (it then overlaps
+    with the imports and with the model's own kernels: :func:`swashplate.solve._shared.compile_in_background`)."""
+    cmd = next((a for a in args if not a.startswith("-")), None)
+    if cmd is None or cmd in NO_INTEGRATOR_COMMANDS or "--help" in args:
+        return
+    from ..solve._shared import compile_in_background
+
+    compile_in_background()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI; return its exit code.
 
@@ -91,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     from .interrupt import Interrupted, handle_signals
 
     _quiet_resource_tracker()
+    _compile_integrator_in_background(sys.argv[1:] if argv is None else list(argv))
     _register_subcommands()
     import warnings
 

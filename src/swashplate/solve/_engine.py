@@ -43,6 +43,8 @@ SAFE = 0.9
 FAC_MIN = 0.2  # smallest h_new / h
 FAC_MAX = 6.0  # largest h_new / h
 FAC_NONFINITE = 0.25  # h_new / h after a non-finite stage
+EPS = float(np.finfo(np.float64).eps)  # a constant: numba's np.finfo compiles ~0.3 s of code
+SQRT_EPS = math.sqrt(EPS)
 
 STATUS_RUNNING = -1
 STATUS_OK = 0
@@ -144,7 +146,7 @@ def _first_step(kernel, args, t, y, f0, rtol, atol, span, max_step, err_exp, yy)
 def _jacobian(kernel, jac, use_jac, args, t, t1, y, f0, rtol, atol, J, ft, yy):
     """``J`` (from ``jac`` or forward differences) and ``f_t`` at ``(t, y)``; returns the right-hand side calls."""
     n = y.shape[0]
-    sq = math.sqrt(np.finfo(np.float64).eps)
+    sq = SQRT_EPS
     calls = 1
     if use_jac:
         _copy2(J, jac(t, y, *args))
@@ -179,7 +181,7 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
     ns = TM.shape[0]
     n_h = TH.shape[0]
     n = y.shape[0]
-    eps = np.finfo(np.float64).eps
+    eps = EPS
     t = fst[F_T]
     U = np.empty((ns, n))
     yy = np.empty(n)
@@ -380,24 +382,41 @@ advance_inline = njit(inline="always")(_advance)
 
 @njit(cache=True)
 def dense_eval(ts, ys, q1s, q2s, m, tq):
-    """The dense output (module docstring) at times ``tq`` (clamped to the steps' range): array ``(n, len(tq))``."""
+    """The dense output (module docstring) at times ``tq`` (clamped to the steps' range): array ``(n, len(tq))``.
+
+    The step holding each time is found by bisection (``ts[i] <= t < ts[i + 1]``), written out with element loops:
+    numba's ``np.searchsorted`` and slice assignment compile ~4 s of generic code for it."""
     n = ys.shape[1]
     nt = tq.shape[0]
     out = np.empty((n, nt))
-    if m == 0:
-        for k in range(nt):
-            out[:, k] = ys[0]
-        return out
-    tsv = ts[: m + 1]
     for k in range(nt):
         tk = tq[k]
-        i = np.searchsorted(tsv, tk, side="right") - 1
-        i = min(max(i, 0), m - 1)
-        s = min(max((tk - tsv[i]) / (tsv[i + 1] - tsv[i]), 0.0), 1.0)
+        if m == 0:
+            for j in range(n):
+                out[j, k] = ys[0, j]
+            continue
+        lo = 0
+        hi = m  # invariant: the step is in [lo, hi)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if ts[mid] <= tk:
+                lo = mid
+            else:
+                hi = mid
+        i = lo
+        s = min(max((tk - ts[i]) / (ts[i + 1] - ts[i]), 0.0), 1.0)
         s1 = 1.0 - s
         for j in range(n):
             out[j, k] = ys[i, j] * s1 + s * (ys[i + 1, j] + s1 * (q1s[i, j] + s * q2s[i, j]))
     return out
+
+
+def dense_eval_compiled() -> None:
+    """Compile (or load) :func:`dense_eval` at the types :func:`solve` calls it with."""
+    from numba import types
+
+    v, m = types.float64[::1], types.float64[:, ::1]
+    dense_eval.compile((v, m, m, m, types.int64, v))
 
 
 # ---- per-kernel compiled entry points and the Python driver ------------------------------------------------

@@ -13,11 +13,21 @@ fraction of a second by every later process whatever the model: a new model shap
 The indirect call costs nanoseconds against the microseconds of a right-hand side (README, "Benchmarks").
 
 The Rodas4 and ROS34PW2 tableaus have the same types, so both methods share it.
+
+Compiling it takes ~15-20 s of one core, once per install. :func:`compile_in_background` starts that compilation
+in a child process at the start of a command (the CLI calls it), so that it runs on the second core while the
+command imports its libraries and compiles the model's own kernels; the command then waits at most for the rest,
+under the same lock, and loads the result from the disk cache. Should the child fail, the command compiles the entry
+point itself as before: the child only ever saves time.
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +35,7 @@ from numba import njit, typeof, types
 
 from ._codegen import load_generated, numba_cached
 
-__all__ = ["accepts", "entry", "is_cached", "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
+__all__ = ["accepts", "background_started", "compile_in_background", "entry", "is_cached", "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
 
 _VEC = types.float64[::1]
 _IVEC = types.int64[::1]
@@ -113,3 +123,40 @@ def entry():
     module = load_generated(path, src, stale=f"{_PREFIX}*.py", lock=True)
     _ENTRY = module.run
     return _ENTRY
+
+
+#: Set in the child of :func:`compile_in_background` (and by users who want no child process at all).
+NO_BACKGROUND_ENV = "SWASHPLATE_NO_BACKGROUND_COMPILE"
+_BACKGROUND: dict = {}
+
+
+def compile_in_background() -> bool:
+    """Start compiling the entry point in a child process when numba's disk cache lacks it; True if started.
+
+    The child (``python -c "...entry()"``, output discarded) takes :func:`entry`'s lock before this process can
+    need it (a command spends seconds on imports and on its model's kernels first). Nothing happens when the entry
+    point is cached (the usual case: a file check), when numba's JIT is disabled, in the child itself, or when
+    ``SWASHPLATE_NO_BACKGROUND_COMPILE`` is set."""
+    if _BACKGROUND or _ENTRY is not None or os.environ.get(NO_BACKGROUND_ENV):
+        return False
+    from numba.core import config
+
+    if config.DISABLE_JIT or is_cached():
+        return False
+    env = {**os.environ, NO_BACKGROUND_ENV: "1"}
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", "from swashplate.solve._shared import entry; entry()"],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=env)
+    except OSError:
+        return False
+    _BACKGROUND.update(process=proc, started=time.perf_counter())
+    return True
+
+
+def background_started() -> float | None:
+    """Seconds since this process started the background compilation, or None if it did not (or it is over)."""
+    proc = _BACKGROUND.get("process")
+    if proc is None or proc.poll() is not None:
+        return None
+    return time.perf_counter() - _BACKGROUND["started"]

@@ -148,6 +148,11 @@ def _announce(method: str, system, run, kind: str) -> None:
     if kind == "shared":
         if _shared.is_cached():
             return
+        ago = _shared.background_started()
+        if ago is not None:
+            print(f"waiting for the compiled integrator (Rodas4, ROS34PW2), compiling in the background for "
+                  f"{ago:.0f} s (once per install, ~{COMPILE_SECONDS[method]} s in all)", file=sys.stderr, flush=True)
+            return
         print(f"compiling the compiled integrator (Rodas4, ROS34PW2) for every model (once per install, then loaded "
               f"from the disk cache, ~{COMPILE_SECONDS[method]} s)", file=sys.stderr, flush=True)
         return
@@ -156,6 +161,19 @@ def _announce(method: str, system, run, kind: str) -> None:
     where = "once, then loaded from the disk cache" if kind == "generated" else "once per process: kernel not importable"
     print(f"compiling the {method} integrator for {system.name} ({where}, ~{COMPILE_SECONDS[method]} s)",
           file=sys.stderr, flush=True)
+
+
+def _precompile_while_waiting(system) -> None:
+    """While the integrator compiles in a background process (:func:`~swashplate.solve._shared.compile_in_background`),
+    compile the model's own kernels at the signatures the integrator calls them with, instead of after it."""
+    from . import _engine, _shared
+
+    if _shared.background_started() is None:
+        return
+    _engine.dense_eval_compiled()
+    for k, sig in ((system.kernel, _shared.RHS_SIGNATURE), (system.jac_kernel, _shared.JAC_SIGNATURE)):
+        if k is not None and hasattr(k, "compile"):
+            k.compile(sig.args)
 
 
 def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float = 1.0):
@@ -171,6 +189,8 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
         _check_options(system, options, allowed, method)
         entry, kind = _engine.runner(system.kernel, system.jac_kernel, tuple(system.kernel_args))
         _announce(method, system, entry, kind)
+        if kind == "shared":
+            _precompile_while_waiting(system)
         t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(
             system.kernel, t0, t1, y0, rtol, atol * atol_factor, args=system.kernel_args, jac_kernel=system.jac_kernel,
             max_step=max_step, progress=progress, **options,
