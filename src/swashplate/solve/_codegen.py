@@ -22,7 +22,7 @@ import re
 import sys
 from pathlib import Path
 
-__all__ = ["generated_entry", "importable_name", "cache_dir", "compile_lock", "is_cached", "load_generated",
+__all__ = ["generated_entry", "importable_name", "cache_dir", "compile_lock", "is_cached", "lock_held", "load_generated",
            "numba_cached"]
 
 _TEMPLATE = '''\
@@ -173,3 +173,23 @@ def compile_lock(path: Path):
         yield
     finally:
         f.close()  # releases the lock
+
+
+def lock_held(path: Path) -> bool:
+    """Whether another process holds :func:`compile_lock` on ``path`` now (a non-blocking try; False where the
+    platform has no ``flock`` or the file cannot be opened)."""
+    try:
+        import fcntl
+
+        f = open(path, "a")  # noqa: SIM115 - closed below
+    except (ImportError, OSError):
+        return False
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
+    finally:
+        f.close()  # releases it if taken
+    return False

@@ -33,9 +33,9 @@ from pathlib import Path
 import numpy as np
 from numba import njit, typeof, types
 
-from ._codegen import load_generated, numba_cached
+from ._codegen import load_generated, lock_held, numba_cached
 
-__all__ = ["accepts", "background_started", "compile_in_background", "entry", "is_cached", "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
+__all__ = ["accepts", "background_started", "compile_in_background", "compiling_elsewhere", "entry", "is_cached", "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
 
 _VEC = types.float64[::1]
 _IVEC = types.int64[::1]
@@ -152,6 +152,14 @@ def compile_in_background() -> bool:
         return False
     _BACKGROUND.update(process=proc, started=time.perf_counter())
     return True
+
+
+def compiling_elsewhere() -> bool:
+    """Whether another process (the background child, a parallel worker) is compiling the entry point now."""
+    if _ENTRY is not None:
+        return False
+    p = _path()
+    return p.with_suffix(".lock").is_file() and lock_held(p.with_suffix(".lock"))
 
 
 def background_started() -> float | None:

@@ -150,8 +150,11 @@ def _announce(method: str, system, run, kind: str) -> None:
             return
         ago = _shared.background_started()
         if ago is not None:
-            print(f"waiting for the compiled integrator (Rodas4, ROS34PW2), compiling in the background for "
-                  f"{ago:.0f} s (once per install, ~{COMPILE_SECONDS[method]} s in all)", file=sys.stderr, flush=True)
+            print(f"compiling the model's kernels while the compiled integrator (Rodas4, ROS34PW2) compiles in the "
+                  f"background ({ago:.0f} s so far, ~{COMPILE_SECONDS[method]} s in all, once per install)",
+                  file=sys.stderr, flush=True)
+            return
+        if _shared.compiling_elsewhere():  # a parallel worker's or another command's compilation: no line of ours
             return
         print(f"compiling the compiled integrator (Rodas4, ROS34PW2) for every model (once per install, then loaded "
               f"from the disk cache, ~{COMPILE_SECONDS[method]} s)", file=sys.stderr, flush=True)
@@ -164,11 +167,12 @@ def _announce(method: str, system, run, kind: str) -> None:
 
 
 def _precompile_while_waiting(system) -> None:
-    """While the integrator compiles in a background process (:func:`~swashplate.solve._shared.compile_in_background`),
-    compile the model's own kernels at the signatures the integrator calls them with, instead of after it."""
+    """While another process compiles the integrator (the background child of
+    :func:`~swashplate.solve._shared.compile_in_background`, or a parallel worker), compile the model's own kernels
+    at the signatures the integrator calls them with, instead of after it."""
     from . import _engine, _shared
 
-    if _shared.background_started() is None:
+    if _shared.is_cached() or not (_shared.background_started() is not None or _shared.compiling_elsewhere()):
         return
     _engine.dense_eval_compiled()
     for k, sig in ((system.kernel, _shared.RHS_SIGNATURE), (system.jac_kernel, _shared.JAC_SIGNATURE)):
