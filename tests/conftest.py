@@ -35,3 +35,13 @@ def pytest_collection_modifyitems(config, items):
         defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
         if any(d[-1].scope == "module" for d in defs.values() if d):
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+
+
+def pytest_configure(config):
+    """On a cold cache (a fresh clone), start compiling the shared integrator in a background process at once, as
+    the CLI does (:func:`swashplate.solve._shared.compile_in_background`): the workers collect and run their first
+    tests meanwhile, instead of one compiling it while the other waits on its lock. The controller only."""
+    if not hasattr(config, "workerinput"):
+        from swashplate.solve._shared import compile_in_background
+
+        compile_in_background()

@@ -61,3 +61,106 @@ def test_read_only_arguments_take_a_per_kernel_entry_point():
     p.flags.writeable = False
     # (integrating on that path is covered by test_solver_rosenbrock's fallback test; it compiles a full copy)
     assert E.runner(relax, None, (u, p, po))[1] == "generated"
+
+
+def test_dense_output_bisection_matches_the_searchsorted_formula():
+    rng = np.random.default_rng(3)
+    m, n = 7, 3
+    ts = np.cumsum(rng.uniform(0.1, 1.0, m + 1))
+    ys, q1s, q2s = rng.normal(size=(m + 1, n)), rng.normal(size=(m, n)), rng.normal(size=(m, n))
+    tq = np.concatenate([[ts[0] - 1.0, ts[-1] + 1.0], ts, rng.uniform(ts[0], ts[-1], 40)])
+    got = E.dense_eval(ts, ys, q1s, q2s, m, tq)
+    i = np.clip(np.searchsorted(ts, tq, side="right") - 1, 0, m - 1)
+    s = np.clip((tq - ts[i]) / (ts[i + 1] - ts[i]), 0.0, 1.0)[:, None]
+    want = ys[i] * (1 - s) + s * (ys[i + 1] + (1 - s) * (q1s[i] + s * q2s[i]))
+    np.testing.assert_allclose(got, want.T, rtol=0, atol=1e-14)
+    # the step ends are met exactly, and a run of no step gives its one state everywhere
+    np.testing.assert_array_equal(E.dense_eval(ts, ys, q1s, q2s, m, ts)[:, -1], ys[-1])
+    np.testing.assert_array_equal(E.dense_eval(ts, ys, q1s, q2s, 0, tq), np.repeat(ys[0][:, None], tq.size, 1))
+
+
+def test_lock_held_sees_another_process_holding_the_compile_lock(tmp_path):
+    import subprocess
+    import sys
+
+    from swashplate.solve._codegen import lock_held
+
+    lock = tmp_path / "entry.lock"
+    code = ("import fcntl, sys, time; f = open(sys.argv[1], 'a'); fcntl.flock(f, fcntl.LOCK_EX); "
+            "print('held', flush=True); sys.stdin.readline()")
+    p = subprocess.Popen([sys.executable, "-c", code, str(lock)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         text=True)
+    try:
+        assert p.stdout.readline().strip() == "held"
+        assert lock_held(lock)
+    finally:
+        p.communicate("\n", timeout=30)
+    assert not lock_held(lock)  # released when the holder ends; the try does not keep it either
+    assert not lock_held(lock)
+
+
+class _FakeProcess:
+    def __init__(self, args, **kw):
+        self.args, self.env, self.done = args, kw["env"], None
+
+    def poll(self):
+        return self.done
+
+
+def test_background_compile_starts_one_child_only_when_the_entry_point_is_missing(monkeypatch):
+    started = []
+
+    def popen(args, **kw):
+        started.append(_FakeProcess(args, **kw))
+        return started[-1]
+
+    monkeypatch.setattr(_shared.subprocess, "Popen", popen)
+    monkeypatch.setattr(_shared, "_BACKGROUND", {})
+    monkeypatch.setattr(_shared, "_ENTRY", None)
+    monkeypatch.delenv(_shared.NO_BACKGROUND_ENV, raising=False)
+    monkeypatch.setattr(_shared, "is_cached", lambda: True)
+    assert not _shared.compile_in_background() and not started  # cached: nothing to do
+    monkeypatch.setattr(_shared, "is_cached", lambda: False)
+    monkeypatch.setenv(_shared.NO_BACKGROUND_ENV, "1")
+    assert not _shared.compile_in_background() and not started  # the child itself, or the user said no
+    monkeypatch.delenv(_shared.NO_BACKGROUND_ENV)
+    assert _shared.compile_in_background()
+    assert not _shared.compile_in_background()  # one child per process
+    (child,) = started
+    assert child.env[_shared.NO_BACKGROUND_ENV] == "1" and "entry()" in child.args[-1]
+    assert _shared.background_started() >= 0.0
+    child.done = 0
+    assert _shared.background_started() is None  # over: the command waits on the lock no more
+
+
+def test_cli_starts_the_background_compile_for_commands_that_integrate(monkeypatch):
+    from swashplate import cli
+
+    calls = []
+    monkeypatch.setattr(_shared, "compile_in_background", lambda: calls.append(1) or True)
+    for args, want in ((["step", "--out", "o"], 1), (["--help"], 0), (["step", "--help"], 0),
+                       (["params", "--dump", "p.toml"], 0), (["identify", "--data", "d.csv"], 0),
+                       (["reproduce", "--out", "o"], 1)):
+        calls.clear()
+        cli._compile_integrator_in_background(args)
+        assert len(calls) == want, args
+
+
+@njit(cache=False)
+def lonely(t, y, u, p, po):  # compiled by the test below only
+    return -y
+
+
+def test_model_kernels_compile_first_while_another_process_compiles_the_integrator(monkeypatch):
+    from types import SimpleNamespace
+
+    from swashplate.solve import backends
+
+    system = SimpleNamespace(kernel=lonely, jac_kernel=None)
+    monkeypatch.setattr(_shared, "is_cached", lambda: True)
+    backends._precompile_while_waiting(system)
+    assert not lonely.signatures  # nothing compiles ahead when the integrator is there to load
+    monkeypatch.setattr(_shared, "is_cached", lambda: False)
+    monkeypatch.setattr(_shared, "compiling_elsewhere", lambda: True)
+    backends._precompile_while_waiting(system)
+    assert lonely.signatures == [_shared.RHS_SIGNATURE.args]
