@@ -10,9 +10,10 @@ Each backend is run once to compile / load its caches, then timed (median of ``-
 also times ``swashplate reproduce`` end to end (warm caches) in a subprocess, with the default solver and with
 the LSODA path (every default ``SolverOptions`` and the sine tests on LSODA, set in each process, workers
 included, by a ``sitecustomize`` on ``PYTHONPATH``), one after the other. ``make bench`` runs this with
-``--reproduce``; ``auto`` (the default method) is ROS34PW2 for these models.
+``--reproduce``; ``auto`` (the default method) resolves to Rodas4 with the composed Jacobian for the models with
+the pump and to ROS34PW2 for the mechanism alone (the row says which).
 
-    .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods ROS34PW2,Rodas4] [--reproduce]
+    .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods auto,ROS34PW2,Rodas4] [--reproduce]
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import time
 
 
 def run_case(case: str, method: str, scale: float = 1.0):
-    """One run: (simulated s, wall s end to end, steps, rhs calls, integration wall s). End to end: building the
+    """One run: (simulated s, wall s end to end, steps, rhs calls, integration wall s, method). End to end: building the
     model (its kernels loaded from the caches), integrating, computing the outputs; integration: the solver's own
     wall time (``SolverStats.wall_time_s``: the steps and the dense-output sampling)."""
     import math
@@ -57,7 +58,8 @@ def run_case(case: str, method: str, scale: float = 1.0):
     else:
         raise ValueError(case)
     wall = time.perf_counter() - t0
-    return float(res.time_s[-1] - res.time_s[0]), wall, res.stats.steps, res.stats.rhs_calls, res.stats.wall_time_s
+    return (float(res.time_s[-1] - res.time_s[0]), wall, res.stats.steps, res.stats.rhs_calls, res.stats.wall_time_s,
+            res.stats.method)
 
 
 CASES = ("pump", "mechanism", "mechanism+pump", "mechanism+pump+compensation")
@@ -101,7 +103,7 @@ def reproduce_wall(lsoda: bool = False) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--methods", default="ROS34PW2", help="besides LSODA, always run as the baseline")
+    ap.add_argument("--methods", default="auto,ROS34PW2", help="besides LSODA, always run as the baseline")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--reproduce", action="store_true")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
@@ -115,7 +117,7 @@ def main() -> None:
         methods.insert(0, "LSODA")
     print("sim-s/wall-s: end to end (model build from the caches + integration + outputs) and integration only "
           "(the solver's steps and dense output); x LSODA on both; x pure Py end to end")
-    print(f"{'case':30s} {'backend':10s} {'sim-s/wall-s':>12s} {'integr.':>8s} {'wall s':>8s} {'steps':>7s} "
+    print(f"{'case':30s} {'backend':13s} {'sim-s/wall-s':>12s} {'integr.':>8s} {'wall s':>8s} {'steps':>7s} "
           f"{'RHS calls':>10s} {'x LSODA':>8s} {'(integr.)':>9s} {'x pure Py':>10s}")
     for case in a.cases.split(","):
         py = python_rate(case)
@@ -125,12 +127,13 @@ def main() -> None:
             runs = [run_case(case, m) for _ in range(a.repeat)]
             wall = statistics.median(r[1] for r in runs)
             iwall = statistics.median(r[4] for r in runs)
-            sim, _, steps, rhs, _ = runs[0]
+            sim, _, steps, rhs, _, used = runs[0]
             rates[m], irates[m] = sim / wall, sim / iwall
-            print(f"{case:30s} {m:10s} {rates[m]:12.3f} {irates[m]:8.3f} {wall:8.2f} {steps:7d} {rhs:10d} "
+            label = f"auto={used}" if m == "auto" else m
+            print(f"{case:30s} {label:13s} {rates[m]:12.3f} {irates[m]:8.3f} {wall:8.2f} {steps:7d} {rhs:10d} "
                   f"{rates[m] / rates['LSODA']:8.2f} {irates[m] / irates['LSODA']:9.2f} {rates[m] / py:10.1f}",
                   flush=True)
-        print(f"{case:30s} {'pure Py':10s} {py:12.4f} {'':8s} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} "
+        print(f"{case:30s} {'pure Py':13s} {py:12.4f} {'':8s} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} "
               f"{'':9s} {1.0:10.1f}")
     if a.reproduce:
         reproduce_wall()  # warm the caches

@@ -22,7 +22,8 @@ __all__ = ["SolverOptions"]
 class SolverOptions:
     """How to integrate.
 
-    method: ``auto`` (default: the compiled ROS34PW2 for a system with a compiled kernel, else LSODA) or a backend
+    method: ``auto`` (default: the system's own choice, Rodas4 for the models with the per-chamber pump, else the
+    compiled ROS34PW2 for a system with a compiled kernel, else LSODA) or a backend
     name from :data:`swashplate.solve.backends.BACKENDS` (``LSODA``, ``BDF``, ``Radau``, ``Rodas4``, ``ROS34PW2``).
     rtol: relative tolerance. atol_scale: multiplies each system's per-state absolute tolerance.
     max_step_s: largest step the integrator may take (``inf``: no limit).
@@ -52,7 +53,11 @@ class SolverOptions:
             raise ConfigError(f"solver.rtol = {self.rtol}: must be at most 0.1 (try 1e-6)")
 
     def resolved_method(self, system) -> str:
-        """The backend that integrates ``system``: ``auto`` is ROS34PW2 where ``system`` has a compiled kernel."""
+        """The backend that integrates ``system``: ``auto`` is the system's own choice
+        (:attr:`~swashplate.solve.OdeSystem.auto_method`: Rodas4 for the models with the per-chamber pump), else
+        ROS34PW2 where ``system`` has a compiled kernel, else LSODA."""
         if self.method != "auto":
             return self.method
-        return AUTO_METHOD if hasattr(getattr(system, "kernel", None), "py_func") else AUTO_FALLBACK
+        if not hasattr(getattr(system, "kernel", None), "py_func"):
+            return AUTO_FALLBACK
+        return getattr(system, "auto_method", None) or AUTO_METHOD

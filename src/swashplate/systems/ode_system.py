@@ -28,6 +28,8 @@ class OdeSystem:
     kernel, kernel_args: optional compiled form of the right-hand side for backends that integrate entirely in
     compiled code: ``kernel(t, y, *kernel_args) -> dy`` must be a numba ``@njit`` function computing the same
     derivative as ``rhs`` (``jac_kernel(t, y, *kernel_args) -> (n, n)`` likewise, optional).
+    auto_method: the backend that ``SolverOptions(method="auto")`` resolves to for this system, chosen by the
+    system's builder from the benchmarks (None: the package default, ROS34PW2 for a compiled kernel).
     """
 
     name: str
@@ -45,17 +47,21 @@ class OdeSystem:
     kernel: Callable | None = None
     kernel_args: tuple = ()
     jac_kernel: Callable | None = None
+    auto_method: str | None = None
 
 
 def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
-                  check=None, metadata=None, fd_jacobian: bool = False, jacobian: bool = False):
+                  check=None, metadata=None, fd_jacobian: bool = False, jacobian: bool = False,
+                  compiled_jacobian: bool = False, auto_method: str | None = None):
     """The :class:`OdeSystem` the solver layer integrates for a composed
     :class:`~swashplate.systems.compose.System` (re-exported there): the composed kernel with
     its arguments ``(u, p, po)``; outputs by qualified name (every block output and state) and under ``aliases``
     (``{name: (qualified output, scale)}``), with units. ``jacobian``: set ``OdeSystem.jac`` (and ``jac_kernel``) to the composed
     chain-rule Jacobian (:mod:`swashplate.systems.jacobian`: the blocks' analytic Jacobians, block-local central
     differences for the others; one compiled call); ``fd_jacobian``: to the generated compiled forward-difference
-    one instead (n + 1 right-hand sides in one compiled call)."""
+    one instead (n + 1 right-hand sides in one compiled call). ``compiled_jacobian``: the chain-rule Jacobian as
+    ``jac_kernel`` only, for the compiled integrators (``jac``, which the scipy backends use, as the other two
+    flags say). ``auto_method``: :attr:`OdeSystem.auto_method`."""
     uvec = system._u(u)
     args = (uvec, system.p, system.po)
     k = system.kernels
@@ -99,5 +105,6 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         kernel=k.rhs,
         kernel_args=args,
         jac=jac if jacobian else (jac_fd if fd_jacobian else None),
-        jac_kernel=k.jacobian if jacobian else None,
+        jac_kernel=k.jacobian if jacobian or compiled_jacobian else None,
+        auto_method=auto_method,
     )

@@ -66,6 +66,15 @@ PUMP_CONNECTIONS = (
     "swash.acceleration -> pump.acceleration",
 )
 _RAD_TO_DEG = 180.0 / math.pi
+#: The integrator ``method="auto"`` picks for every model with the per-chamber pump (the pump alone, under the
+#: mechanism, with the piezo compensation), with the composed chain-rule Jacobian (the chambers' and circuit's
+#: hand-derived, :mod:`~swashplate.systems.jacobian`): Rodas4 (order 4, a fresh Jacobian every step) at the
+#: systems' own absolute tolerances takes ~5x fewer steps than ROS34PW2, which needs atol / 100 on this model
+#: (``ROSW_ATOL_FACTOR``): 3.1x faster on the pump alone, 1.7x under the mechanism, every golden number within
+#: 1e-4 of the reference (README, "Benchmarks"). It also keeps the 9-piston ripple right on very stiff oil, where
+#: ROS34PW2 overstates it (tests/test_pump_system.py). The mechanism alone stays on ROS34PW2: there Rodas4 at atol
+#: x 1 misses the step's peak nut deflection by 2.6e-4.
+PUMP_AUTO_METHOD = "Rodas4"
 
 
 @dataclass(frozen=True)
@@ -337,8 +346,8 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
     """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; named outputs
     :func:`pump_aliases`). ``OdeSystem.jac``: ``jacobian="fd"`` the compiled forward-difference Jacobian (what
     the golden numbers were recorded with), ``"analytic"`` the composed one (chambers and circuit elements
-    hand-derived, :mod:`swashplate.systems.jacobian`; also ``OdeSystem.jac_kernel`` for the compiled
-    integrators)."""
+    hand-derived, :mod:`swashplate.systems.jacobian`). The compiled integrators always get the composed one
+    (``OdeSystem.jac_kernel``), and ``method="auto"`` is :data:`PUMP_AUTO_METHOD`."""
     if jacobian not in ("fd", "analytic"):
         raise ValueError(f"pump_system: jacobian={jacobian!r}, allowed 'fd', 'analytic'")
     system = pump_composition(model, name=name)
@@ -351,4 +360,6 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
         metadata=dict(model.metadata),
         jacobian=jacobian == "analytic",
         fd_jacobian=jacobian == "fd",
+        compiled_jacobian=True,
+        auto_method=PUMP_AUTO_METHOD,
     )
