@@ -84,3 +84,33 @@ def test_rejected_steps_are_counted(method):
 def test_scipy_backends_do_not_claim_a_rejection_count():
     res = simulate(_vdp(), 10.0, SolverOptions(method="LSODA", progress=False, sample_rate_hz=20))
     assert res.stats.rejected_steps is None and math.isfinite(res.stats.wall_time_s)
+
+
+def test_auto_resolves_to_the_system_s_own_choice_and_an_explicit_method_wins():
+    import dataclasses
+
+    system = _vdp()
+    assert SolverOptions().resolved_method(system) == "ROS34PW2"  # the package default for a compiled kernel
+    own = dataclasses.replace(system, auto_method="Rodas4")
+    assert SolverOptions().resolved_method(own) == "Rodas4"
+    assert SolverOptions(method="LSODA").resolved_method(own) == "LSODA"
+    plain = dataclasses.replace(system, kernel=None, auto_method="Rodas4")
+    assert SolverOptions().resolved_method(plain) == "LSODA"  # no compiled kernel: nothing compiled to run
+    res = simulate(own, 0.5, SolverOptions(progress=False, rtol=1e-8))
+    ref = simulate(system, 0.5, SolverOptions(progress=False, rtol=1e-8, method="LSODA"))
+    assert res.stats.method == "Rodas4"
+    assert res["x"][-1] == pytest.approx(ref["x"][-1], rel=1e-5)
+
+
+def test_the_pump_models_run_rodas4_with_the_composed_jacobian(paper_params):
+    from swashplate.systems.pump import PUMP_AUTO_METHOD, SwashInput, pump_model, pump_system
+
+    model = pump_model(paper_params, swash=SwashInput.constant(math.radians(18)), speed_rad_s=150.0,
+                       delivery_pressure_pa=20e6)
+    s = pump_system(model)
+    assert PUMP_AUTO_METHOD == "Rodas4" and SolverOptions().resolved_method(s) == "Rodas4"
+    assert s.jac_kernel is s.metadata["system"].kernels.jacobian
+    y = np.asarray(s.y0, dtype=float)
+    jk = s.jac_kernel(0.0, y, *s.kernel_args)
+    np.testing.assert_allclose(jk, s.metadata["system"].kernels.jacobian_fd(0.0, y, *s.kernel_args),
+                               rtol=1e-3, atol=1e-6 * np.abs(jk).max())
