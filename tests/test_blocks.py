@@ -176,3 +176,12 @@ def test_block_rejects_bad_names_and_shapes():
         Block("my block", SIGNAL, np.zeros(6))
     with pytest.raises(ValueError, match="rhs kernel"):
         lay.spec(SIGNAL.output_kernel)
+
+
+def test_table_segment_is_the_last_table_time_at_or_before_t():
+    from swashplate.systems.signals import table_segment
+
+    tt = np.array([0.0, 0.1, 0.1, 0.25, 0.4, 0.4, 0.4, 1.0])  # repeated times: steps in a recorded trace
+    for t in [-1.0, 0.0, 0.05, 0.1, 0.2, 0.25, 0.3, 0.4, 0.7, 1.0, 2.0, *np.linspace(0.001, 0.999, 37)]:
+        want = -1 if t <= tt[0] else (len(tt) - 1 if t >= tt[-1] else np.searchsorted(tt, t, side="right") - 1)
+        assert table_segment(tt, t) == want, t

@@ -375,7 +375,7 @@ class System:
 import numpy as np
 from numba import njit
 from swashplate.physics.jit import kernel
-from swashplate.systems.jacobian import accumulate_block, accumulate_product
+from swashplate.systems.jacobian import accumulate_block, accumulate_product, copy_row
 {chr(10).join(imports)}
 
 NX = {self.n_states}

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from ..physics.jit import kernel
 
-__all__ = ["accumulate_block", "accumulate_product", "jacobian_source"]
+__all__ = ["accumulate_block", "accumulate_product", "copy_row", "jacobian_source"]
 
 
 @kernel
@@ -31,6 +31,14 @@ def accumulate_block(dst, r0, c0, m):
     for i in range(m.shape[0]):
         for j in range(m.shape[1]):
             dst[r0 + i, c0 + j] += m[i, j]
+
+
+@kernel
+def copy_row(d, dst, src):
+    """``d[dst, :] = d[src, :]``, as an element loop: numba's slice assignment compiles a formatted shape-error path
+    at every use (~1 s each in a generated Jacobian, ~10 s for the pump's)."""
+    for c in range(d.shape[1]):
+        d[dst, c] = d[src, c]
 
 
 @kernel
@@ -102,7 +110,7 @@ def jacobian_source(system, ref) -> str:
         for j in range(len(b.spec.inputs)):
             src = system._source.get((k, j))
             if src is not None:
-                lines.append(f"    D[{ny + io[k] + j}, :] = D[{yo[src[0]] + src[1]}, :]  # {b.name}.{b.spec.inputs[j].name}")
+                lines.append(f"    copy_row(D, {ny + io[k] + j}, {yo[src[0]] + src[1]})  # {b.name}.{b.spec.inputs[j].name}")
         return lines
 
     def local(k):

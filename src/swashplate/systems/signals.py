@@ -42,13 +42,22 @@ def eval_signal(kind, coef, tt, tv, t):
 @kernel
 def table_segment(tt, t):
     """The table search (every tabulated input uses it): k with tt[k] <= t < tt[k + 1]; -1 at or before the
-    first time, n - 1 at or after the last (the value is held there)."""
+    first time, n - 1 at or after the last (the value is held there). Bisection for the last k with tt[k] <= t,
+    as ``np.searchsorted(tt, t, side="right") - 1`` gives (whose generic code compiles in ~2.5 s)."""
     n = tt.shape[0]
     if t <= tt[0]:
         return -1
     if t >= tt[n - 1]:
         return n - 1
-    return np.searchsorted(tt, t, side="right") - 1
+    lo = 0
+    hi = n - 1  # tt[lo] <= t < tt[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if tt[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 @dataclass(frozen=True)
