@@ -110,7 +110,7 @@ def jacobian_source(system, ref) -> str:
         for j in range(len(b.spec.inputs)):
             src = system._source.get((k, j))
             if src is not None:
-                lines.append(f"    copy_row(D, {ny + io[k] + j}, {yo[src[0]] + src[1]})  # {b.name}.{b.spec.inputs[j].name}")
+                lines.append(f"    copy_row(D, _i({ny + io[k] + j}), _i({yo[src[0]] + src[1]}))  # {b.name}.{b.spec.inputs[j].name}")
         return lines
 
     def local(k):
@@ -136,9 +136,9 @@ def jacobian_source(system, ref) -> str:
             lines.append(f"    _fd{k}({args}, ATOL_ARR[{xo[k]}:{xo[k + 1]}])  # {b.name}: central differences")
         # outputs: own state columns, then through the inputs (feedthrough blocks only)
         if nx:
-            lines.append(f"    accumulate_block(D, {yo[k]}, {xo[k]}, C{k})")
+            lines.append(f"    accumulate_block(D, _i({yo[k]}), _i({xo[k]}), C{k})")
         if sp.feedthrough and nu:
-            lines.append(f"    accumulate_product(D, {yo[k]}, E{k}, D, {i0})")
+            lines.append(f"    accumulate_product(D, _i({yo[k]}), E{k}, D, _i({i0}))")
         return lines
 
     for k in system._order:
@@ -156,13 +156,14 @@ def jacobian_source(system, ref) -> str:
         nx, nu = len(b.spec.states), len(b.spec.inputs)
         if not nx:
             continue
-        body.append(f"    accumulate_block(J, {xo[k]}, {xo[k]}, A{k})")
+        body.append(f"    accumulate_block(J, _i({xo[k]}), _i({xo[k]}), A{k})")
         if nu:
-            body.append(f"    accumulate_product(J, {xo[k]}, B{k}, D, {ny + io[k]})")
+            body.append(f"    accumulate_product(J, _i({xo[k]}), B{k}, D, _i({ny + io[k]}))")
     lines = "\n".join(body) or "    pass"
     return "".join(helpers) + f'''
 
 ATOL_ARR = np.array(ATOL + (0.0,))
+_i = np.int64  # row and column offsets as int64, not as literals: numba compiles a helper once per literal value
 
 
 @njit(cache=True)
