@@ -67,12 +67,7 @@ def test_lumped_pump_moment_approximates_the_per_chamber_step(paper_params):
     tail = lumped.result.time_s > 0.07
     assert lumped.result["load_moment_nm"][tail].mean() == pytest.approx(
         full.result["swash_moment_nm"][full.result.time_s > 0.07].mean(), rel=0.08)
-    # and a smaller, easier model: no chamber states, fewer steps with the same integrator (auto differs: Rodas4 with
-    # the composed Jacobian for the per-chamber pump, ROS34PW2 for the mechanism with the lumped moment; RHS calls
-    # compare neither: the composed Jacobian calls no RHS, finite differences n + 1)
-    assert full.result.stats.method == "Rodas4" and lumped.result.stats.method == "ROS34PW2"
+    # and a smaller model with far fewer right-hand side evaluations on the same integrator: no chamber states
+    assert full.result.stats.method == lumped.result.stats.method == "ROS34PW2"
     assert len(lumped.result.state_names) <= len(full.result.state_names) - 9 - 1  # 9 chambers and the shaft
-    same = run_step(paper_params, target_deg=18.0, duration_s=0.1, pump=PumpLoad(pre_roll_s=0.02, model="lumped"),
-                    options=SolverOptions(progress=False, method="Rodas4"))
-    assert same.result.stats.steps < 0.8 * full.result.stats.steps
-    assert same.metrics["rise_time_s"] == pytest.approx(lumped.metrics["rise_time_s"], rel=1e-3)
+    assert lumped.result.stats.rhs_calls < full.result.stats.rhs_calls / 2

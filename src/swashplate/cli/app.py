@@ -30,8 +30,8 @@ ConfigOpt = Annotated[
 ]
 MethodOpt = Annotated[
     str,
-    typer.Option("--method", help="Integrator: auto (default: the compiled Rodas4 for the models with the "
-                                   "per-chamber pump, the compiled ROS34PW2 for the other compiled models, else "
+    typer.Option("--method", help="Integrator: auto (default: the compiled Rodas4 for the per-chamber pump alone, "
+                                   "the compiled ROS34PW2 for the other compiled models, else "
                                    "LSODA), LSODA, BDF, Radau, Rodas4 or ROS34PW2 (the compiled ones "
                                    "compile once per model, then load from a disk cache)."),
 ]

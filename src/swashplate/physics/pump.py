@@ -91,6 +91,7 @@ from numba import njit
 
 from .fluid import smooth_ramp, smooth_ramp_slope, softplus
 from .jit import kernel
+from .search import last_at_or_before
 
 __all__ = [
     "piston_area",
@@ -322,13 +323,7 @@ def port_areas_table_slope(phi_i: float, ang: np.ndarray, area_a: np.ndarray, ar
         k = min(max(int((th - ang[0]) * (n - 1) / (ang[n - 1] - ang[0])), 0), n - 1)
     if not (ang[k] <= th and (k + 1 >= n or th < ang[k + 1])):
         lo, hi = (0, k) if ang[k] > th else (k + 1, n)
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if ang[mid] <= th:
-                lo = mid
-            else:
-                hi = mid
-        k = lo
+        k = last_at_or_before(ang, lo, hi, th)
     k1 = k + 1
     if k1 < n:
         a1 = ang[k1]

@@ -35,6 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..physics.search import last_at_or_before
 from ._linalg import all_finite, grow, grow_rows, lu_factor, lu_solve
 
 __all__ = ["advance", "advance_inline", "dense_eval", "no_jac", "STATUS_MESSAGES", "STATUS_RUNNING", "Tableau"]
@@ -384,8 +385,8 @@ advance_inline = njit(inline="always")(_advance)
 def dense_eval(ts, ys, q1s, q2s, m, tq):
     """The dense output (module docstring) at times ``tq`` (clamped to the steps' range): array ``(n, len(tq))``.
 
-    The step holding each time is found by bisection (``ts[i] <= t < ts[i + 1]``), written out with element loops:
-    numba's ``np.searchsorted`` and slice assignment compile ~4 s of generic code for it."""
+    The step holding each time is found by bisection (:func:`~swashplate.physics.search.last_at_or_before`), the
+    rest in element loops: numba's ``np.searchsorted`` and slice assignment compiled ~4 s of generic code here."""
     n = ys.shape[1]
     nt = tq.shape[0]
     out = np.empty((n, nt))
@@ -395,15 +396,7 @@ def dense_eval(ts, ys, q1s, q2s, m, tq):
             for j in range(n):
                 out[j, k] = ys[0, j]
             continue
-        lo = 0
-        hi = m  # invariant: the step is in [lo, hi)
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if ts[mid] <= tk:
-                lo = mid
-            else:
-                hi = mid
-        i = lo
+        i = last_at_or_before(ts, 0, m, tk)  # the step [ts[i], ts[i + 1]] holding tk (clamped to the run)
         s = min(max((tk - ts[i]) / (ts[i + 1] - ts[i]), 0.0), 1.0)
         s1 = 1.0 - s
         for j in range(n):

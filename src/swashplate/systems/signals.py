@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.jit import kernel
+from ..physics.search import last_at_or_before
 
 __all__ = ["HOLD", "LINEAR", "SINE", "Signal", "eval_signal", "table_segment"]
 
@@ -42,22 +43,14 @@ def eval_signal(kind, coef, tt, tv, t):
 @kernel
 def table_segment(tt, t):
     """The table search (every tabulated input uses it): k with tt[k] <= t < tt[k + 1]; -1 at or before the
-    first time, n - 1 at or after the last (the value is held there). Bisection for the last k with tt[k] <= t,
-    as ``np.searchsorted(tt, t, side="right") - 1`` gives (whose generic code compiles in ~2.5 s)."""
+    first time, n - 1 at or after the last (the value is held there): ``np.searchsorted(tt, t, side="right") - 1``
+    by :func:`~swashplate.physics.search.last_at_or_before`."""
     n = tt.shape[0]
     if t <= tt[0]:
         return -1
     if t >= tt[n - 1]:
         return n - 1
-    lo = 0
-    hi = n - 1  # tt[lo] <= t < tt[hi]
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if tt[mid] <= t:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    return last_at_or_before(tt, 0, n - 1, t)
 
 
 @dataclass(frozen=True)
