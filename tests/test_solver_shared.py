@@ -121,6 +121,9 @@ def test_background_compile_starts_one_child_only_when_the_entry_point_is_missin
     monkeypatch.setattr(_shared, "is_cached", lambda: True)
     assert not _shared.compile_in_background() and not started  # cached: nothing to do
     monkeypatch.setattr(_shared, "is_cached", lambda: False)
+    monkeypatch.setattr(_shared, "compiling_elsewhere", lambda: True)
+    assert not _shared.compile_in_background() and not started  # another process holds the lock: it compiles
+    monkeypatch.setattr(_shared, "compiling_elsewhere", lambda: False)
     monkeypatch.setenv(_shared.NO_BACKGROUND_ENV, "1")
     assert not _shared.compile_in_background() and not started  # the child itself, or the user said no
     monkeypatch.delenv(_shared.NO_BACKGROUND_ENV)

@@ -35,7 +35,8 @@ from numba import njit, typeof, types
 
 from ._codegen import load_generated, lock_held, numba_cached
 
-__all__ = ["accepts", "background_started", "compile_in_background", "compiling_elsewhere", "entry", "is_cached", "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
+__all__ = ["accepts", "background_started", "compile_in_background", "compiling_elsewhere", "entry", "is_cached",
+           "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
 
 _VEC = types.float64[::1]
 _IVEC = types.int64[::1]
@@ -135,13 +136,15 @@ def compile_in_background() -> bool:
 
     The child (``python -c "...entry()"``, output discarded) takes :func:`entry`'s lock before this process can
     need it (a command spends seconds on imports and on its model's kernels first). Nothing happens when the entry
-    point is cached (the usual case: a file check), when numba's JIT is disabled, in the child itself, or when
-    ``SWASHPLATE_NO_BACKGROUND_COMPILE`` is set."""
+    point is cached (the usual case: a file check), when another process is compiling it already (pytest's
+    controller started a child: its workers' in-process CLI calls start none), when numba's JIT is disabled, in the
+    child itself, or when ``SWASHPLATE_NO_BACKGROUND_COMPILE`` is set. The child outlives a command that ends
+    early (a bad input) and finishes the compilation for the next one; it writes only to the cache directory."""
     if _BACKGROUND or _ENTRY is not None or os.environ.get(NO_BACKGROUND_ENV):
         return False
     from numba.core import config
 
-    if config.DISABLE_JIT or is_cached():
+    if config.DISABLE_JIT or is_cached() or compiling_elsewhere():
         return False
     env = {**os.environ, NO_BACKGROUND_ENV: "1"}
     try:
