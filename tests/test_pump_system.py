@@ -13,10 +13,11 @@ from swashplate.solve import SolverOptions, simulate
 from swashplate.systems.pump import SwashInput, lumped_moment_from_result, pump_model, pump_system
 
 FAST = SolverOptions(progress=False, sample_rate_hz=100_000)
-#: The rigid-oil checks against the kinematic closed forms integrate with Rodas4 (a Jacobian every step): on 100x
-#: stiffer oil (1.6e11 Pa) ROS34PW2 (the pump's default before Rodas4) overstates the dense-output flow ripple of 9 pistons (9.9 % against
-#: the kinematic 1.53 %; LSODA and Rodas4 give 1.65 %) and understates the mean flow by 5e-4, even with a fresh
-#: Jacobian every step (2.8 %): a known limit of the default on extreme stiffness (README, Benchmarks).
+#: The rigid-oil checks against the kinematic closed forms integrate with Rodas4 (a Jacobian every step; the pump's
+#: default now): on 100x stiffer oil (1.6e11 Pa) ROS34PW2, the default before, overstates the dense-output flow
+#: ripple of 9 pistons (9.9 % against the kinematic 1.53 %; LSODA and Rodas4 give 1.65 %) and understates the mean
+#: flow by 5e-4, even with a fresh Jacobian every step (2.8 %): a known limit of ROS34PW2 on extreme stiffness
+#: (README, Benchmarks).
 RIGID = SolverOptions(progress=False, sample_rate_hz=100_000, method="Rodas4")
 
 
