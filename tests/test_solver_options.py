@@ -102,7 +102,7 @@ def test_auto_resolves_to_the_system_s_own_choice_and_an_explicit_method_wins():
     assert res["x"][-1] == pytest.approx(ref["x"][-1], rel=1e-5)
 
 
-def test_the_pump_models_run_rodas4_with_the_composed_jacobian(paper_params):
+def test_the_pump_alone_runs_rodas4_with_the_composed_jacobian(paper_params):
     from swashplate.systems.pump import PUMP_AUTO_METHOD, SwashInput, pump_model, pump_system
 
     model = pump_model(paper_params, swash=SwashInput.constant(math.radians(18)), speed_rad_s=150.0,
