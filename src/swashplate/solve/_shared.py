@@ -91,18 +91,29 @@ def signature() -> tuple:
             _IVEC, _VEC, _MAT, _MAT, _MAT)
 
 
+_DIGEST: str | None = None
+
+
 def _path() -> Path:
+    """The entry module's file: the cache directory (read each time: it follows ``$SWASHPLATE_CACHE_DIR``) and the
+    fingerprint of the integrator's sources (hashed once per process)."""
+    global _DIGEST
     from ._codegen import cache_dir
 
-    here = Path(__file__).parent
-    h = hashlib.sha1()
-    for name in ("_engine.py", "_linalg.py", "_shared.py"):
-        h.update((here / name).read_bytes())
-    return cache_dir() / f"{_PREFIX}{h.hexdigest()[:16]}.py"
+    if _DIGEST is None:
+        here = Path(__file__).parent
+        h = hashlib.sha1()
+        for name in ("_engine.py", "_linalg.py", "_shared.py"):
+            h.update((here / name).read_bytes())
+        _DIGEST = h.hexdigest()[:16]
+    return cache_dir() / f"{_PREFIX}{_DIGEST}.py"
 
 
 def is_cached() -> bool:
-    """Whether numba's disk cache holds the compiled entry point of this integrator version."""
+    """Whether numba's disk cache holds the compiled entry point of this integrator version (True at once when this
+    process has loaded it)."""
+    if _ENTRY is not None:
+        return True
     p = _path()
     return p.is_file() and numba_cached(p, "run")
 
