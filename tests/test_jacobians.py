@@ -166,3 +166,70 @@ def test_composed_jacobian_matches_forward_differences_and_the_sparsity(paper_pa
     # the counters' rows come from the fallback: d(displaced volume)/dt = displacement flow, a function of the shaft
     # angle only (and that sum is identically zero), the port counters follow the chambers' pressures
     assert np.any(jac[s.state_index("volumes.port_a"), :] != 0.0)
+
+
+def _mechanism_blocks(paper_params):
+    from swashplate.systems.blocks.ball_screw import ball_screw
+    from swashplate.systems.blocks.controllers import current_pi, position_pid, single_pid, speed_pi
+    from swashplate.systems.blocks.drive import motor_drive
+    from swashplate.systems.blocks.friction import dahl_nut, lugre_nut
+    from swashplate.systems.blocks.swash_plate import moment_sum, swash_plate
+
+    p = paper_params
+    stop = p.swash_plate.stop_angle_rad
+    lever = p.swash_plate.lever_m
+    beyond = lever * math.tan(stop + 0.01)  # nut position with the plate 0.01 rad into its stop
+    # (block, [(x, u), ...]): points off every corner (clamps, stops, sign changes), some in the smooth bands
+    return {
+        "drive": (motor_drive(p), [([5.0, 100.0, 1e-4, 90.0], [24.0, 2e3, 3e3]),
+                                   ([-2.0, 0.2, -3e-5, 0.1], [-10.0, -500.0, 1e3])]),
+        "screw": (ball_screw(p), [([5e-6], [50.0, 0.01, 0.02, 500.0]), ([-2e-5], [-30.0, -0.02, -0.1, 2e3]),
+                                  ([3e-6], [10.0, 0.0, 0.0, -100.0]), ([4e-4], [10.0, 0.005, 0.0, 10.0])]),
+        "plate": (swash_plate(p), [([0.02, 0.05], [1e3, 50.0, 20.0, 1e-4]), ([-0.01, -1e-4], [-300.0, 5.0, -8.0, 0.0]),
+                                   ([beyond, 0.03], [500.0, 0.0, 0.0, 2e-4]), ([-beyond, 0.2], [0.0, 0.0, 10.0, 0.0]),
+                                   ([0.02, 3.0], [0.0, 0.0, 0.0, 5e-2])]),  # the v^2 (Coriolis) terms dominant
+        "lugre": (lugre_nut(p), [([1e-6], [1e-3]), ([-2e-6], [-2e-3]), ([3e-7], [1e-5])]),
+        "lugre_off": (lugre_nut(p, enabled=False), [([1e-6], [1e-3])]),
+        "dahl": (dahl_nut(p), [([1e-6], [1e-3]), ([-2e-6], [-4e-4])]),
+        "position": (position_pid(p), [([1.0, 0.1], [0.3, 0.29]), ([50.0, -0.2], [-0.3, 0.3])]),
+        "single_pid": (single_pid(p, "pid_current"), [([0.5, 0.1], [0.3, 0.2999])]),
+        "speed": (speed_pi(p), [([2.0], [100.0, 99.5]), ([1e3], [300.0, -300.0])]),
+        "current": (current_pi(p), [([3.0], [5.0, 4.9, 100.0]), ([1e3], [50.0, -50.0, 10.0])]),
+        "moments": (moment_sum(), [([], [3.0, -20.0, 5.0, 50.0])]),
+    }
+
+
+@pytest.mark.parametrize("name", ["drive", "screw", "plate", "lugre", "lugre_off", "dahl", "position", "single_pid",
+                                  "speed", "current", "moments"])
+def test_mechanism_block_jacobians_match_finite_differences(paper_params, name):
+    """Every block on the mechanism's path gives a hand-derived Jacobian: each entry against central differences
+    with steps relative to each variable (1e-5 of it; 1e-4 on the screw, whose series law is solved by Newton
+    iteration: smaller steps difference its convergence noise). Points include the clamped
+    controllers, the plate in its stop, the piezo force below zero and the drive in its friction's smooth band."""
+    block, points = _mechanism_blocks(paper_params)[name]
+    assert block.spec.jacobian_kernel is not None
+    for x, u in points:
+        x, u = np.array(x, dtype=float), np.array(u, dtype=float)
+        v0 = np.concatenate([x, u])
+        nx, ny = len(x), len(block.spec.outputs)
+        h = (1e-4 if name == "screw" else 1e-5) * np.maximum(np.abs(v0), 1e-9)
+
+        def ev(v, nx=nx, ny=ny):
+            y, f = np.zeros(ny), np.zeros(nx)
+            block.spec.output_kernel(0.0, v[:nx], v[nx:], block.p, y)
+            if nx:
+                block.spec.rhs_kernel(0.0, v[:nx], v[nx:], block.p, y, f)
+            return np.concatenate([y, f])
+
+        num = np.empty((ny + nx, len(v0)))
+        for j in range(len(v0)):
+            vp, vm = v0.copy(), v0.copy()
+            vp[j] += h[j]
+            vm[j] -= h[j]
+            num[:, j] = (ev(vp) - ev(vm)) / (2 * h[j])
+        y0 = ev(v0)[:ny]
+        ay, af = _analytic(block, x, u, y0)
+        ana = np.vstack([ay, af])
+        err = _row_error(ana, num, np.abs(v0) + 1e-9)
+        assert err.max() < 1e-5, (name, x, u, int(err.argmax()), err.max())
+        assert np.count_nonzero(ana) > 0

@@ -10,6 +10,8 @@ between the nuts adds its delivered force to the preload.
 
 from __future__ import annotations
 
+import math
+
 from ...physics.ball_screw import (
     axial_shaft_stiffness,
     chain_force,
@@ -71,7 +73,56 @@ def ball_screw_rhs(t, x, u, p, y, dx):
     dx[X.chain_deflection] = p[P.k1] * u[U.screw_speed] - u[U.nut_velocity]
 
 
-BALL_SCREW = LAYOUT.spec(ball_screw_out, ball_screw_rhs, doc=__doc__)
+@kernel
+def ball_screw_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived. The series law ``K (u - s) = F_N(s, F_pre)`` differentiated implicitly (``k_n = dF_N/ds``,
+    ``F_N' = dF_N/dF_pre``, ``S = K + k_n``): ``dF/du = K k_n / S`` (the tangent stiffness), ``dF/dK = (u - s) k_n / S``,
+    ``dF/dF_pre = K F_N' / S``; ``ds/du = K / S``, ``ds/dK = (u - s) / S``, ``ds/dF_pre = -F_N' / S``;
+    ``K_lin`` is proportional to ``1/B`` (Eqs 6-8), so ``dK/dx = -K / B``; the tangent stiffness
+    ``K k_n / S`` through ``dk_n/ds`` and ``dk_n/dF_pre`` of the Hertz halves (``F = c delta^1.5``)."""
+    f_in = u[U.piezo_force]
+    s_pzt = 1.0 if f_in > 0.0 else 0.0  # d max(F_pzt, 0) / dF_pzt
+    preload = p[P.base_preload] + max(f_in, 0.0)
+    b = p[P.bearing_to_nut] + u[U.nut_position]
+    k = linear_chain(p, u[U.nut_position])
+    k_x = -k / b
+    c = p[P.hertz]
+    uu = x[X.chain_deflection]
+    s = y[Y.nut_deflection]
+    d0 = (preload / c) ** (2.0 / 3.0)
+    d0_pre = 2.0 / 3.0 * d0 / preload
+    ra = math.sqrt(d0 + s) if d0 + s > 0.0 else 0.0
+    rb = math.sqrt(d0 - s) if d0 - s > 0.0 else 0.0
+    kn = 1.5 * c * (ra + rb)
+    fn_pre = 1.5 * c * (ra - rb) * d0_pre
+    ia = 1.0 / ra if ra > 0.0 else 0.0
+    ib = 1.0 / rb if rb > 0.0 else 0.0
+    kn_s = 0.75 * c * (ia - ib)
+    kn_pre = 0.75 * c * (ia + ib) * d0_pre
+    sk = k + kn
+    f_u, f_k, f_pre = k * kn / sk, (uu - s) * kn / sk, k * fn_pre / sk
+    s_u, s_k, s_pre = k / sk, (uu - s) / sk, -fn_pre / sk
+    kt_kn, kt_k = k * k / (sk * sk), kn * kn / (sk * sk)
+    damp = p[P.axial_damping]
+    dydx[Y.drive_force, X.chain_deflection] = f_u
+    dydu[Y.drive_force, U.nut_position] = f_k * k_x
+    dydu[Y.drive_force, U.piezo_force] = f_pre * s_pzt
+    dydu[Y.drive_force, U.screw_speed] = damp * p[P.k1]
+    dydu[Y.drive_force, U.nut_velocity] = -damp
+    dydx[Y.nut_deflection, X.chain_deflection] = s_u
+    dydu[Y.nut_deflection, U.nut_position] = s_k * k_x
+    dydu[Y.nut_deflection, U.piezo_force] = s_pre * s_pzt
+    dydx[Y.stiffness, X.chain_deflection] = kt_kn * kn_s * s_u
+    dydu[Y.stiffness, U.nut_position] = (kt_kn * kn_s * s_k + kt_k) * k_x
+    dydu[Y.stiffness, U.piezo_force] = kt_kn * (kn_s * s_pre + kn_pre) * s_pzt
+    dydu[Y.preload, U.piezo_force] = s_pzt
+    dydu[Y.piezo_force, U.piezo_force] = s_pzt
+    dydx[Y.chain_deflection, X.chain_deflection] = 1.0
+    dfdu[X.chain_deflection, U.screw_speed] = p[P.k1]
+    dfdu[X.chain_deflection, U.nut_velocity] = -1.0
+
+
+BALL_SCREW = LAYOUT.spec(ball_screw_out, ball_screw_rhs, doc=__doc__, jacobian=ball_screw_jacobian)
 
 
 def ball_screw(params, name: str = "screw", **values) -> Block:

@@ -7,7 +7,7 @@ or given. Each loop clamps its output (speed, current, voltage limits) with back
 
 from __future__ import annotations
 
-from ...control.cascade import gains_from_bandwidths, pid_law, single_pid_gains
+from ...control.cascade import gains_from_bandwidths, pid_law, pid_law_slopes, single_pid_gains
 from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
@@ -60,7 +60,32 @@ def position_rhs(t, x, u, p, y, dx):
     dx[XP.filtered_angle] = (u[UP.angle] - x[XP.filtered_angle]) / p[PP.tf]
 
 
-POSITION_PID = POSITION_PID_LAYOUT.spec(position_out, position_rhs, doc="w_cmd = clamp(kp e + I - kp td (gamma - q)/tf, +-w_max); q' = (gamma - q)/tf (derivative on measurement).")
+@kernel
+def position_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived: the law's slopes (:func:`~swashplate.control.cascade.pid_law_slopes`) through
+    ``e = gamma_cmd - gamma``, ``I``, and the derivative term ``-kp td (gamma - q) / tf``; ``q' = (gamma - q)/tf``."""
+    gamma = u[UP.angle]
+    kd = p[PP.kp] * p[PP.td] / p[PP.tf] if p[PP.td] > 0.0 else 0.0
+    d_term = -kd * (gamma - x[XP.filtered_angle])
+    out_v, rate_v = pid_law_slopes(u[UP.angle_cmd] - gamma, x[XP.integral], p[PP.kp], p[PP.ti], p[PP.limit], d_term,
+                                   p[PP.anti_windup])
+    # v = kp e + I + d_term: dv/dgamma_cmd = kp, dv/dgamma = -kp - kd, dv/dI = 1, dv/dq = kd
+    dydu[YP.speed_cmd, UP.angle_cmd] = out_v * p[PP.kp]
+    dydu[YP.speed_cmd, UP.angle] = out_v * (-p[PP.kp] - kd)
+    dydx[YP.speed_cmd, XP.integral] = out_v
+    dydx[YP.speed_cmd, XP.filtered_angle] = out_v * kd
+    dfdu[XP.integral, UP.angle_cmd] = rate_v * p[PP.kp]
+    dfdu[XP.integral, UP.angle] = rate_v * (-p[PP.kp] - kd)
+    dfdx[XP.integral, XP.integral] = rate_v
+    dfdx[XP.integral, XP.filtered_angle] = rate_v * kd
+    if p[PP.ti] > 0.0:  # the error's own integral gain, outside v
+        dfdu[XP.integral, UP.angle_cmd] += p[PP.kp] / p[PP.ti]
+        dfdu[XP.integral, UP.angle] -= p[PP.kp] / p[PP.ti]
+    dfdu[XP.filtered_angle, UP.angle] = 1.0 / p[PP.tf]
+    dfdx[XP.filtered_angle, XP.filtered_angle] = -1.0 / p[PP.tf]
+
+
+POSITION_PID = POSITION_PID_LAYOUT.spec(position_out, position_rhs, jacobian=position_jacobian, doc="w_cmd = clamp(kp e + I - kp td (gamma - q)/tf, +-w_max); q' = (gamma - q)/tf (derivative on measurement).")
 
 # ---------------------------------------------------------------------------------------------- single PID
 #: The paper-like single swash-angle PID: the position PID's law and kernels, its output the current command
@@ -73,7 +98,7 @@ SINGLE_PID_LAYOUT = Layout(
     outputs=(Var("command", "A or V"),),
     params=tuple(Param(q.name, q.unit) for q in POSITION_PID_LAYOUT.params),
 )
-SINGLE_PID = SINGLE_PID_LAYOUT.spec(position_out, position_rhs,
+SINGLE_PID = SINGLE_PID_LAYOUT.spec(position_out, position_rhs, jacobian=position_jacobian,
                                     doc="u = clamp(kp e + I - kp td (gamma - q)/tf, +-u_max): one PID, no speed loop.")
 
 
@@ -101,7 +126,33 @@ def speed_rhs(t, x, u, p, y, dx):
                                p[PS.anti_windup])[1]
 
 
-SPEED_PI = SPEED_PI_LAYOUT.spec(speed_out, speed_rhs, doc="i_cmd = clamp(kp (w_cmd - w) + I, +-i_max): the drive's current-command clamp.")
+@kernel
+def _pi_jacobian(error, integral, kp, ti, limit, ff, aw, y_row, x_row, dfdx, dydx, dfdu, dydu, u_cmd, u_meas, u_ff,
+                 ff_gain):
+    """A PI law's rows: ``v = kp (u_cmd - u_meas) + I + ff_gain u_ff`` through the clamp (out) and the integrator
+    (rate, with the error's ``kp / ti``); ``u_ff < 0``: no feedforward input."""
+    out_v, rate_v = pid_law_slopes(error, integral, kp, ti, limit, ff, aw)
+    e_rate = kp / ti if ti > 0.0 else 0.0
+    dydu[y_row, u_cmd] = out_v * kp
+    dydu[y_row, u_meas] = -out_v * kp
+    dydx[y_row, x_row] = out_v
+    dfdu[x_row, u_cmd] = rate_v * kp + e_rate
+    dfdu[x_row, u_meas] = -rate_v * kp - e_rate
+    dfdx[x_row, x_row] = rate_v
+    if u_ff >= 0:
+        dydu[y_row, u_ff] = out_v * ff_gain
+        dfdu[x_row, u_ff] = rate_v * ff_gain
+
+
+@kernel
+def speed_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived (:func:`_pi_jacobian`)."""
+    _pi_jacobian(u[US.speed_cmd] - u[US.speed], x[XS.integral], p[PS.kp], p[PS.ti], p[PS.limit], 0.0,
+                 p[PS.anti_windup], YS.current_cmd, XS.integral, dfdx, dydx, dfdu, dydu, US.speed_cmd, US.speed, -1,
+                 0.0)
+
+
+SPEED_PI = SPEED_PI_LAYOUT.spec(speed_out, speed_rhs, jacobian=speed_jacobian, doc="i_cmd = clamp(kp (w_cmd - w) + I, +-i_max): the drive's current-command clamp.")
 
 # ---------------------------------------------------------------------------------------------- current PI
 CURRENT_PI_LAYOUT = Layout(
@@ -132,7 +183,15 @@ def current_rhs(t, x, u, p, y, dx):
     dx[XC.integral] = _current_law(x, u, p)[1]
 
 
-CURRENT_PI = CURRENT_PI_LAYOUT.spec(current_out, current_rhs, doc="V = clamp(kp (i_cmd - i) + I + C_e w, +-V_max): back-EMF feedforward, DC-bus clamp.")
+@kernel
+def current_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived (:func:`_pi_jacobian`, the back-EMF feedforward ``C_e w`` through the speed input)."""
+    _pi_jacobian(u[UC.current_cmd] - u[UC.current], x[XC.integral], p[PC.kp], p[PC.ti], p[PC.limit],
+                 p[PC.back_emf] * u[UC.speed], p[PC.anti_windup], YC.voltage, XC.integral, dfdx, dydx, dfdu, dydu,
+                 UC.current_cmd, UC.current, UC.speed, p[PC.back_emf])
+
+
+CURRENT_PI = CURRENT_PI_LAYOUT.spec(current_out, current_rhs, jacobian=current_jacobian, doc="V = clamp(kp (i_cmd - i) + I + C_e w, +-V_max): back-EMF feedforward, DC-bus clamp.")
 
 
 def position_pid(params, name: str = "position", **values) -> Block:

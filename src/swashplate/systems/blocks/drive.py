@@ -11,7 +11,9 @@ so that micro-radian twists are not the difference of two large angles.
 
 from __future__ import annotations
 
-from ...physics.drivetrain import preload_drag_coefficient, screw_conversion_factor, screw_friction_torque
+import math
+
+from ...physics.drivetrain import preload_drag_coefficient, screw_conversion_factor, screw_friction_torque, smooth_sign
 from ...physics.jit import kernel
 from ...physics.motor import armature_current_rate
 from ..block import Block, Layout, Param, Var, from_section
@@ -72,7 +74,43 @@ def drive_rhs(t, x, u, p, y, dx):
     dx[X.screw_speed] = (t_in - p[P.screw_damping] * w1 - p[P.k1] * u[U.axial_force]) / p[P.screw_inertia]
 
 
-MOTOR_DRIVE = LAYOUT.spec(drive_out, drive_rhs, feedthrough=False, doc=__doc__)
+@kernel
+def drive_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived (linear but for the friction torque ``T_f(w0, F_pre) = T(F_pre) tanh(w0 / w_s)``, whose slopes
+    are ``T (1 - tanh^2) / w_s`` and ``K_p P_h / (2 pi) tanh``); tested against finite differences."""
+    kc, cc = p[P.coupling_stiffness], p[P.coupling_damping]
+    j1, j2 = p[P.rotor_inertia], p[P.screw_inertia]
+    w_s = p[P.coulomb_smoothing]
+    th = smooth_sign(x[X.motor_speed], w_s)
+    t_level = p[P.coulomb_torque] + p[P.preload_drag] * u[U.preload] * p[P.lead] / (2.0 * math.pi)
+    tf_w = t_level * (1.0 - th * th) / w_s
+    tf_pre = p[P.preload_drag] * p[P.lead] / (2.0 * math.pi) * th
+    dydx[Y.current, X.current] = 1.0
+    dydx[Y.motor_speed, X.motor_speed] = 1.0
+    dydx[Y.screw_speed, X.screw_speed] = 1.0
+    dydx[Y.motor_torque, X.current] = p[P.torque_constant]
+    dydx[Y.coupling_torque, X.coupling_twist] = kc
+    dydx[Y.coupling_torque, X.motor_speed] = cc
+    dydx[Y.coupling_torque, X.screw_speed] = -cc
+    dydx[Y.coupling_twist, X.coupling_twist] = 1.0
+    lh = p[P.inductance]
+    dfdx[X.current, X.current] = -p[P.resistance] / lh
+    dfdx[X.current, X.motor_speed] = -p[P.back_emf] / lh
+    dfdu[X.current, U.voltage] = 1.0 / lh
+    dfdx[X.motor_speed, X.current] = p[P.torque_constant] / j1
+    dfdx[X.motor_speed, X.motor_speed] = (-p[P.motor_damping] - cc - tf_w) / j1
+    dfdx[X.motor_speed, X.coupling_twist] = -kc / j1
+    dfdx[X.motor_speed, X.screw_speed] = cc / j1
+    dfdu[X.motor_speed, U.preload] = -tf_pre / j1
+    dfdx[X.coupling_twist, X.motor_speed] = 1.0
+    dfdx[X.coupling_twist, X.screw_speed] = -1.0
+    dfdx[X.screw_speed, X.coupling_twist] = kc / j2
+    dfdx[X.screw_speed, X.motor_speed] = cc / j2
+    dfdx[X.screw_speed, X.screw_speed] = (-cc - p[P.screw_damping]) / j2
+    dfdu[X.screw_speed, U.axial_force] = -p[P.k1] / j2
+
+
+MOTOR_DRIVE = LAYOUT.spec(drive_out, drive_rhs, feedthrough=False, doc=__doc__, jacobian=drive_jacobian)
 
 
 def motor_drive(params, name: str = "drive", **values) -> Block:

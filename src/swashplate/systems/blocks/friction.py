@@ -11,6 +11,8 @@ Swapping one for the other is one line in a composition (same inputs, outputs an
 
 from __future__ import annotations
 
+import math
+
 from ...physics.friction import dahl_state_rate, lugre_force, lugre_state_rate
 from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
@@ -55,7 +57,31 @@ def lugre_rhs(t, x, u, p, y, dx):
     dx[X.bristle] = _lugre(x, u, p)[0]
 
 
-LUGRE_NUT = LAYOUT.spec(lugre_out, lugre_rhs, doc="LuGre friction on the nut (Eqs 14-16).")
+@kernel
+def lugre_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived from Eqs 14-16: with ``g(v) = F_c + (F_s - F_c) e^{-(v/v_s)^2}``,
+    ``dz'/dz = -sigma_0 |v| / g``, ``dz'/dv = 1 - sigma_0 z (sgn(v) g - |v| g') / g^2`` and
+    ``F = sigma_0 z + sigma_1 z' + sigma_2 v``; off: ``z' = -1000 z``, ``F = 0``."""
+    if p[P.enabled] <= 0.0:
+        dfdx[X.bristle, X.bristle] = -1e3
+        return
+    v = u[U.velocity]
+    z = x[X.bristle]
+    s0 = p[P.sigma0]
+    r = v / p[P.stribeck_velocity]
+    e = math.exp(-r * r)
+    g = p[P.coulomb] + (p[P.static] - p[P.coulomb]) * e
+    g_v = (p[P.static] - p[P.coulomb]) * e * (-2.0 * r / p[P.stribeck_velocity])
+    sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    dz_z = -s0 * abs(v) / g
+    dz_v = 1.0 - s0 * z * (sv * g - abs(v) * g_v) / (g * g)
+    dfdx[X.bristle, X.bristle] = dz_z
+    dfdu[X.bristle, U.velocity] = dz_v
+    dydx[Y.force, X.bristle] = s0 + p[P.sigma1] * dz_z
+    dydu[Y.force, U.velocity] = p[P.sigma1] * dz_v + p[P.sigma2]
+
+
+LUGRE_NUT = LAYOUT.spec(lugre_out, lugre_rhs, doc="LuGre friction on the nut (Eqs 14-16).", jacobian=lugre_jacobian)
 
 DAHL_LAYOUT = Layout(
     "dahl_nut",
@@ -75,7 +101,19 @@ def dahl_rhs(t, x, u, p, y, dx):
     dx[XD.bristle] = dahl_state_rate(u[UD.velocity], x[XD.bristle], p[PD.sigma0], p[PD.coulomb])
 
 
-DAHL_NUT = DAHL_LAYOUT.spec(dahl_out, dahl_rhs, doc="Dahl friction on the nut.")
+@kernel
+def dahl_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived: ``dz'/dz = -sigma_0 |v| / F_c``, ``dz'/dv = 1 - sigma_0 sgn(v) z / F_c``,
+    ``F = sigma_0 z + sigma_2 v``."""
+    v = u[UD.velocity]
+    sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    dfdx[XD.bristle, XD.bristle] = -p[PD.sigma0] * abs(v) / p[PD.coulomb]
+    dfdu[XD.bristle, UD.velocity] = 1.0 - p[PD.sigma0] * sv * x[XD.bristle] / p[PD.coulomb]
+    dydx[YD.force, XD.bristle] = p[PD.sigma0]
+    dydu[YD.force, UD.velocity] = p[PD.sigma2]
+
+
+DAHL_NUT = DAHL_LAYOUT.spec(dahl_out, dahl_rhs, doc="Dahl friction on the nut.", jacobian=dahl_jacobian)
 
 
 def lugre_nut(params, name: str = "nut", enabled: bool = True, **values) -> Block:

@@ -83,7 +83,69 @@ def plate_rhs(t, x, u, p, y, dx):
     dx[X.nut_velocity] = (u[U.drive_force] - u[U.friction_force] + g1 * m_sw - j_sw * g1 * g2 * v * v) / m_eff
 
 
-SWASH_PLATE = LAYOUT.spec(plate_out, plate_rhs, feedthrough=False, doc=__doc__)
+@kernel
+def _stop_slopes(gamma, gamma_dot, p):
+    """``(dM_stop/dgamma, dM_stop/dgammadot)`` of :func:`stop_moment`: ``(-k, -c)`` while the stop pushes, else 0."""
+    if p[P.end_stops] == 0.0 or abs(gamma) - p[P.stop_angle] <= 0.0:
+        return 0.0, 0.0
+    sg = 1.0 if gamma > 0.0 else -1.0
+    if p[P.stop_stiffness] * (abs(gamma) - p[P.stop_angle]) + p[P.stop_damping] * sg * gamma_dot <= 0.0:
+        return 0.0, 0.0
+    return -p[P.stop_stiffness], -p[P.stop_damping]
+
+
+@kernel
+def plate_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived from :func:`plate_out` / :func:`plate_rhs` (tested against finite differences in
+    ``tests/test_jacobians.py``). With ``g1, g2, g3`` the first three derivatives of gamma(x) (tangent kinematics:
+    ``g3 = 2 l (3x^2 - l^2) / (l^2 + x^2)^3``; small angle: 0), ``N`` the right-hand side of Eq 10 and ``m_eff``
+    its effective mass: ``dv'/dz = (dN/dz m_eff - N dm_eff/dz) / m_eff^2``."""
+    xn = x[X.nut_position]
+    v = x[X.nut_velocity]
+    lever = p[P.lever]
+    g1, g2 = angle_derivatives(xn, lever, p[P.kinematics])
+    if p[P.kinematics] == TANGENT:
+        q = lever * lever + xn * xn
+        g3 = 2.0 * lever * (3.0 * xn * xn - lever * lever) / (q * q * q)
+    else:
+        g3 = 0.0
+    gd = g1 * v
+    ms_g, ms_gd = _stop_slopes(y[Y.angle], gd, p)
+    stop_x = ms_g * g1 + ms_gd * g2 * v  # d M_stop / d x
+    stop_v = ms_gd * g1
+    # outputs
+    dydx[Y.angle, X.nut_position] = g1
+    dydx[Y.angle_deg, X.nut_position] = math.degrees(g1)
+    dydx[Y.rate, X.nut_position] = g2 * v
+    dydx[Y.rate, X.nut_velocity] = g1
+    dydx[Y.nut_position, X.nut_position] = 1.0
+    dydx[Y.nut_velocity, X.nut_velocity] = 1.0
+    dydx[Y.lever_gain, X.nut_position] = g2
+    dydx[Y.stop_moment, X.nut_position] = stop_x
+    dydx[Y.stop_moment, X.nut_velocity] = stop_v
+    # derivatives
+    w = p[P.coulomb_smoothing]
+    th = smooth_sign(gd, w)
+    m_sw = u[U.moment] - p[P.damping] * gd - p[P.coulomb_moment] * th + y[Y.stop_moment]
+    msd = -p[P.damping] - p[P.coulomb_moment] * (1.0 - th * th) / w  # d m_sw / d gammadot, without the stop
+    msw_x = msd * g2 * v + stop_x
+    msw_v = msd * g1 + stop_v
+    j_sw = p[P.inertia] + u[U.extra_inertia]
+    m_eff = p[P.nut_mass] + j_sw * g1 * g1
+    num = u[U.drive_force] - u[U.friction_force] + g1 * m_sw - j_sw * g1 * g2 * v * v
+    num_x = g2 * m_sw + g1 * msw_x - j_sw * v * v * (g2 * g2 + g1 * g3)
+    num_v = g1 * msw_v - 2.0 * j_sw * g1 * g2 * v
+    meff_x = 2.0 * j_sw * g1 * g2
+    dfdx[X.nut_position, X.nut_velocity] = 1.0
+    dfdx[X.nut_velocity, X.nut_position] = (num_x * m_eff - num * meff_x) / (m_eff * m_eff)
+    dfdx[X.nut_velocity, X.nut_velocity] = num_v / m_eff
+    dfdu[X.nut_velocity, U.drive_force] = 1.0 / m_eff
+    dfdu[X.nut_velocity, U.friction_force] = -1.0 / m_eff
+    dfdu[X.nut_velocity, U.moment] = g1 / m_eff
+    dfdu[X.nut_velocity, U.extra_inertia] = (-g1 * g2 * v * v * m_eff - num * g1 * g1) / (m_eff * m_eff)
+
+
+SWASH_PLATE = LAYOUT.spec(plate_out, plate_rhs, feedthrough=False, doc=__doc__, jacobian=plate_jacobian)
 
 SUM_LAYOUT = Layout(
     "moment_sum",
@@ -100,7 +162,21 @@ def sum_out(t, x, u, p, y):
     y[YS.force] = u[US.lever_gain] * m
 
 
-MOMENT_SUM = SUM_LAYOUT.spec(sum_out, doc="M = M_ext + M_lumped + M_pump; its force on the nut gamma'(x) M.")
+@kernel
+def sum_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived (linear in the moments): dM/dM_k = 1, dF/dM_k = gamma', dF/dgamma' = M."""
+    g = u[US.lever_gain]
+    dydu[YS.moment, US.external] = 1.0
+    dydu[YS.moment, US.pump] = 1.0
+    dydu[YS.moment, US.lumped] = 1.0
+    dydu[YS.force, US.external] = g
+    dydu[YS.force, US.pump] = g
+    dydu[YS.force, US.lumped] = g
+    dydu[YS.force, US.lever_gain] = u[US.external] + u[US.lumped] + u[US.pump]
+
+
+MOMENT_SUM = SUM_LAYOUT.spec(sum_out, doc="M = M_ext + M_lumped + M_pump; its force on the nut gamma'(x) M.",
+                             jacobian=sum_jacobian)
 
 
 def swash_plate(params, name: str = "plate", **values) -> Block:
