@@ -173,12 +173,14 @@ def _mechanism_blocks(paper_params):
     from swashplate.systems.blocks.controllers import current_pi, position_pid, single_pid, speed_pi
     from swashplate.systems.blocks.drive import motor_drive
     from swashplate.systems.blocks.friction import dahl_nut, lugre_nut
+    from swashplate.systems.blocks.piezo import piezo_blocks
     from swashplate.systems.blocks.swash_plate import moment_sum, swash_plate
 
     p = paper_params
     stop = p.swash_plate.stop_angle_rad
     lever = p.swash_plate.lever_m
     beyond = lever * math.tan(stop + 0.01)  # nut position with the plate 0.01 rad into its stop
+    on, off = piezo_blocks(p, True), piezo_blocks(p, False)  # [stack, force loop, law, amplifier]
     # (block, [(x, u), ...]): points off every corner (clamps, stops, sign changes), some in the smooth bands
     return {
         "drive": (motor_drive(p), [([5.0, 100.0, 1e-4, 90.0], [24.0, 2e3, 3e3]),
@@ -196,18 +198,29 @@ def _mechanism_blocks(paper_params):
         "speed": (speed_pi(p), [([2.0], [100.0, 99.5]), ([1e3], [300.0, -300.0])]),
         "current": (current_pi(p), [([3.0], [5.0, 4.9, 100.0]), ([1e3], [50.0, -50.0, 10.0])]),
         "moments": (moment_sum(), [([], [3.0, -20.0, 5.0, 50.0])]),
+        # the piezo stack and its compensation (systems/blocks/piezo.py), on and off
+        "stack": (on[0], [([50.0, 100.0], [1e3]), ([20.0, -40.0], [-5e3]), ([1.0, 30.0], [10.0])]),
+        "force_loop": (on[1], [([20.0, 1.0], [300.0, 290.0, 40.0]), ([100.0, 50.0], [700.0, 100.0, 110.0]),
+                               ([5.0, -0.5], [50.0, 60.0, 7.0])]),
+        "force_loop_off": (off[1], [([20.0, 1.0], [300.0, 290.0, 40.0])]),
+        "law": (on[2], [([2e3], [1.5e3, 0.1, 0.09]), ([500.0], [-800.0, 0.1, 0.0]), ([2e3], [2e3, 0.3, 0.0])]),
+        "law_off": (off[2], [([2e3], [1.5e3, 0.1, 0.09])]),
+        "amplifier": (on[3], [([], [52.0, 50.0]), ([], [100.0, 20.0]), ([], [-10.0, 5.0])]),
     }
 
 
 @pytest.mark.parametrize("name", ["drive", "screw", "plate", "lugre", "lugre_off", "dahl", "position", "single_pid",
-                                  "speed", "current", "moments"])
+                                  "speed", "current", "moments", "stack", "force_loop", "force_loop_off", "law",
+                                  "law_off", "amplifier"])
 def test_mechanism_block_jacobians_match_finite_differences(paper_params, name):
-    """Every block on the mechanism's path gives a hand-derived Jacobian: each entry against central differences
-    with steps relative to each variable (1e-5 of it; 1e-4 on the screw, whose series law is solved by Newton
-    iteration: smaller steps difference its convergence noise). Points include the clamped
-    controllers, the plate in its stop, the piezo force below zero and the drive in its friction's smooth band."""
+    """Every block on the mechanism's and the piezo compensation's path gives a hand-derived Jacobian: each entry
+    against central differences with steps relative to each variable (1e-5 of it; 1e-4 on the screw, whose series
+    law is solved by Newton iteration: smaller steps difference its convergence noise). Points include the clamped
+    controllers and amplifier, the plate in its stop, the piezo force below zero, the law's clamped request, the
+    disabled loops and the drive in its friction's smooth band."""
     block, points = _mechanism_blocks(paper_params)[name]
     assert block.spec.jacobian_kernel is not None
+    nonzero = 0
     for x, u in points:
         x, u = np.array(x, dtype=float), np.array(u, dtype=float)
         v0 = np.concatenate([x, u])
@@ -232,4 +245,5 @@ def test_mechanism_block_jacobians_match_finite_differences(paper_params, name):
         ana = np.vstack([ay, af])
         err = _row_error(ana, num, np.abs(v0) + 1e-9)
         assert err.max() < 1e-5, (name, x, u, int(err.argmax()), err.max())
-        assert np.count_nonzero(ana) > 0
+        nonzero += np.count_nonzero(ana)
+    assert nonzero > 0  # (a clamped point's Jacobian is zero, rightly: not every point's)

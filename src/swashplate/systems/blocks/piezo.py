@@ -27,7 +27,7 @@ from ...control.stiffness_compensation import deliverable_force, invert_polynomi
 from ...physics.ball_screw import hertz_constant
 from ...physics.jit import kernel
 from ...physics.piezo import hysteresis_rate, polynomial
-from ...physics.preload_loop import delivered_force, stack_force_for
+from ...physics.preload_loop import delivered_force, loop_stiffness, stack_force_for
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["PIEZO_AMPLIFIER", "PIEZO_STACK", "COMPENSATION_LAW", "FORCE_LOOP", "piezo_blocks",
@@ -66,7 +66,27 @@ def amplifier_out(t, x, u, p, y):
     y[YA.current] = p[PA.capacitance] * udot
 
 
-PIEZO_AMPLIFIER = AMP_LAYOUT.spec(amplifier_out, doc="u' = clamp((u_cmd - u)/tau, +-I_max/C), i = C u'.")
+@kernel
+def amplifier_slope(u_cmd, u, time_constant, max_current, capacitance):
+    """``d u' / d u_cmd`` of :func:`amplifier_rate` (``-`` that with respect to ``u``): ``1/tau`` inside the
+    current limit, 0 on it."""
+    slew = max_current / capacitance
+    r = (u_cmd - u) / time_constant
+    return 1.0 / time_constant if -slew < r < slew else 0.0
+
+
+@kernel
+def amplifier_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived: the lag's ``1/tau`` inside the current limit, 0 on it; the current ``C u'``."""
+    g = amplifier_slope(u[UA.voltage_cmd], u[UA.voltage], p[PA.time_constant], p[PA.max_current], p[PA.capacitance])
+    dydu[YA.rate, UA.voltage_cmd] = g
+    dydu[YA.rate, UA.voltage] = -g
+    dydu[YA.current, UA.voltage_cmd] = p[PA.capacitance] * g
+    dydu[YA.current, UA.voltage] = -p[PA.capacitance] * g
+
+
+PIEZO_AMPLIFIER = AMP_LAYOUT.spec(amplifier_out, doc="u' = clamp((u_cmd - u)/tau, +-I_max/C), i = C u'.",
+                                  jacobian=amplifier_jacobian)
 
 # ---------------------------------------------------------------------------------------------- stack
 _THETA = (("k1", "N/V^3", "piezo.k1_n_per_v3"), ("k2", "N/V^2", "piezo.k2_n_per_v2"), ("dp", "N/V", "piezo.dp_n_per_v"),
@@ -106,7 +126,51 @@ def stack_rhs(t, x, u, p, y, dx):
     dx[XP.hysteresis] = hysteresis_rate(x[XP.hysteresis], udot, p[PP.alpha], p[PP.beta], p[PP.lam])
 
 
-PIEZO_STACK = STACK_LAYOUT.spec(stack_out, stack_rhs, feedthrough=False, doc="Bouc-Wen stack (Eq 17) in the nut.")
+@kernel
+def polynomial_slope(u, k1, k2, dp):
+    """``d/du`` of :func:`~swashplate.physics.piezo.polynomial`: ``3 k1 u^2 + 2 k2 u + d_p``."""
+    return (3.0 * k1 * u + 2.0 * k2) * u + dp
+
+
+@kernel
+def hysteresis_slopes(h, udot, alpha, beta, lam):
+    """``(dh'/dh, dh'/du')`` of :func:`~swashplate.physics.piezo.hysteresis_rate`:
+    ``-beta |u'| - lambda u' sgn(h)`` and ``alpha - beta sgn(u') h - lambda |h|``."""
+    sh = 1.0 if h > 0.0 else (-1.0 if h < 0.0 else 0.0)
+    su = 1.0 if udot > 0.0 else (-1.0 if udot < 0.0 else 0.0)
+    return -beta * abs(udot) - lam * udot * sh, alpha - beta * su * h - lam * abs(h)
+
+
+@kernel
+def delivered_slope(stack_force, delivered, stack_stiffness, base_preload, hertz, clearance):
+    """``dF/dy`` of :func:`~swashplate.physics.preload_loop.delivered_force`, implicitly from
+    ``(y - F)/k_p - g = d(F)``: ``k_loop(F) / (k_loop(F) + k_p)``; 0 while the stroke has not closed the clearance."""
+    if stack_force - stack_stiffness * clearance <= 0.0:
+        return 0.0
+    k_loop = loop_stiffness(delivered, base_preload, hertz)
+    return k_loop / (k_loop + stack_stiffness)
+
+
+@kernel
+def stack_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived: ``y = P(u) - h``, the delivered force through :func:`delivered_slope`, the hysteresis rate
+    through :func:`hysteresis_slopes`."""
+    g_u = polynomial_slope(x[XP.voltage], p[PP.k1], p[PP.k2], p[PP.dp])
+    g_f = delivered_slope(y[YP.stack_force], y[YP.delivered_force], p[PP.stack_stiffness], p[PP.base_preload],
+                          p[PP.hertz], p[PP.clearance])
+    dydx[YP.voltage, XP.voltage] = 1.0
+    dydx[YP.stack_force, XP.voltage] = g_u
+    dydx[YP.stack_force, XP.hysteresis] = -1.0
+    dydx[YP.delivered_force, XP.voltage] = g_f * g_u
+    dydx[YP.delivered_force, XP.hysteresis] = -g_f
+    h_h, h_r = hysteresis_slopes(x[XP.hysteresis], u[UP.rate], p[PP.alpha], p[PP.beta], p[PP.lam])
+    dfdu[XP.voltage, UP.rate] = 1.0
+    dfdx[XP.hysteresis, XP.hysteresis] = h_h
+    dfdu[XP.hysteresis, UP.rate] = h_r
+
+
+PIEZO_STACK = STACK_LAYOUT.spec(stack_out, stack_rhs, feedthrough=False, doc="Bouc-Wen stack (Eq 17) in the nut.",
+                                jacobian=stack_jacobian)
 
 # ---------------------------------------------------------------------------------------------- law
 LAW_LAYOUT = Layout(
@@ -143,7 +207,32 @@ def law_rhs(t, x, u, p, y, dx):
     dx[XL.load_estimate] = (abs(u[UL.drive_force]) - x[XL.load_estimate]) / p[PL.filter_time]
 
 
-COMPENSATION_LAW = LAW_LAYOUT.spec(law_out, law_rhs, doc="F_req from the filtered nut load and the angle error.")
+@kernel
+def law_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived: the request ``margin |F_d| / 2^1.5 - F_0`` clamped to ``[0, F_deliverable]`` (its slope in the
+    load estimate inside, 0 where clamped or where the move floor governs; none in the angle error, piecewise
+    constant), through ``y_ref = F + k_p (g + d(F))`` (``dy/dF = 1 + k_p / k_loop(F)`` for ``F > 0``); the filter
+    ``(|F_d| - F)/T``."""
+    dydx[YL.load_estimate, XL.load_estimate] = 1.0
+    f_load = x[XL.load_estimate]
+    if p[PL.enabled] > 0.0:
+        need = p[PL.margin] * f_load / 2.0**1.5 - p[PL.base_preload]
+        floor = need
+        if abs(u[UL.angle_cmd] - u[UL.angle]) > p[PL.move_threshold]:
+            floor = max(need, p[PL.move_fraction] * p[PL.deliverable])
+        want = min(max(floor, 0.0), p[PL.deliverable])
+        active = floor == need and 0.0 < need < p[PL.deliverable]
+        if active:
+            dy_df = 1.0 + p[PL.stack_stiffness] / loop_stiffness(want, p[PL.base_preload], p[PL.hertz])
+            dydx[YL.force_ref, XL.load_estimate] = dy_df * p[PL.margin] / 2.0**1.5
+    fd = u[UL.drive_force]
+    sd = 1.0 if fd > 0.0 else (-1.0 if fd < 0.0 else 0.0)
+    dfdu[XL.load_estimate, UL.drive_force] = sd / p[PL.filter_time]
+    dfdx[XL.load_estimate, XL.load_estimate] = -1.0 / p[PL.filter_time]
+
+
+COMPENSATION_LAW = LAW_LAYOUT.spec(law_out, law_rhs, doc="F_req from the filtered nut load and the angle error.",
+                                   jacobian=law_jacobian)
 
 # ---------------------------------------------------------------------------------------------- force loop
 LOOP_LAYOUT = Layout(
@@ -190,7 +279,52 @@ def loop_rhs(t, x, u, p, y, dx):
     dx[XF.integral] = _loop_law(x, u, p)[1]
 
 
-FORCE_LOOP = LOOP_LAYOUT.spec(loop_out, loop_rhs, doc="Inverse Bouc-Wen feedforward + PI on the stack force.")
+@kernel
+def loop_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
+    """Hand-derived from :func:`_loop_law` and :func:`loop_rhs`: the feedforward's slope ``1 / P'(u_ff)`` (0 where
+    the inverse is clamped), ``u_raw = u_ff + kp e + I`` through the voltage clamp (slope ``s`` 1 inside, 0 on it),
+    the integrator ``ki e + (u_cmd - u_raw) / T_t``, and the model hysteresis driven by the amplifier's rate on this
+    loop's command (:func:`amplifier_slope`, :func:`hysteresis_slopes`). Disabled: ``u_cmd = 0``, ``I' = -1000 I``."""
+    u_cmd = y[YF.voltage_cmd]
+    # derivatives of u_cmd and of I' with respect to (hm, I, y_ref, y_stack), the voltage input entering neither
+    c_hm = c_i = c_ref = c_ys = 0.0
+    if p[PF.enabled] <= 0.0:
+        dfdx[XF.integral, XF.integral] = -RELAX_RATE_PER_S
+    else:
+        y_ref = u[UF.force_ref]
+        target = y_ref + x[XF.model_hysteresis]
+        lo, hi = p[PF.min_voltage], p[PF.max_voltage]
+        u_ff = invert_polynomial(target, p[PF.model_k1], p[PF.model_k2], p[PF.model_dp], lo, hi)
+        slope = polynomial_slope(u_ff, p[PF.model_k1], p[PF.model_k2], p[PF.model_dp])
+        ff = 1.0 / slope if lo < u_ff < hi and slope > 0.0 else 0.0
+        e = y_ref - u[UF.stack_force]
+        u_raw = u_ff + p[PF.kp] * e + x[XF.integral]
+        s = 1.0 if lo < u_raw < hi else 0.0
+        tracking = max(p[PF.kp] / max(p[PF.ki], MIN_INTEGRAL_GAIN), MIN_TRACKING_TIME_S)
+        r_hm, r_i, r_ref, r_ys = ff, 1.0, ff + p[PF.kp], -p[PF.kp]  # d u_raw / d (hm, I, y_ref, y_stack)
+        c_hm, c_i, c_ref, c_ys = s * r_hm, s * r_i, s * r_ref, s * r_ys
+        w = (s - 1.0) / tracking
+        dfdx[XF.integral, XF.model_hysteresis] = w * r_hm
+        dfdx[XF.integral, XF.integral] = w * r_i
+        dfdu[XF.integral, UF.force_ref] = p[PF.ki] + w * r_ref
+        dfdu[XF.integral, UF.stack_force] = -p[PF.ki] + w * r_ys
+        dydx[YF.voltage_cmd, XF.model_hysteresis] = c_hm
+        dydx[YF.voltage_cmd, XF.integral] = c_i
+        dydu[YF.voltage_cmd, UF.force_ref] = c_ref
+        dydu[YF.voltage_cmd, UF.stack_force] = c_ys
+    udot = amplifier_rate(u_cmd, u[UF.voltage], p[PF.time_constant], p[PF.max_current], p[PF.capacitance])
+    a = amplifier_slope(u_cmd, u[UF.voltage], p[PF.time_constant], p[PF.max_current], p[PF.capacitance])
+    h_h, h_r = hysteresis_slopes(x[XF.model_hysteresis], udot, p[PF.model_alpha], p[PF.model_beta], p[PF.model_lam])
+    g = h_r * a
+    dfdx[XF.model_hysteresis, XF.model_hysteresis] = h_h + g * c_hm
+    dfdx[XF.model_hysteresis, XF.integral] = g * c_i
+    dfdu[XF.model_hysteresis, UF.force_ref] = g * c_ref
+    dfdu[XF.model_hysteresis, UF.stack_force] = g * c_ys
+    dfdu[XF.model_hysteresis, UF.voltage] = -g
+
+
+FORCE_LOOP = LOOP_LAYOUT.spec(loop_out, loop_rhs, doc="Inverse Bouc-Wen feedforward + PI on the stack force.",
+                              jacobian=loop_jacobian)
 
 #: The four blocks (named piezo, force_loop, law, amplifier) wired to each other and to the mechanism.
 PIEZO_CONNECTIONS = (
