@@ -114,3 +114,23 @@ def test_the_pump_alone_runs_rodas4_with_the_composed_jacobian(paper_params):
     jk = s.jac_kernel(0.0, y, *s.kernel_args)
     np.testing.assert_allclose(jk, s.metadata["system"].kernels.jacobian_fd(0.0, y, *s.kernel_args),
                                rtol=1e-3, atol=1e-6 * np.abs(jk).max())
+
+
+def test_rodas4_on_the_mechanism_uses_its_composed_jacobian_and_ros34pw2_does_not(paper_params):
+    """Rodas4 needs a fresh Jacobian every step: on a composed model without a jac_kernel it takes the composition's
+    chain-rule Jacobian (the blocks' hand-derived ones, one compiled call: 1 right-hand side per Jacobian, for f_t)
+    instead of n + 1 right-hand sides; ROS34PW2, which holds its Jacobian, keeps the in-loop differences."""
+    from swashplate.experiments.step import run_step
+
+    n = 12
+    runs = {m: run_step(paper_params, target_deg=18.0, duration_s=0.05,
+                        options=SolverOptions(progress=False, method=m)).result for m in ("Rodas4", "ROS34PW2")}
+    s = runs["Rodas4"].stats
+    assert runs["Rodas4"].metadata["system"].n_states == n
+    assert s.method == "Rodas4" and s.jacobian_evals == s.steps
+    assert s.rhs_calls == 2 * s.segments + 5 * (s.steps + s.rejected_steps) + s.steps + s.jacobian_evals
+    w = runs["ROS34PW2"].stats
+    # ROS34PW2: 3 stage calls per attempt, 1 more when accepted, n + 1 per (held) Jacobian
+    assert w.rhs_calls == 2 * w.segments + 3 * (w.steps + w.rejected_steps) + w.steps + (n + 1) * w.jacobian_evals
+    a, b = runs["Rodas4"]["swash_angle_deg"], runs["ROS34PW2"]["swash_angle_deg"]
+    assert np.max(np.abs(a - b)) < 1e-3 * np.max(np.abs(b))  # the same step response, two integrators

@@ -159,11 +159,11 @@ def test_model_kernels_compile_first_while_another_process_compiles_the_integrat
 
     from swashplate.solve import backends
 
-    system = SimpleNamespace(kernel=lonely, jac_kernel=None)
+    system = SimpleNamespace(kernel=lonely)
     monkeypatch.setattr(_shared, "is_cached", lambda: True)
-    backends._precompile_while_waiting(system)
+    backends._precompile_while_waiting(system, None)
     assert not lonely.signatures  # nothing compiles ahead when the integrator is there to load
     monkeypatch.setattr(_shared, "is_cached", lambda: False)
     monkeypatch.setattr(_shared, "compiling_elsewhere", lambda: True)
-    backends._precompile_while_waiting(system)
+    backends._precompile_while_waiting(system, None)
     assert lonely.signatures == [_shared.RHS_SIGNATURE.args]

@@ -166,7 +166,7 @@ def _announce(method: str, system, run, kind: str) -> None:
           file=sys.stderr, flush=True)
 
 
-def _precompile_while_waiting(system) -> None:
+def _precompile_while_waiting(system, jac_kernel) -> None:
     """While another process compiles the integrator (the background child of
     :func:`~swashplate.solve._shared.compile_in_background`, or a parallel worker), compile the model's own kernels
     at the signatures the integrator calls them with, instead of after it."""
@@ -175,14 +175,15 @@ def _precompile_while_waiting(system) -> None:
     if _shared.is_cached() or not (_shared.background_started() is not None or _shared.compiling_elsewhere()):
         return
     _engine.dense_eval_compiled()
-    for k, sig in ((system.kernel, _shared.RHS_SIGNATURE), (system.jac_kernel, _shared.JAC_SIGNATURE)):
+    for k, sig in ((system.kernel, _shared.RHS_SIGNATURE), (jac_kernel, _shared.JAC_SIGNATURE)):
         if k is not None and hasattr(k, "compile"):
             k.compile(sig.args)
 
 
-def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float = 1.0):
+def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float = 1.0, composed: bool = False):
     """A backend running the compiled Rosenbrock loop (:mod:`._engine`) with the tableau of ``module``, every absolute
-    tolerance times ``atol_factor``."""
+    tolerance times ``atol_factor``; ``composed``: without a ``jac_kernel``, the system's composed Jacobian
+    (:attr:`~swashplate.systems.ode_system.OdeSystem.composed_jacobian`) instead of the in-loop differences."""
 
     def run(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
         import importlib
@@ -191,12 +192,15 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
 
         _need_kernel(system, method)
         _check_options(system, options, allowed, method)
-        entry, kind = _engine.runner(system.kernel, system.jac_kernel, tuple(system.kernel_args))
+        jac = system.jac_kernel
+        if jac is None and composed:
+            jac = getattr(system, "composed_jacobian", None)
+        entry, kind = _engine.runner(system.kernel, jac, tuple(system.kernel_args))
         _announce(method, system, entry, kind)
         if kind == "shared":
-            _precompile_while_waiting(system)
+            _precompile_while_waiting(system, jac)
         t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(
-            system.kernel, t0, t1, y0, rtol, atol * atol_factor, args=system.kernel_args, jac_kernel=system.jac_kernel,
+            system.kernel, t0, t1, y0, rtol, atol * atol_factor, args=system.kernel_args, jac_kernel=jac,
             max_step=max_step, progress=progress, **options,
         )
         return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
@@ -210,6 +214,7 @@ BACKENDS: dict[str, Callable[..., BackendResult]] = {
     "LSODA": _scipy_backend("LSODA"),
     "BDF": _scipy_backend("BDF"),
     "Radau": _scipy_backend("Radau"),
-    "Rodas4": _compiled_backend("Rodas4", "rosenbrock", {"max_steps", "first_step"}),
+    # Rodas4 needs a fresh Jacobian every step: the composed one (one compiled call) instead of n + 1 right-hand sides
+    "Rodas4": _compiled_backend("Rodas4", "rosenbrock", {"max_steps", "first_step"}, composed=True),
     "ROS34PW2": _compiled_backend("ROS34PW2", "rosw", {"max_steps", "first_step", "jac_max_age"}, ROSW_ATOL_FACTOR),
 }

@@ -30,6 +30,9 @@ class OdeSystem:
     derivative as ``rhs`` (``jac_kernel(t, y, *kernel_args) -> (n, n)`` likewise, optional).
     auto_method: the backend that ``SolverOptions(method="auto")`` resolves to for this system, chosen by the
     system's builder from the benchmarks (None: the package default, ROS34PW2 for a compiled kernel).
+    composed_jacobian: the composition's chain-rule Jacobian kernel (the ``jac_kernel`` form; compiled on first
+    use, once per model shape). A backend that needs a fresh Jacobian every step (Rodas4) uses it where
+    ``jac_kernel`` is None; the others keep their in-loop differences and compile nothing more.
     """
 
     name: str
@@ -48,6 +51,7 @@ class OdeSystem:
     kernel_args: tuple = ()
     jac_kernel: Callable | None = None
     auto_method: str | None = None
+    composed_jacobian: Callable | None = None
 
 
 def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
@@ -107,4 +111,5 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         jac=jac if jacobian else (jac_fd if fd_jacobian else None),
         jac_kernel=k.jacobian if jacobian or compiled_jacobian else None,
         auto_method=auto_method,
+        composed_jacobian=k.jacobian,
     )
