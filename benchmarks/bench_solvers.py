@@ -11,7 +11,8 @@ also times ``swashplate reproduce`` end to end (warm caches) in a subprocess, wi
 the LSODA path (every default ``SolverOptions`` and the sine tests on LSODA, set in each process, workers
 included, by a ``sitecustomize`` on ``PYTHONPATH``), one after the other. ``make bench`` runs this with
 ``--reproduce``; ``auto`` (the default method) resolves to Rodas4 with the composed Jacobian for the pump alone
-and to ROS34PW2 for the other three (the row says which).
+and to ROS34PW2 for the other three (the row says which); ``Rodas4`` takes the composed Jacobian on every model
+(``OdeSystem.composed_jacobian``: the blocks' hand-derived Jacobians by the chain rule).
 
     .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods auto,ROS34PW2,Rodas4] [--reproduce]
 """
@@ -103,7 +104,7 @@ def reproduce_wall(lsoda: bool = False) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--methods", default="auto,ROS34PW2", help="besides LSODA, always run as the baseline")
+    ap.add_argument("--methods", default="auto,ROS34PW2,Rodas4", help="besides LSODA, always run as the baseline")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--reproduce", action="store_true")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
