@@ -10,9 +10,9 @@ Each backend is run once to compile / load its caches, then timed (median of ``-
 also times ``swashplate reproduce`` end to end (warm caches) in a subprocess, with the default solver and with
 the LSODA path (every default ``SolverOptions`` and the sine tests on LSODA, set in each process, workers
 included, by a ``sitecustomize`` on ``PYTHONPATH``), one after the other. ``make bench`` runs this with
-``--reproduce``; ``auto`` (the default method) resolves to Rodas4 with the composed Jacobian for the pump alone
-and to ROS34PW2 for the other three (the row says which); ``Rodas4`` takes the composed Jacobian on every model
-(``OdeSystem.composed_jacobian``: the blocks' hand-derived Jacobians by the chain rule).
+``--reproduce``; ``auto`` (the default method) resolves to Rodas4 with the composed Jacobian for the three models
+with the pump and to ROS34PW2 for the mechanism alone (the row says which); ``Rodas4`` takes the composed Jacobian
+on every model (``OdeSystem.composed_jacobian``: the blocks' hand-derived Jacobians by the chain rule).
 
     .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods auto,ROS34PW2,Rodas4] [--reproduce]
 """

@@ -30,12 +30,10 @@ ConfigOpt = Annotated[
 ]
 MethodOpt = Annotated[
     str,
-    typer.Option("--method", help="Integrator: auto (default: the compiled Rodas4 for the per-chamber pump alone, "
-                                   "the compiled ROS34PW2 for the other compiled models, else "
-                                   "LSODA), LSODA, BDF, Radau, Rodas4 or ROS34PW2 (the compiled ones "
-                                   "compile once per model, then load from a disk cache). Rodas4 with the "
-                                   "model's composed Jacobian is ~2x faster than ROS34PW2 on the models with the "
-                                   "pump, for ~15 s more compilation once per model: for long runs and studies."),
+    typer.Option("--method", help="Integrator: auto (default: the compiled Rodas4 with the model's composed "
+                                   "Jacobian for every model with the per-chamber pump, the compiled ROS34PW2 for "
+                                   "the other compiled models, else LSODA), LSODA, BDF, Radau, Rodas4 or ROS34PW2 "
+                                   "(the compiled ones compile once per model, then load from a disk cache)."),
 ]
 RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance of the integrator.")]
 RateOpt = Annotated[float, typer.Option("--sample-rate-hz", help="Rate at which the trace is sampled (Hz).")]

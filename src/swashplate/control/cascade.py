@@ -116,11 +116,11 @@ def pid_law(error, integral, kp, ti_s, limit, feedforward, anti_windup):
 @njit(cache=True)
 def pid_law_slopes(error, integral, kp, ti_s, limit, feedforward, anti_windup):
     """``(d u_sat / dv, d di / dv)`` of :func:`pid_law` with respect to ``v = kp e + I + feedforward`` (the error's
-    own ``kp / ti`` term of ``di`` is the caller's): ``s`` = 1 inside the clamp, 0 on it; ``di`` has
-    ``anti_windup (s - 1) / ti``."""
+    own ``kp / ti`` term of ``di`` is the caller's): ``s`` = 1 inside the clamp (its ends included, as
+    :func:`clamp` passes them), 0 beyond; with anti-windup ``di`` has ``(s - 1) / ti``."""
     u = kp * error + integral + feedforward
     s = 1.0 if -limit <= u <= limit else 0.0
-    rate = anti_windup * (s - 1.0) / ti_s if ti_s > 0.0 and anti_windup > 0.0 else 0.0
+    rate = (s - 1.0) / ti_s if ti_s > 0.0 and anti_windup > 0.0 else 0.0
     return s, rate
 
 

@@ -22,7 +22,7 @@ __all__ = ["SolverOptions"]
 class SolverOptions:
     """How to integrate.
 
-    method: ``auto`` (default: the system's own choice, Rodas4 for the per-chamber pump alone, else the
+    method: ``auto`` (default: the system's own choice, Rodas4 for the models with the per-chamber pump, else the
     compiled ROS34PW2 for a system with a compiled kernel, else LSODA) or a backend
     name from :data:`swashplate.solve.backends.BACKENDS` (``LSODA``, ``BDF``, ``Radau``, ``Rodas4``, ``ROS34PW2``).
     rtol: relative tolerance. atol_scale: multiplies each system's per-state absolute tolerance.
@@ -54,7 +54,7 @@ class SolverOptions:
 
     def resolved_method(self, system) -> str:
         """The backend that integrates ``system``: ``auto`` is the system's own choice
-        (:attr:`~swashplate.solve.OdeSystem.auto_method`: Rodas4 for the per-chamber pump alone), else
+        (:attr:`~swashplate.solve.OdeSystem.auto_method`: Rodas4 for the models with the per-chamber pump), else
         ROS34PW2 where ``system`` has a compiled kernel, else LSODA."""
         if self.method != "auto":
             return self.method

@@ -16,7 +16,7 @@ from .compose import to_ode_system
 from .coupled import coupled_aliases, coupled_system
 from .electromechanical import MechanismInputs, divergence_check, input_breakpoints
 from .ode_system import OdeSystem
-from .pump import PumpModel
+from .pump import PUMP_AUTO_METHOD, PumpModel
 
 __all__ = ["build_compensated", "PIEZO_OUTPUTS", "PIEZO_ALIASES"]
 
@@ -50,5 +50,6 @@ def build_compensated(
         aliases={**coupled_aliases(system, pump), **PIEZO_ALIASES},
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
+        auto_method=PUMP_AUTO_METHOD,  # Rodas4, with the composed Jacobian (OdeSystem.composed_jacobian)
         metadata={"friction": friction, "pump": pump.metadata, "compensation": compensation},
     )

@@ -16,7 +16,7 @@ from .compose import System, to_ode_system
 from .electromechanical import MechanismInputs, check_initial_angle, divergence_check, input_breakpoints
 from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
 from .ode_system import OdeSystem
-from .pump import PumpModel, pump_aliases, start_states
+from .pump import PUMP_AUTO_METHOD, PumpModel, pump_aliases, start_states
 
 __all__ = ["build_coupled", "coupled_system", "coupled_aliases", "PUMP_OUTPUTS", "PLATE_CONNECTIONS", "pump_start"]
 
@@ -101,5 +101,6 @@ def build_coupled(
         aliases=coupled_aliases(system, pump),
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
+        auto_method=PUMP_AUTO_METHOD,  # Rodas4, with the composed Jacobian (OdeSystem.composed_jacobian)
         metadata={"friction": friction, "pump": pump.metadata},
     )

@@ -66,16 +66,15 @@ PUMP_CONNECTIONS = (
     "swash.acceleration -> pump.acceleration",
 )
 _RAD_TO_DEG = 180.0 / math.pi
-#: The integrator ``method="auto"`` picks for the pump alone (:func:`pump_system`), with the composed chain-rule
-#: Jacobian (the chambers' and circuit's, hand-derived, :mod:`~swashplate.systems.jacobian`): Rodas4 (order 4, a
-#: fresh Jacobian every step) at the system's own absolute tolerances takes ~5x fewer steps than ROS34PW2, which
-#: needs atol / 100 on this model (``ROSW_ATOL_FACTOR``): ~1.9x faster, every golden number within 1e-4 of the
-#: reference (README, "Benchmarks"). It also keeps the 9-piston ripple right on very stiff oil, where ROS34PW2
-#: overstates it (tests/test_pump_system.py). Under the mechanism (``coupled.py``, ``compensated.py``) Rodas4 with
-#: the composed Jacobian is 1.5x faster too, but that Jacobian differentiates the mechanism's blocks locally, and
-#: those generated helpers compile for ~28 s per model shape: those models stay on ROS34PW2 until the helpers are
-#: shared between shapes. The mechanism alone stays on ROS34PW2: there Rodas4 at atol x 1 misses the step's peak
-#: nut deflection by 2.6e-4.
+#: The integrator ``method="auto"`` picks for every model with the per-chamber pump: the pump alone
+#: (:func:`pump_system`, its ``jac_kernel`` the composed chain-rule Jacobian of the chambers' and circuit's
+#: hand-derived ones) and the models under the mechanism (``coupled.py``, ``compensated.py``: the Rodas4 backend
+#: takes their ``composed_jacobian``, every block on those paths hand-derived, :mod:`~swashplate.systems.jacobian`).
+#: Rodas4 (order 4, a fresh Jacobian every step) at the systems' own absolute tolerances takes ~5x fewer steps than
+#: ROS34PW2, which needs atol / 100 on these models (``ROSW_ATOL_FACTOR``): ~2x faster on each, every golden number
+#: within 1e-4 of the reference (README, "Benchmarks"). It also keeps the 9-piston ripple right on very stiff oil,
+#: where ROS34PW2 overstates it (tests/test_pump_system.py). The mechanism alone stays on ROS34PW2: there Rodas4 at
+#: atol x 1 misses the step's peak nut deflection by 2.2e-4.
 PUMP_AUTO_METHOD = "Rodas4"
 
 

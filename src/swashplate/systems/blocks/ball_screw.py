@@ -90,7 +90,7 @@ def ball_screw_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
     uu = x[X.chain_deflection]
     s = y[Y.nut_deflection]
     d0 = (preload / c) ** (2.0 / 3.0)
-    d0_pre = 2.0 / 3.0 * d0 / preload
+    d0_pre = 2.0 / 3.0 * d0 / preload if preload > 0.0 else 0.0
     ra = math.sqrt(d0 + s) if d0 + s > 0.0 else 0.0
     rb = math.sqrt(d0 - s) if d0 - s > 0.0 else 0.0
     kn = 1.5 * c * (ra + rb)
