@@ -36,7 +36,7 @@ from __future__ import annotations
 from numba import njit
 
 from ..physics.ball_screw import hertz_constant
-from ..physics.piezo import polynomial
+from ..physics.piezo import polynomial, polynomial_slope
 from ..physics.preload_loop import delivered_force, linear_share
 
 __all__ = ["delivered_force_ratio", "deliverable_force", "invert_polynomial", "preload_request", "stack_force_limit"]
@@ -85,7 +85,7 @@ def invert_polynomial(y, k1, k2, dp, u_min, u_max):
             lo = u
         else:
             hi = u
-        d = (3.0 * k1 * u + 2.0 * k2) * u + dp
+        d = polynomial_slope(u, k1, k2, dp)
         un = u - f / d if d > 0.0 else 0.5 * (lo + hi)
         if un <= lo or un >= hi:
             un = 0.5 * (lo + hi)

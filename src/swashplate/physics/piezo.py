@@ -43,6 +43,8 @@ __all__ = [
     "PARAM_NAMES",
     "TABLE2",
     "hysteresis_rate",
+    "hysteresis_slopes",
+    "polynomial_slope",
     "hysteresis_step",
     "hysteresis",
     "polynomial",
@@ -133,6 +135,15 @@ def hysteresis_rate(h, udot, alpha, beta, lam):
 
 
 @njit(cache=True)
+def hysteresis_slopes(h, udot, alpha, beta, lam):
+    """``(dh'/dh, dh'/du')`` of :func:`hysteresis_rate`:
+    ``-beta |u'| - lambda u' sgn(h)`` and ``alpha - beta sgn(u') h - lambda |h|``."""
+    sh = 1.0 if h > 0.0 else (-1.0 if h < 0.0 else 0.0)
+    su = 1.0 if udot > 0.0 else (-1.0 if udot < 0.0 else 0.0)
+    return -beta * abs(udot) - lam * udot * sh, alpha - beta * su * h - lam * abs(h)
+
+
+@njit(cache=True)
 def _hysteresis_path(u, alpha, beta, lam, h0, out):
     h = h0
     out[0] = h
@@ -156,6 +167,12 @@ def hysteresis(u, alpha: float, beta: float, lam: float, h0: float = 0.0) -> np.
 def polynomial(u, k1, k2, dp):
     """The anhysteretic part k1 u³ + k2 u² + d_p u of Eq 17 (Horner form)."""
     return ((k1 * u + k2) * u + dp) * u
+
+
+@njit(cache=True)
+def polynomial_slope(u, k1, k2, dp):
+    """``d/du`` of :func:`polynomial`: ``3 k1 u^2 + 2 k2 u + d_p``."""
+    return (3.0 * k1 * u + 2.0 * k2) * u + dp
 
 
 def bouc_wen_force(u, theta, h0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["loop_deflection", "loop_stiffness", "stack_force_for", "delivered_force", "linear_share"]
+__all__ = ["loop_deflection", "loop_stiffness", "stack_force_for", "delivered_force", "delivered_slope", "linear_share"]
 
 
 @njit(cache=True)
@@ -68,6 +68,16 @@ def delivered_force(stack_force_n, stack_stiffness_n_per_m, base_preload_n, hert
         if abs(step) <= 1e-15 * s:
             break
     return min(max(s * s * s - base_preload_n, 0.0), excess)
+
+
+@njit(cache=True)
+def delivered_slope(stack_force, delivered, stack_stiffness, base_preload, hertz, clearance):
+    """``dF/dy`` of :func:`delivered_force`, implicitly from
+    ``(y - F)/k_p - g = d(F)``: ``k_loop(F) / (k_loop(F) + k_p)``; 0 while the stroke has not closed the clearance."""
+    if stack_force - stack_stiffness * clearance <= 0.0:
+        return 0.0
+    k_loop = loop_stiffness(delivered, base_preload, hertz)
+    return k_loop / (k_loop + stack_stiffness)
 
 
 @njit(cache=True)

@@ -26,8 +26,8 @@ import numpy as np
 from ...control.stiffness_compensation import deliverable_force, invert_polynomial, preload_request
 from ...physics.ball_screw import hertz_constant
 from ...physics.jit import kernel
-from ...physics.piezo import hysteresis_rate, polynomial
-from ...physics.preload_loop import delivered_force, loop_stiffness, stack_force_for
+from ...physics.piezo import hysteresis_rate, hysteresis_slopes, polynomial, polynomial_slope
+from ...physics.preload_loop import delivered_force, delivered_slope, loop_stiffness, stack_force_for
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["PIEZO_AMPLIFIER", "PIEZO_STACK", "COMPENSATION_LAW", "FORCE_LOOP", "piezo_blocks",
@@ -124,31 +124,6 @@ def stack_rhs(t, x, u, p, y, dx):
     udot = u[UP.rate]
     dx[XP.voltage] = udot
     dx[XP.hysteresis] = hysteresis_rate(x[XP.hysteresis], udot, p[PP.alpha], p[PP.beta], p[PP.lam])
-
-
-@kernel
-def polynomial_slope(u, k1, k2, dp):
-    """``d/du`` of :func:`~swashplate.physics.piezo.polynomial`: ``3 k1 u^2 + 2 k2 u + d_p``."""
-    return (3.0 * k1 * u + 2.0 * k2) * u + dp
-
-
-@kernel
-def hysteresis_slopes(h, udot, alpha, beta, lam):
-    """``(dh'/dh, dh'/du')`` of :func:`~swashplate.physics.piezo.hysteresis_rate`:
-    ``-beta |u'| - lambda u' sgn(h)`` and ``alpha - beta sgn(u') h - lambda |h|``."""
-    sh = 1.0 if h > 0.0 else (-1.0 if h < 0.0 else 0.0)
-    su = 1.0 if udot > 0.0 else (-1.0 if udot < 0.0 else 0.0)
-    return -beta * abs(udot) - lam * udot * sh, alpha - beta * su * h - lam * abs(h)
-
-
-@kernel
-def delivered_slope(stack_force, delivered, stack_stiffness, base_preload, hertz, clearance):
-    """``dF/dy`` of :func:`~swashplate.physics.preload_loop.delivered_force`, implicitly from
-    ``(y - F)/k_p - g = d(F)``: ``k_loop(F) / (k_loop(F) + k_p)``; 0 while the stroke has not closed the clearance."""
-    if stack_force - stack_stiffness * clearance <= 0.0:
-        return 0.0
-    k_loop = loop_stiffness(delivered, base_preload, hertz)
-    return k_loop / (k_loop + stack_stiffness)
 
 
 @kernel
