@@ -45,6 +45,9 @@ __all__ = ["compose", "System", "parse_connections", "to_ode_system"]
 
 #: Environment variable naming the cache directory of generated kernels (shared with the Rodas4 entry points).
 CACHE_ENV = "SWASHPLATE_CACHE_DIR"
+#: Set (to anything) to give every system a module generated for its shape instead of the run-time composition
+#: (:mod:`~swashplate.systems.runtime`): the benchmarks' and the tests' cross-check.
+GENERATED_ENV = "SWASHPLATE_GENERATED_KERNELS"
 
 
 def parse_connections(connections) -> list[tuple[str, str]]:
@@ -189,11 +192,33 @@ class System:
 
     @property
     def p(self) -> np.ndarray:
-        return np.concatenate([b.p for b in self.blocks])
+        """The blocks' parameter vectors end to end, then the states' absolute tolerances (read by the run-time
+        composition's block-local differences, :mod:`~swashplate.systems.runtime`)."""
+        return np.concatenate([b.p for b in self.blocks] + [self.atol])
 
     @property
     def po(self) -> np.ndarray:
-        return np.cumsum([0] + [b.p.size for b in self.blocks]).astype(np.int64)
+        """The offsets of the blocks' parameter vectors in ``p`` (``n_blocks + 1``), then the structure table of
+        the run-time composition (:func:`~swashplate.systems.runtime.structure_table`)."""
+        return np.concatenate([np.cumsum([0] + [b.p.size for b in self.blocks]), self._structure]).astype(np.int64)
+
+    @cached_property
+    def _kinds(self) -> list[int] | None:
+        from .runtime import kind_ids
+
+        return kind_ids(self.blocks)
+
+    @cached_property
+    def _structure(self) -> np.ndarray:
+        from .runtime import structure_table
+
+        return structure_table(self, self._kinds or [-1] * len(self.blocks))
+
+    @property
+    def runtime(self) -> bool:
+        """Whether the system runs on the run-time composition (every block kind is in the package's library and
+        ``SWASHPLATE_GENERATED_KERNELS`` is not set), not on a module generated for its shape."""
+        return self._kinds is not None and not os.environ.get(GENERATED_ENV)
 
     @property
     def args(self) -> tuple:
@@ -440,8 +465,18 @@ def sample(ts, xs, u, p, po):
 
     @cached_property
     def kernels(self):
-        """The generated module (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian``,
-        ``jacobian_fd``)."""
+        """The kernels (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian``, ``jacobian_fd``,
+        ``NX``, ``NY``, ``NW``): the run-time composition's (:attr:`runtime`), else a module generated for this
+        shape."""
+        if self.runtime:
+            from .runtime import runtime_kernels
+
+            return runtime_kernels(self)
+        return self.generated_kernels
+
+    @cached_property
+    def generated_kernels(self):
+        """The module generated for this system's shape (the kernels of a system with a block of its own)."""
         src = self._source_text()
         digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
         modname = f"_swashplate_system_{digest}"

@@ -1,0 +1,395 @@
+"""Run-time composition: one set of compiled kernels for every system built from the package's blocks.
+
+A composed system's kernels (:mod:`~swashplate.systems.compose`) used to be generated per model *shape*: one
+straight-line module calling each block's kernels on constant slices. numba compiles such a module, and every block
+kernel it calls, again for every shape: 5-15 s per shape and kernel role (``rhs``, ``sample``, ``jacobian``), paid
+at the first run of every command, by every new circuit or controller variant, and in a fresh ``make test`` about
+once per test module.
+
+Here the same evaluation is an *interpreter* compiled once per install: the block kinds of the package's library
+(:func:`library_specs`) sit behind a switch on a kind number, and the system's structure travels at run time in
+the tail of the integer vector ``po`` the kernels already take (:func:`structure_table`):
+
+    po = [parameter offsets (n_blocks + 1)] + [NX, NY, NW] + kind[n] + xo[n+1] + yo[n+1] + io[n+1]
+         + feedthrough[n] + order[n] + source[n_block_inputs] + [n_blocks]
+
+``source[j]`` is the signal slot ``w`` feeding block input ``j`` (>= 0), or ``-1 - m`` for the external input
+``u[m]``. The absolute tolerances (for the block-local differences of blocks without a Jacobian) follow the blocks'
+parameters in ``p``. The kernels' signatures are those of the generated ones, ``rhs(t, x, u, p, po) -> dx`` and so
+on, so the shared integrator (:mod:`swashplate.solve._shared`) takes them unchanged.
+
+They make the same calls in the same order as the generated module (outputs in evaluation order, the gathers, the
+right-hand sides in block order, the chain rule of :mod:`~swashplate.systems.jacobian`), so the numbers are the
+same to the last bit. A system with a block kind outside the library (a user's own block) keeps the generated
+per-shape module.
+
+The interpreter's source is generated from the library (one branch per kind) into the cache directory, under a
+name that hashes the library and the package's kernel sources, and cached by numba like the generated modules.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from functools import cache
+
+import numpy as np
+
+__all__ = ["library_specs", "kind_ids", "structure_table", "runtime_kernels", "RuntimeKernels"]
+
+
+@cache
+def library_specs() -> tuple:
+    """Every block spec of the package's block library, in a fixed order (the kind numbers follow it; a spec built
+    by a factory for one size stands for every size: its kernels do not depend on it)."""
+    from .blocks import (ball_screw, circuit_elements, controllers, drive, flow_volumes, friction, lumped_pump, piezo,
+                         pump_chambers, pump_sources, sensors, sources, swash_plate, swash_plate_backlash, valve)
+
+    return (
+        drive.MOTOR_DRIVE, ball_screw.BALL_SCREW, friction.LUGRE_NUT, friction.DAHL_NUT, swash_plate.SWASH_PLATE,
+        swash_plate.MOMENT_SUM, swash_plate_backlash.SWASH_PLATE_BACKLASH, controllers.POSITION_PID,
+        controllers.SINGLE_PID, controllers.SPEED_PI, controllers.CURRENT_PI, sensors.MOTOR_ENCODER, sources.SIGNAL,
+        piezo.PIEZO_AMPLIFIER, piezo.PIEZO_STACK, piezo.COMPENSATION_LAW, piezo.FORCE_LOOP,
+        pump_chambers.chambers_spec(9), pump_sources.SWASH_SOURCE, pump_sources.SHAFT_SPEED,
+        circuit_elements.volume_spec(1), circuit_elements.TANK, *circuit_elements.ELEMENT_SPECS.values(),
+        flow_volumes.FLOW_VOLUMES, lumped_pump.LUMPED_PUMP, valve.SERVO_VALVE, valve.CYLINDER, valve.PISTON_FORCE,
+        valve.VALVE_POSITION_LOOP,
+    )
+
+
+def _key(spec) -> tuple:
+    return (spec.output_kernel, spec.rhs_kernel, spec.jacobian_kernel)
+
+
+@cache
+def _kinds() -> dict:
+    kinds: dict = {}
+    for s in library_specs():
+        kinds.setdefault(_key(s), len(kinds))
+    return kinds
+
+
+def kind_ids(blocks) -> list[int] | None:
+    """The library kind number of each block, or None if one of them is not in the library."""
+    kinds = _kinds()
+    ids = [kinds.get(_key(b.spec)) for b in blocks]
+    return None if any(i is None for i in ids) else ids
+
+
+def structure_table(system, kinds: list[int]) -> np.ndarray:
+    """The tail of ``po`` after the parameter offsets (module docstring), ending with the number of blocks."""
+    nb = len(system.blocks)
+    ext = {slot: m for m, slot in enumerate(system.external_inputs)}
+    src = []
+    for k, b in enumerate(system.blocks):
+        for j in range(len(b.spec.inputs)):
+            s = system._source.get((k, j))
+            src.append(-1 - ext[(k, j)] if s is None else system._yo[s[0]] + s[1])
+    ny = system.n_outputs
+    parts = [[system.n_states, ny, ny + system.n_block_inputs], kinds, system._xo, system._yo, system._io,
+             [int(b.spec.feedthrough) for b in system.blocks], system._order, src, [nb]]
+    return np.array([v for part in parts for v in part], dtype=np.int64)
+
+
+class RuntimeKernels:
+    """The kernels of one system on the run-time composition: the interpreter's functions (same names and
+    signatures as a generated module's) and the system's sizes ``NX``, ``NY``, ``NW``."""
+
+    def __init__(self, module, nx: int, ny: int, nw: int):
+        self.module = module
+        self.NX, self.NY, self.NW = nx, ny, nw
+        for name in ("rhs", "evaluate", "outputs", "sample", "jacobian", "jacobian_fd"):
+            setattr(self, name, getattr(module, name))
+
+
+_CACHE: dict = {}
+
+
+def runtime_kernels(system) -> RuntimeKernels:
+    key = (system.n_states, system.n_outputs, system.n_block_inputs)
+    r = _CACHE.get(key)
+    if r is None:
+        r = _CACHE[key] = RuntimeKernels(interpreter(), system.n_states, system.n_outputs,
+                                         system.n_outputs + system.n_block_inputs)
+    return r
+
+
+# ------------------------------------------------------------------------------------------------- the source
+_HEAD = '''"""Generated by swashplate.systems.runtime: the run-time composition of the package's block library; do not edit.
+
+Library fingerprint {digest}."""
+import numpy as np
+from numba import njit
+from swashplate.physics.jit import kernel
+from swashplate.systems.jacobian import accumulate_block, accumulate_product, copy_row
+{imports}
+
+
+@njit(inline="always")
+def block_outputs(kind, t, x, u, p, y):
+{outputs}
+
+
+@njit(inline="always")
+def block_rhs(kind, t, x, u, p, y, dx):
+{rhs}
+
+
+@njit(cache=True)
+def block_differences(kind, t, x, u, p, y, A, B, C, E, atol):
+    """Central differences of one block's kernels (a kind without a Jacobian kernel), as the generated _fdK."""
+    nx = x.shape[0]
+    nu = u.shape[0]
+    ny = y.shape[0]
+    xx = x.copy()
+    uu = u.copy()
+    yp = np.empty(ny)
+    ym = np.empty(ny)
+    fp = np.empty(nx)
+    fm = np.empty(nx)
+    for j in range(nx + nu):
+        if j < nx:
+            h = max(1e-6 * abs(x[j]), atol[j])
+            xx[j] = x[j] + h
+        else:
+            h = 1e-6 * abs(u[j - nx]) + 1e-9
+            uu[j - nx] = u[j - nx] + h
+        block_outputs(kind, t, xx, uu, p, yp)
+        if nx:
+            block_rhs(kind, t, xx, uu, p, yp, fp)
+        if j < nx:
+            xx[j] = x[j] - h
+        else:
+            uu[j - nx] = u[j - nx] - h
+        block_outputs(kind, t, xx, uu, p, ym)
+        if nx:
+            block_rhs(kind, t, xx, uu, p, ym, fm)
+        if j < nx:
+            xx[j] = x[j]
+        else:
+            uu[j - nx] = u[j - nx]
+        for i in range(ny):
+            if j < nx:
+                C[i, j] = (yp[i] - ym[i]) / (2.0 * h)
+            else:
+                E[i, j - nx] = (yp[i] - ym[i]) / (2.0 * h)
+        for i in range(nx):
+            if j < nx:
+                A[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+            else:
+                B[i, j - nx] = (fp[i] - fm[i]) / (2.0 * h)
+
+
+@njit(cache=True)
+def block_jacobian(kind, t, x, u, p, y, A, B, C, E, atol):
+{jacobian}
+
+
+# ---- the structure table in the tail of po: offsets of its parts
+@njit(inline="always")
+def _layout(po):
+    nb = po[po.shape[0] - 1]
+    t0 = nb + 1
+    kind = t0 + 3
+    xo = kind + nb
+    yo = xo + nb + 1
+    io = yo + nb + 1
+    feed = io + nb + 1
+    order = feed + nb
+    src = order + nb
+    return nb, po[t0], po[t0 + 1], po[t0 + 2], kind, xo, yo, io, feed, order, src
+
+
+@njit(inline="always")
+def _gather(k, u, po, w, ny, io, src):
+    for j in range(po[io + k], po[io + k + 1]):
+        s = po[src + j]
+        w[ny + j] = w[s] if s >= 0 else u[-1 - s]
+
+
+@kernel
+def outputs(t, x, u, p, po, w):
+    nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
+    for m in range(nb):  # blocks without feedthrough first: their output kernels do not read u
+        k = po[order + m]
+        if po[feed + k]:
+            _gather(k, u, po, w, ny, io, src)
+        block_outputs(po[kind + k], t, x[po[xo + k]:po[xo + k + 1]], w[ny + po[io + k]:ny + po[io + k + 1]],
+                      p[po[k]:po[k + 1]], w[po[yo + k]:po[yo + k + 1]])
+    for m in range(nb):  # then the inputs of those blocks, for their rhs
+        k = po[order + m]
+        if not po[feed + k]:
+            _gather(k, u, po, w, ny, io, src)
+
+
+@kernel
+def _derivatives(t, x, u, p, po, w, dx):
+    nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
+    for k in range(nb):
+        x0, x1 = po[xo + k], po[xo + k + 1]
+        if x1 > x0:
+            block_rhs(po[kind + k], t, x[x0:x1], w[ny + po[io + k]:ny + po[io + k + 1]], p[po[k]:po[k + 1]],
+                      w[po[yo + k]:po[yo + k + 1]], dx[x0:x1])
+
+
+@kernel
+def evaluate(t, x, u, p, po, w, dx):
+    outputs(t, x, u, p, po, w)
+    _derivatives(t, x, u, p, po, w, dx)
+
+
+@njit(cache=True)
+def rhs(t, x, u, p, po):
+    nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
+    buf = np.empty(nx + nw)  # one allocation: dx, then the signal scratch
+    dx = buf[:nx]
+    w = buf[nx:]
+    outputs(t, x, u, p, po, w)
+    _derivatives(t, x, u, p, po, w, dx)
+    return dx
+
+
+@njit(cache=True)
+def jacobian_fd(t, x, u, p, po):
+    """Forward-difference d rhs / dx, step h_j = max(1e-7 |x_j|, 0.1 atol_j), in one compiled call."""
+    nb = po[po.shape[0] - 1]
+    nx = x.shape[0]
+    a0 = po[nb]
+    f0 = rhs(t, x, u, p, po)
+    jac = np.empty((nx, nx))
+    xx = x.copy()
+    for j in range(nx):
+        h = max(1e-7 * abs(x[j]), 0.1 * p[a0 + j])
+        xx[j] = x[j] + h
+        f1 = rhs(t, xx, u, p, po)
+        for i in range(nx):
+            jac[i, j] = (f1[i] - f0[i]) / h
+        xx[j] = x[j]
+    return jac
+
+
+@njit(cache=True)
+def jacobian(t, x, u, p, po):
+    """d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian), in the generated
+    module's order."""
+    nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
+    a0 = po[nb]
+    w = np.empty(nw)
+    outputs(t, x, u, p, po, w)
+    D = np.zeros((nw, nx))
+    J = np.zeros((nx, nx))
+    # every block's df/dx and df/du, kept for the last pass (the rows of J need the late gathers' rows of D)
+    n_ab = 0
+    for k in range(nb):
+        nxk = po[xo + k + 1] - po[xo + k]
+        n_ab += nxk * (nxk + po[io + k + 1] - po[io + k])
+    AB = np.zeros(n_ab)
+    ab = np.empty(nb + 1, dtype=np.int64)
+    ab[0] = 0
+    for k in range(nb):
+        nxk = po[xo + k + 1] - po[xo + k]
+        ab[k + 1] = ab[k] + nxk * (nxk + po[io + k + 1] - po[io + k])
+    for m in range(nb):
+        k = po[order + m]
+        x0, x1 = po[xo + k], po[xo + k + 1]
+        i0, i1 = ny + po[io + k], ny + po[io + k + 1]
+        nxk, nuk, nyk = x1 - x0, i1 - i0, po[yo + k + 1] - po[yo + k]
+        fk = po[feed + k]
+        if nxk == 0 and not fk:
+            continue  # a source: its outputs depend on t alone, their rows of D stay zero
+        if fk:
+            for j in range(i0, i1):
+                s = po[src + j - ny]
+                if s >= 0:
+                    copy_row(D, j, s)
+        A = AB[ab[k]:ab[k] + nxk * nxk].reshape((nxk, nxk))
+        B = AB[ab[k] + nxk * nxk:ab[k + 1]].reshape((nxk, nuk))
+        C = np.zeros((nyk, nxk))
+        E = np.zeros((nyk, nuk))
+        block_jacobian(po[kind + k], t, x[x0:x1], w[i0:i1], p[po[k]:po[k + 1]], w[po[yo + k]:po[yo + k + 1]],
+                       A, B, C, E, p[a0 + x0:a0 + x1])
+        if nxk:
+            accumulate_block(D, po[yo + k], x0, C)
+        if fk and nuk:
+            accumulate_product(D, po[yo + k], E, D, i0)
+    for m in range(nb):
+        k = po[order + m]
+        if not po[feed + k]:
+            for j in range(ny + po[io + k], ny + po[io + k + 1]):
+                s = po[src + j - ny]
+                if s >= 0:
+                    copy_row(D, j, s)
+    for k in range(nb):
+        x0, x1 = po[xo + k], po[xo + k + 1]
+        nxk, nuk = x1 - x0, po[io + k + 1] - po[io + k]
+        if nxk == 0:
+            continue
+        accumulate_block(J, x0, x0, AB[ab[k]:ab[k] + nxk * nxk].reshape((nxk, nxk)))
+        if nuk:
+            accumulate_product(J, x0, AB[ab[k] + nxk * nxk:ab[k + 1]].reshape((nxk, nuk)), D, ny + po[io + k])
+    return J
+
+
+@njit(cache=True)
+def sample(ts, xs, u, p, po):
+    nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
+    n = ts.shape[0]
+    res = np.empty((ny, n))
+    w = np.empty(nw)
+    x = np.empty(nx)
+    for k in range(n):
+        for i in range(nx):
+            x[i] = xs[i, k]
+        outputs(ts[k], x, u, p, po, w)
+        for i in range(ny):
+            res[i, k] = w[i]
+    return res
+'''
+
+
+def _source() -> str:
+    from .compose import _kernel_ref
+
+    imports, seen = [], {}
+
+    def ref(fn, what):
+        key = _kernel_ref(fn, what)
+        if key not in seen:
+            seen[key] = f"_k{len(seen)}"
+            imports.append(f"from {key[0]} import {key[1]} as {seen[key]}")
+        return seen[key]
+
+    outs, rhss, jacs = [], [], []
+    for (fo, fr, fj), kid in _kinds().items():
+        kw = "if" if kid == 0 else "elif"
+        outs.append(f"    {kw} kind == {kid}:\n        {ref(fo, 'output_kernel')}(t, x, u, p, y)")
+        if fr is not None:
+            rhss.append(f"    {'if' if not rhss else 'elif'} kind == {kid}:\n        {ref(fr, 'rhs_kernel')}(t, x, u, p, y, dx)")
+        call = (f"{ref(fj, 'jacobian_kernel')}(t, x, u, p, y, A, B, C, E)" if fj is not None
+                else "block_differences(kind, t, x, u, p, y, A, B, C, E, atol)")
+        jacs.append(f"    {kw} kind == {kid}:\n        {call}")
+    return _HEAD.format(digest="{digest}", imports="\n".join(imports), outputs="\n".join(outs),
+                        rhs="\n".join(rhss) or "    pass", jacobian="\n".join(jacs))
+
+
+_MODULE = None
+
+
+def interpreter():
+    """The interpreter module (written and imported on first use in a process; numba compiles each function on
+    its first call, or loads it from its disk cache)."""
+    global _MODULE
+    if _MODULE is not None:
+        return _MODULE
+    from ..solve._codegen import load_generated
+    from .compose import _cache_dir, _package_digest
+
+    src = _source()
+    digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
+    src = src.replace("{digest}", digest, 1)
+    modname = f"_swashplate_runtime_{digest}"
+    if modname in sys.modules:
+        _MODULE = sys.modules[modname]
+        return _MODULE
+    _MODULE = load_generated(_cache_dir() / f"{modname}.py", src, stale="_swashplate_runtime_*.py")
+    return _MODULE
