@@ -3,6 +3,10 @@ import os
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# every system on the run-time composition (compiled once for the whole suite), no per-shape compilation in the
+# background competing with the tests for the two cores (swashplate/systems/specialise.py; tests/test_runtime.py
+# checks that the generated modules give the same numbers and exercises the default policy)
+os.environ.setdefault("SWASHPLATE_KERNELS", "runtime")
 
 
 @pytest.fixture(scope="session")

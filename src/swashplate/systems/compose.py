@@ -45,9 +45,6 @@ __all__ = ["compose", "System", "parse_connections", "to_ode_system"]
 
 #: Environment variable naming the cache directory of generated kernels (shared with the Rodas4 entry points).
 CACHE_ENV = "SWASHPLATE_CACHE_DIR"
-#: Set (to anything) to give every system a module generated for its shape instead of the run-time composition
-#: (:mod:`~swashplate.systems.runtime`): the benchmarks' and the tests' cross-check.
-GENERATED_ENV = "SWASHPLATE_GENERATED_KERNELS"
 
 
 def parse_connections(connections) -> list[tuple[str, str]]:
@@ -216,9 +213,9 @@ class System:
 
     @property
     def runtime(self) -> bool:
-        """Whether the system runs on the run-time composition (every block kind is in the package's library and
-        ``SWASHPLATE_GENERATED_KERNELS`` is not set), not on a module generated for its shape."""
-        return self._kinds is not None and not os.environ.get(GENERATED_ENV)
+        """Whether every block kind of the system is in the package's library (it can run on the run-time
+        composition, :mod:`~swashplate.systems.runtime`)."""
+        return self._kinds is not None
 
     @property
     def args(self) -> tuple:
@@ -466,29 +463,56 @@ def sample(ts, xs, u, p, po):
     @cached_property
     def kernels(self):
         """The kernels (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian``, ``jacobian_fd``,
-        ``NX``, ``NY``, ``NW``): the run-time composition's (:attr:`runtime`), else a module generated for this
-        shape."""
-        if self.runtime:
-            from .runtime import runtime_kernels
+        ``NX``, ``NY``, ``NW``): the run-time composition's or the module generated for this shape, as
+        ``SWASHPLATE_KERNELS`` says (:mod:`~swashplate.systems.specialise`; the same numbers either way)."""
+        from . import specialise
 
-            return runtime_kernels(self)
-        return self.generated_kernels
+        mode = specialise.policy()
+        if self._kinds is None or mode == "generated":
+            return self.generated_kernels
+        if mode == "auto":
+            path = self._generated_path()
+            if specialise.is_specialised(path):
+                return self.generated_kernels
+            self._write_generated()
+            specialise.specialise_in_background(path)
+        from .runtime import interpreter, runtime_kernels
+
+        if sys.stderr.isatty() and not _announced_runtime() and not interpreter_cached(interpreter()):
+            print("compiling the model kernels (the run-time composition of every block kind: once per install, "
+                  "then loaded from the disk cache)", file=sys.stderr, flush=True)
+        return runtime_kernels(self)
+
+    @cached_property
+    def _generated(self) -> tuple[Path, str]:
+        src = self._source_text()
+        digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
+        return _cache_dir() / f"_swashplate_system_{digest}.py", src
+
+    def _generated_path(self) -> Path:
+        return self._generated[0]
+
+    def _write_generated(self) -> None:
+        path, src = self._generated
+        if not path.is_file() or path.read_text() != src:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(src)
+            os.replace(tmp, path)
 
     @cached_property
     def generated_kernels(self):
-        """The module generated for this system's shape (the kernels of a system with a block of its own)."""
-        src = self._source_text()
-        digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
-        modname = f"_swashplate_system_{digest}"
+        """The module generated for this system's shape (compiled in this process on first use where numba's disk
+        cache does not hold it)."""
+        path, src = self._generated
+        modname = path.stem
         if modname in sys.modules:
             return sys.modules[modname]
         from ..solve._codegen import load_generated, numba_cached
 
-        d = _cache_dir()
-        path = d / f"{modname}.py"
         module = load_generated(path, src)
         if sys.stderr.isatty() and not numba_cached(path, "rhs"):  # a terminal: captured output stays as it was
-            print(f"compiling the model kernels of {self.name} (first run only: then loaded from {d})",
+            print(f"compiling the model kernels of {self.name} (first run only: then loaded from {path.parent})",
                   file=sys.stderr, flush=True)
         return module
 
@@ -514,6 +538,22 @@ def sample(ts, xs, u, p, po):
     def sample(self, ts, xs, u=None) -> np.ndarray:
         return self.kernels.sample(np.ascontiguousarray(ts, dtype=float), np.ascontiguousarray(xs, dtype=float),
                                    self._u(u), self.p, self.po)
+
+
+_ANNOUNCED: list = []
+
+
+def _announced_runtime() -> bool:
+    if _ANNOUNCED:
+        return True
+    _ANNOUNCED.append(True)
+    return False
+
+
+def interpreter_cached(module) -> bool:
+    from ..solve._codegen import numba_cached
+
+    return numba_cached(Path(module.__file__), "rhs")
 
 
 def compose(blocks: list[Block], connections=(), name: str = "system") -> System:

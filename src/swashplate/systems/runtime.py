@@ -42,8 +42,23 @@ __all__ = ["library_specs", "kind_ids", "structure_table", "runtime_kernels", "R
 def library_specs() -> tuple:
     """Every block spec of the package's block library, in a fixed order (the kind numbers follow it; a spec built
     by a factory for one size stands for every size: its kernels do not depend on it)."""
-    from .blocks import (ball_screw, circuit_elements, controllers, drive, flow_volumes, friction, lumped_pump, piezo,
-                         pump_chambers, pump_sources, sensors, sources, swash_plate, swash_plate_backlash, valve)
+    from .blocks import (
+        ball_screw,
+        circuit_elements,
+        controllers,
+        drive,
+        flow_volumes,
+        friction,
+        lumped_pump,
+        piezo,
+        pump_chambers,
+        pump_sources,
+        sensors,
+        sources,
+        swash_plate,
+        swash_plate_backlash,
+        valve,
+    )
 
     return (
         drive.MOTOR_DRIVE, ball_screw.BALL_SCREW, friction.LUGRE_NUT, friction.DAHL_NUT, swash_plate.SWASH_PLATE,

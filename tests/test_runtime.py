@@ -1,0 +1,161 @@
+"""The run-time composition (systems/runtime.py): one interpreter for every system of the package's blocks gives the
+same numbers, bit for bit, as the module generated for the system's shape; a user's own block falls back to a
+generated module; every block spec of the package is in the library."""
+
+import dataclasses
+import importlib
+import math
+import pkgutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swashplate.errors import ConfigError
+from swashplate.physics.jit import kernel
+from swashplate.systems.block import Block, BlockSpec, Layout, Var
+from swashplate.systems.compose import compose
+from swashplate.systems.runtime import library_specs
+
+
+def _systems(p):
+    from swashplate.params import load_parameters
+    from swashplate.systems.blocks.friction import dahl_nut
+    from swashplate.systems.compensated import build_compensated
+    from swashplate.systems.electromechanical import MechanismInputs, load_moment_signal
+    from swashplate.systems.mechanism import mechanism_system
+    from swashplate.systems.pump import SwashInput, pump_composition, pump_model
+    from swashplate.systems.pump_fit import LumpedMoment
+    from swashplate.systems.signals import Signal
+    from swashplate.systems.valve_controlled import ValveInputs, valve_composition
+
+    counted = pump_model(p, swash=SwashInput.constant(math.radians(18)), speed_rad_s=1500 * math.pi / 30,
+                         delivery_pressure_pa=35e6, accumulate=True)  # with the volume counters (differenced)
+    pump = pump_model(p, swash=SwashInput.constant(math.radians(18)), speed_rad_s=1500 * math.pi / 30,
+                      delivery_pressure_pa=35e6)
+    inputs = MechanismInputs(command_rad=Signal.steps([0.0, 0.005], [0.0, math.radians(18)]), load_moment_nm=load_moment_signal(p),
+                             piezo_force_n=Signal.constant(p.piezo_preload.force_n))
+    # the other variants: one PID on the current loop, the motor encoder, the backlash plate, Dahl, the lumped pump
+    pv = dataclasses.replace(p, controller=dataclasses.replace(p.controller, architecture="pid_current",
+                                                               position_feedback="motor_encoder"),
+                             swash_plate=dataclasses.replace(p.swash_plate, backlash_m=2e-6))
+    lumped = LumpedMoment(mean_nm=-40.0, orders=(9, 18), cos_nm=(3.0, 1.0), sin_nm=(-2.0, 0.5),
+                          reference_pressure_pa=33e6, reference_angle_rad=0.3)
+    variant = mechanism_system(pv, command=inputs.command_rad, load=inputs.load_moment_nm, piezo=inputs.piezo_force_n,
+                               friction=dahl_nut(pv), lumped=lumped, pump_speed_rad_s=157.0)
+    charged = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
+    po = dataclasses.replace(p, circuit=dataclasses.replace(p.circuit, kind="open"))
+    return {
+        "pump": pump_composition(counted),
+        "pump, charged closed circuit": pump_composition(pump_model(charged)),
+        "pump, open circuit": pump_composition(pump_model(po)),
+        "mechanism variants": variant,
+        "mechanism + pump + piezo": build_compensated(p, inputs, pump).metadata["system"],
+        "valve": valve_composition(p, ValveInputs(command_rad=inputs.command_rad, load_moment_nm=inputs.load_moment_nm)),
+    }
+
+
+@pytest.mark.xdist_group("runtime")
+def test_runtime_kernels_equal_the_generated_ones_bit_for_bit(paper_params):
+    """At a state off the start, for systems that hold every block kind of the library between them."""
+    rng = np.random.default_rng(3)
+    systems = _systems(paper_params)
+    used = {k for s in systems.values() for k in s._kinds}
+    assert used == set(range(len({(s.output_kernel, s.rhs_kernel, s.jacobian_kernel) for s in library_specs()})))
+    for name, s in systems.items():
+        assert s.runtime, name
+        rt, gen = s.kernels, s.generated_kernels
+        assert rt is not gen
+        # off the start: a perturbed state (relative 1e-3 and a few absolute tolerances), at a time after the step
+        x = s.x0 * (1.0 + 1e-3 * rng.standard_normal(s.n_states)) + 3.0 * s.atol * rng.standard_normal(s.n_states)
+        args = s.args
+        t = 0.0123
+        np.testing.assert_array_equal(rt.rhs(t, x, *args), gen.rhs(t, x, *args), err_msg=name)
+        X = np.stack([x, s.x0], axis=1).copy()
+        ts = np.array([t, 0.0])
+        np.testing.assert_array_equal(rt.sample(ts, X, *args), gen.sample(ts, X, *args), err_msg=name)
+        np.testing.assert_array_equal(rt.jacobian(t, x, *args), gen.jacobian(t, x, *args), err_msg=name)
+        np.testing.assert_array_equal(rt.jacobian_fd(t, x, *args), gen.jacobian_fd(t, x, *args), err_msg=name)
+        w, dx = np.full(rt.NW, np.nan), np.full(rt.NX, np.nan)
+        rt.evaluate(t, x, *args, w, dx)
+        np.testing.assert_array_equal(dx, gen.rhs(t, x, *args), err_msg=name)
+        assert np.isfinite(w).all(), name  # every signal slot written
+
+
+def test_the_structure_travels_in_po_and_a_new_shape_compiles_nothing(paper_params):
+    """Two pumps of different sizes (9 and 7 pistons) share one set of compiled kernels; their tables differ."""
+    import dataclasses
+
+    from swashplate.systems.pump import SwashInput, pump_composition, pump_model
+
+    p7 = dataclasses.replace(paper_params, pump=dataclasses.replace(paper_params.pump, piston_count=7))
+    a, b = (pump_composition(pump_model(p, swash=SwashInput.constant(0.2), speed_rad_s=150.0,
+                                        delivery_pressure_pa=20e6)) for p in (paper_params, p7))
+    assert a.kernels.module is b.kernels.module
+    assert a.n_states - b.n_states == 2 and not np.array_equal(a.po, b.po)
+    nb = len(a.blocks)
+    assert a.po[-1] == nb and a.po[nb] == a.p.size - a.n_states  # offsets, table, block count; atol after p
+    np.testing.assert_array_equal(a.p[a.po[nb]:], a.atol)
+
+
+@kernel
+def _gain_out(t, x, u, p, y):
+    y[0] = p[0] * u[0]
+
+
+_GAIN = Layout("gain", inputs=(Var("u", "1"),), outputs=(Var("y", "1"),)).spec(_gain_out)
+
+
+def test_a_block_of_ones_own_falls_back_to_a_module_generated_for_the_shape(paper_params):
+    from swashplate.systems.blocks.sources import signal_source
+    from swashplate.systems.signals import Signal
+
+    own = compose([signal_source("src", Signal.constant(2.0)), Block("gain", _GAIN, np.array([3.0]))],
+                  ["src.value -> gain.u"])
+    assert not own.runtime and own.kernels is own.generated_kernels
+    assert own.h(0.0, np.zeros(0))[own.output_index("gain.y")] == 6.0
+    lib = compose([signal_source("src", Signal.constant(2.0))])
+    assert lib.runtime and lib.h(0.0, np.zeros(0))[0] == 2.0
+
+
+def test_every_block_spec_of_the_package_is_in_the_library():
+    import swashplate.systems.blocks as blocks
+
+    keys = {(s.output_kernel, s.rhs_kernel, s.jacobian_kernel) for s in library_specs()}
+    found = []
+    for mod in pkgutil.iter_modules(blocks.__path__):
+        m = importlib.import_module(f"{blocks.__name__}.{mod.name}")
+        for name, v in vars(m).items():
+            for spec in (v.values() if isinstance(v, dict) else [v]):
+                if isinstance(spec, BlockSpec):
+                    found.append((f"{mod.name}.{name}", spec))
+    assert len(found) > 20
+    missing = [n for n, s in found if (s.output_kernel, s.rhs_kernel, s.jacobian_kernel) not in keys]
+    assert not missing, f"add these specs to systems/runtime.library_specs: {missing}"
+
+
+def test_the_default_policy_runs_the_runtime_kernels_until_a_child_has_compiled_the_shapes_module(monkeypatch, tmp_path):
+    """``auto``: the first system of a shape runs on the run-time composition while a child compiles its module;
+    once the child is done, a new system of that shape loads the module (and it gives the same numbers)."""
+    from swashplate.systems import specialise
+    from swashplate.systems.blocks.sources import signal_source
+    from swashplate.systems.signals import Signal
+
+    monkeypatch.setenv("SWASHPLATE_KERNELS", "auto")
+    monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(tmp_path))
+
+    def build():
+        return compose([signal_source("a", Signal.table([0.0, 1.0], [0.0, 2.0])),
+                        signal_source("b", Signal.sine(0.0, 1.0, 3.0))])
+
+    first = build()
+    assert first.kernels.__class__.__name__ == "RuntimeKernels"
+    specialise.wait_for_background(timeout_s=300)
+    assert specialise.is_specialised(first._generated_path())
+    second = build()
+    assert second.kernels is second.generated_kernels
+    ts = np.linspace(0.0, 1.0, 7)
+    np.testing.assert_array_equal(first.sample(ts, np.zeros((0, 7))), second.sample(ts, np.zeros((0, 7))))
+    monkeypatch.setenv("SWASHPLATE_KERNELS", "fastest")
+    with pytest.raises(ConfigError, match="SWASHPLATE_KERNELS='fastest': use one of auto, runtime, generated"):
+        _ = build().kernels
