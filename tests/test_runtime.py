@@ -150,8 +150,10 @@ def test_the_default_policy_runs_the_runtime_kernels_until_a_child_has_compiled_
 
     first = build()
     assert first.kernels.__class__.__name__ == "RuntimeKernels"
+    assert list((tmp_path / "systems").glob("*.wanted"))  # the child's queue: one marker for the shape
     specialise.wait_for_background(timeout_s=300)
     assert specialise.is_specialised(first._generated_path())
+    assert not list((tmp_path / "systems").glob("*.wanted"))
     second = build()
     assert second.kernels is second.generated_kernels
     ts = np.linspace(0.0, 1.0, 7)

@@ -11,8 +11,9 @@ Two sets of kernels compute the same numbers, bit for bit (``tests/test_runtime.
 ``SWASHPLATE_KERNELS`` chooses (:func:`policy`):
 
 * ``auto`` (the default): the shape's module if numba's disk cache holds it, else the run-time composition, while
-  a child process (at the lowest CPU priority, one at a time per machine) compiles the shape's module for the next
-  run; a long run in one process (a study) takes it up for the systems it builds after the child is done;
+  a child process (at the lowest CPU priority, one for the cache directory, working through a queue of marker
+  files) compiles the shape's module for the next run; a long run in one process (a study) takes it up for the
+  systems it builds once the child is done;
 * ``runtime``: the run-time composition only, no child (the test suite: ``tests/conftest.py``);
 * ``generated``: the shape's module, compiled in this process when not cached (before the run-time composition).
 
@@ -26,8 +27,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["KERNELS_ENV", "POLICIES", "policy", "is_specialised", "specialise_in_background", "compile_module",
-           "wait_for_background"]
+__all__ = ["KERNELS_ENV", "POLICIES", "policy", "is_specialised", "specialise_in_background", "compile_queue",
+           "compile_module", "wait_for_background"]
 
 KERNELS_ENV = "SWASHPLATE_KERNELS"
 POLICIES = ("auto", "runtime", "generated")
@@ -53,59 +54,88 @@ def is_specialised(path: Path) -> bool:
 
 
 _STARTED: dict = {}
+_QUEUE_SUFFIX = ".wanted"
 
 
 def specialise_in_background(path: Path) -> bool:
-    """Start a child that compiles the generated module ``path`` (already written) into numba's disk cache; True if
-    started. Not when one is running for it already (this process's, or another's: its lock), nor in a child."""
+    """Ask for the generated module ``path`` (already written) to be compiled into numba's disk cache: a marker file
+    beside it, and a child that compiles every marked module of the directory, one after the other, unless one is
+    at work there already (it picks the marker up). True if a child was started. Nothing in a child, or with the
+    JIT disabled."""
+    from numba.core import config
+
     from ..solve._codegen import lock_held
     from ..solve._shared import NO_BACKGROUND_ENV
 
-    if path in _STARTED or os.environ.get(NO_BACKGROUND_ENV) or lock_held(path.with_suffix(".lock")):
+    if os.environ.get(NO_BACKGROUND_ENV) or config.DISABLE_JIT:
         return False
-    from numba.core import config
-
-    if config.DISABLE_JIT:
+    try:
+        path.with_suffix(_QUEUE_SUFFIX).touch()
+    except OSError:
+        return False
+    lock = path.parent / "specialise.lock"
+    running = _STARTED.get(path.parent)
+    if (running is not None and running.poll() is None) or lock_held(lock):
         return False
     env = {**os.environ, NO_BACKGROUND_ENV: "1"}
-    code = f"from swashplate.systems.specialise import compile_module; compile_module({str(path)!r})"
+    code = f"from swashplate.systems.specialise import compile_queue; compile_queue({str(path.parent)!r})"
     try:
-        _STARTED[path] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
-                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
-                                          start_new_session=True)
+        _STARTED[path.parent] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+                                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                                                 start_new_session=True)
     except OSError:
         return False
     return True
 
 
-def compile_module(path: str) -> None:
-    """The child's work: at the lowest CPU priority and one child at a time on the machine (a lock in the cache
-    directory), compile the functions a run calls of the generated module at ``path``, at the types a run calls them
-    with, into numba's disk cache (then any process loads them). Leaves quietly if another child has done it."""
-    import importlib.util
+def compile_queue(directory: str) -> None:
+    """The child's work: at the lowest CPU priority, holding the directory's lock (leave at once if another child
+    holds it), compile every module marked by :func:`specialise_in_background` (newest first, until none is left;
+    a module that fails to compile is dropped from the queue)."""
+    from ..solve._codegen import compile_lock, lock_held
 
-    from numba import types
-
-    from ..solve._codegen import compile_lock
-    from ..solve._shared import JAC_SIGNATURE, RHS_SIGNATURE
-
-    p = Path(path)
+    d = Path(directory)
     try:
         os.nice(19)
     except OSError:
         pass
-    with compile_lock(p.with_suffix(".lock")), compile_lock(p.parent / "specialise.lock"):
-        if is_specialised(p):
-            return
-        spec = importlib.util.spec_from_file_location(p.stem, p)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[p.stem] = module
-        spec.loader.exec_module(module)
-        v, m, iv = types.float64[::1], types.float64[:, ::1], types.int64[::1]
-        module.rhs.compile(RHS_SIGNATURE.args)
-        module.jacobian.compile(JAC_SIGNATURE.args)
-        module.sample.compile((v, m, v, v, iv))
-        module.evaluate.compile((types.float64, v, v, v, iv, v, v))
+    lock = d / "specialise.lock"
+    if lock_held(lock):
+        return
+    with compile_lock(lock):
+        while True:
+            marks = sorted(d.glob(f"*{_QUEUE_SUFFIX}"), key=lambda m: m.stat().st_mtime if m.exists() else 0.0,
+                           reverse=True)
+            if not marks:
+                return
+            for mark in marks:
+                module = mark.with_suffix(".py")
+                try:
+                    if module.is_file() and not is_specialised(module):
+                        compile_module(module)
+                except Exception:  # noqa: BLE001 - a module that does not compile stays generic; the run is unaffected
+                    pass
+                mark.unlink(missing_ok=True)
+
+
+def compile_module(path: Path) -> None:
+    """Compile the functions a run calls of the generated module at ``path``, at the types a run calls them with,
+    into numba's disk cache (then any process loads them)."""
+    import importlib.util
+
+    from numba import types
+
+    from ..solve._shared import JAC_SIGNATURE, RHS_SIGNATURE
+
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = module
+    spec.loader.exec_module(module)
+    v, m, iv = types.float64[::1], types.float64[:, ::1], types.int64[::1]
+    module.rhs.compile(RHS_SIGNATURE.args)
+    module.jacobian.compile(JAC_SIGNATURE.args)
+    module.sample.compile((v, m, v, v, iv))
+    module.evaluate.compile((types.float64, v, v, v, iv, v, v))
 
 
 def wait_for_background(timeout_s: float | None = None) -> None:
