@@ -13,6 +13,10 @@ included, by a ``sitecustomize`` on ``PYTHONPATH``), one after the other. ``make
 ``--reproduce``; ``auto`` (the default method) resolves to Rodas4 with the composed Jacobian for the three models
 with the pump and to ROS34PW2 for the mechanism alone (the row says which); ``Rodas4`` takes the composed Jacobian
 on every model (``OdeSystem.composed_jacobian``: the blocks' hand-derived Jacobians by the chain rule).
+Every row runs on the kernels generated for its model shape (``SWASHPLATE_KERNELS=generated``: what the default
+policy runs once its background child has compiled them), except ``auto@runtime``: the default method on the
+run-time composition (what a model shape's first run gets; ``systems/specialise.py``). ``--reproduce`` runs under
+the default policy and waits, after the warm-up run, for the children to compile every shape's module.
 
     .venv/bin/python benchmarks/bench_solvers.py [--repeat 3] [--methods auto,ROS34PW2,Rodas4] [--reproduce]
 """
@@ -104,7 +108,8 @@ def reproduce_wall(lsoda: bool = False) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--methods", default="auto,ROS34PW2,Rodas4", help="besides LSODA, always run as the baseline")
+    ap.add_argument("--methods", default="auto,auto@runtime,ROS34PW2,Rodas4",
+                    help="besides LSODA, always run as the baseline; NAME@runtime: on the run-time composition")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--reproduce", action="store_true")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
@@ -116,28 +121,40 @@ def main() -> None:
     methods = a.methods.split(",")
     if "LSODA" not in methods:
         methods.insert(0, "LSODA")
+    # every row on the kernels generated for its model shape (what `auto` runs once the background child has compiled
+    # them, systems/specialise.py), except the NAME@runtime rows: the run-time composition (a shape's first run)
+    os.environ.setdefault("SWASHPLATE_KERNELS", "generated")
+    kernels = os.environ["SWASHPLATE_KERNELS"]
     print("sim-s/wall-s: end to end (model build from the caches + integration + outputs) and integration only "
           "(the solver's steps and dense output); x LSODA on both; x pure Py end to end")
-    print(f"{'case':30s} {'backend':13s} {'sim-s/wall-s':>12s} {'integr.':>8s} {'wall s':>8s} {'steps':>7s} "
+    print(f"{'case':30s} {'backend':20s} {'sim-s/wall-s':>12s} {'integr.':>8s} {'wall s':>8s} {'steps':>7s} "
           f"{'RHS calls':>10s} {'x LSODA':>8s} {'(integr.)':>9s} {'x pure Py':>10s}")
     for case in a.cases.split(","):
         py = python_rate(case)
         rates, irates = {}, {}
         for m in methods:
-            run_case(case, m, 0.1)  # compile / load caches
-            runs = [run_case(case, m) for _ in range(a.repeat)]
+            method, _, on = m.partition("@")
+            os.environ["SWASHPLATE_KERNELS"] = on or kernels
+            run_case(case, method, 0.1)  # compile / load caches
+            runs = [run_case(case, method) for _ in range(a.repeat)]
+            os.environ["SWASHPLATE_KERNELS"] = kernels
             wall = statistics.median(r[1] for r in runs)
             iwall = statistics.median(r[4] for r in runs)
             sim, _, steps, rhs, _, used = runs[0]
             rates[m], irates[m] = sim / wall, sim / iwall
-            label = f"auto={used}" if m == "auto" else m
-            print(f"{case:30s} {label:13s} {rates[m]:12.3f} {irates[m]:8.3f} {wall:8.2f} {steps:7d} {rhs:10d} "
+            label = m.replace("auto", f"auto={used}") if m.startswith("auto") else m
+            print(f"{case:30s} {label:20s} {rates[m]:12.3f} {irates[m]:8.3f} {wall:8.2f} {steps:7d} {rhs:10d} "
                   f"{rates[m] / rates['LSODA']:8.2f} {irates[m] / irates['LSODA']:9.2f} {rates[m] / py:10.1f}",
                   flush=True)
-        print(f"{case:30s} {'pure Py':13s} {py:12.4f} {'':8s} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} "
+        print(f"{case:30s} {'pure Py':20s} {py:12.4f} {'':8s} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} "
               f"{'':9s} {1.0:10.1f}")
     if a.reproduce:
-        reproduce_wall()  # warm the caches
+        os.environ.pop("SWASHPLATE_KERNELS")  # the default policy, as a user runs it
+        reproduce_wall()  # warm the caches: its children compile every shape's module (waited for)
+        from swashplate.systems.compose import _cache_dir
+        from swashplate.systems.specialise import wait_for_background
+
+        wait_for_background(timeout_s=900, directory=_cache_dir())
         new, old = reproduce_wall(), reproduce_wall(lsoda=True)
         print(f"reproduce (warm caches, 2 workers): {new:.1f} s wall with the default solver, {old:.1f} s with "
               f"LSODA: {old / new:.2f}x")

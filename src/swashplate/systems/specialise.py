@@ -138,10 +138,24 @@ def compile_module(path: Path) -> None:
     module.evaluate.compile((types.float64, v, v, v, iv, v, v))
 
 
-def wait_for_background(timeout_s: float | None = None) -> None:
-    """Wait for this process's children (a benchmark that wants the specialised modules next)."""
+def wait_for_background(timeout_s: float | None = None, directory: Path | None = None) -> bool:
+    """Wait for this process's children, and (``directory``: a cache directory's ``systems``) until that
+    directory's queue is empty and no child holds its lock (another process's child); True if it is. For a benchmark
+    that wants the specialised modules next."""
+    import time
+
+    from ..solve._codegen import lock_held
+
+    t_end = None if timeout_s is None else time.monotonic() + timeout_s
     for proc in list(_STARTED.values()):
         try:
-            proc.wait(timeout=timeout_s)
+            proc.wait(timeout=None if t_end is None else max(t_end - time.monotonic(), 0.0))
         except subprocess.TimeoutExpired:
-            pass
+            return False
+    if directory is None:
+        return True
+    while any(directory.glob(f"*{_QUEUE_SUFFIX}")) or lock_held(directory / "specialise.lock"):
+        if t_end is not None and time.monotonic() > t_end:
+            return False
+        time.sleep(0.5)
+    return True
