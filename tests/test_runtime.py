@@ -6,6 +6,7 @@ import dataclasses
 import importlib
 import math
 import pkgutil
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -134,30 +135,40 @@ def test_every_block_spec_of_the_package_is_in_the_library():
     assert not missing, f"add these specs to systems/runtime.library_specs: {missing}"
 
 
-def test_the_default_policy_runs_the_runtime_kernels_until_a_child_has_compiled_the_shapes_module(monkeypatch, tmp_path):
-    """``auto``: the first system of a shape runs on the run-time composition while a child compiles its module;
-    once the child is done, a new system of that shape loads the module (and it gives the same numbers)."""
+def test_the_default_policy_compiles_one_shape_first_then_the_library_then_each_shapes_module(monkeypatch, tmp_path):
+    """``auto`` on an empty cache: the first shape's own module (compiled here) while the child's queue gets the
+    run-time composition; with that compiled, a new shape runs on it while the queue gets the shape's module; with
+    that compiled, a new system of the shape loads it. The child's work is done here (``compile_queue``), in turn."""
     from swashplate.systems import specialise
     from swashplate.systems.blocks.sources import signal_source
+    from swashplate.systems.runtime import interpreter
     from swashplate.systems.signals import Signal
 
     monkeypatch.setenv("SWASHPLATE_KERNELS", "auto")
     monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("SWASHPLATE_NO_BACKGROUND_COMPILE", "1")  # no child: its queue is worked through below
+    monkeypatch.setattr("swashplate.systems.runtime._MODULE", None)  # the interpreter of the empty cache, not
+    for name in [m for m in sys.modules if m.startswith(("_swashplate_runtime_", "_swashplate_system_"))]:
+        monkeypatch.delitem(sys.modules, name)  # the modules this process loaded from another one
+    queue = tmp_path / "systems"
 
-    def build():
-        return compose([signal_source("a", Signal.table([0.0, 1.0], [0.0, 2.0])),
-                        signal_source("b", Signal.sine(0.0, 1.0, 3.0))])
+    def build(n):
+        return compose([signal_source(f"s{k}", Signal.table([0.0, 1.0], [0.0, k + 1.0])) for k in range(n)])
 
-    first = build()
-    assert first.kernels.__class__.__name__ == "RuntimeKernels"
-    assert list((tmp_path / "systems").glob("*.wanted"))  # the child's queue: one marker for the shape
-    specialise.wait_for_background(timeout_s=300)
-    assert specialise.is_specialised(first._generated_path())
-    assert not list((tmp_path / "systems").glob("*.wanted"))
-    second = build()
-    assert second.kernels is second.generated_kernels
     ts = np.linspace(0.0, 1.0, 7)
-    np.testing.assert_array_equal(first.sample(ts, np.zeros((0, 7))), second.sample(ts, np.zeros((0, 7))))
+    first = build(1)
+    assert first.kernels is first.generated_kernels
+    assert [m.stem for m in queue.glob("*.wanted")] == [Path(interpreter().__file__).stem]
+    specialise.compile_queue(str(queue))
+    assert specialise.is_specialised(Path(interpreter().__file__)) and not list(queue.glob("*.wanted"))
+    second = build(2)
+    assert second.kernels.__class__.__name__ == "RuntimeKernels"
+    assert [m.stem for m in queue.glob("*.wanted")] == [second._generated_path().stem]
+    specialise.compile_queue(str(queue))
+    third = build(2)
+    assert third.kernels is third.generated_kernels
+    np.testing.assert_array_equal(second.sample(ts, np.zeros((0, 7))), third.sample(ts, np.zeros((0, 7))))
+    np.testing.assert_array_equal(third.sample(ts, np.zeros((0, 7)))[1], 2.0 * ts)
     monkeypatch.setenv("SWASHPLATE_KERNELS", "fastest")
     with pytest.raises(ConfigError, match="SWASHPLATE_KERNELS='fastest': use one of auto, runtime, generated"):
-        _ = build().kernels
+        _ = build(1).kernels

@@ -7,6 +7,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
+from ..systems.specialise import many_shapes
 from ..workers import ctrl_c_blocked
 from .paper import ExperimentOutput, run_paper_experiment
 from .registry import PAPER, ReproSettings
@@ -108,6 +109,27 @@ def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
+def _run_jobs(jobs, sets, settings, workers, progress, results) -> None:
+    """Run ``jobs`` ((experiment, parameter set) pairs) into ``results``, in this process or on a pool."""
+    if workers <= 1:
+        for job in jobs:
+            results[job] = run_paper_experiment(job[0], sets[job[1]], settings, job[1] == "assumed")
+            if progress:
+                progress(job[0])
+    else:
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_sigint) as pool:
+            with ctrl_c_blocked():  # the workers (started by submit) ignore a terminal's Ctrl-C from the start
+                # the calibrated runs give rows and numbers only: their figures would be drawn and dropped
+                futs = {pool.submit(run_paper_experiment, n, sets[which], settings, which == "assumed"): (n, which)
+                        for n, which in jobs}
+            for f in as_completed(futs):
+                job = futs[f]
+                results[job] = f.result()
+                if progress:
+                    progress(job[0])
+
+
 def run_reproduction(params, settings: ReproSettings, workers: int | None = None, progress=None,
                      only: tuple[str, ...] | None = None,
                      calibrated=None) -> tuple[list[ExperimentOutput], dict, float]:
@@ -127,23 +149,8 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
     workers = default_workers() if workers is None else workers
     t0 = time.perf_counter()
     results: dict[tuple[str, str], ExperimentOutput] = {}
-    if workers <= 1:
-        for job in jobs:
-            results[job] = run_paper_experiment(job[0], sets[job[1]], settings, job[1] == "assumed")
-            if progress:
-                progress(job[0])
-    else:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_sigint) as pool:
-            with ctrl_c_blocked():  # the workers (started by submit) ignore a terminal's Ctrl-C from the start
-                # the calibrated runs give rows and numbers only: their figures would be drawn and dropped
-                futs = {pool.submit(run_paper_experiment, n, sets[which], settings, which == "assumed"): (n, which)
-                        for n, which in jobs}
-            for f in as_completed(futs):
-                job = futs[f]
-                results[job] = f.result()
-                if progress:
-                    progress(job[0])
+    with many_shapes():  # every model on the run-time composition (compiled once), workers included
+        _run_jobs(jobs, sets, settings, workers, progress, results)
     wall = time.perf_counter() - t0
     outputs = [results[(n, "assumed")] for n in names]
     summary, details = _collect(outputs)

@@ -466,6 +466,7 @@ def sample(ts, xs, u, p, po):
         ``NX``, ``NY``, ``NW``): the run-time composition's or the module generated for this shape, as
         ``SWASHPLATE_KERNELS`` says (:mod:`~swashplate.systems.specialise`; the same numbers either way)."""
         from . import specialise
+        from .runtime import interpreter, runtime_kernels
 
         mode = specialise.policy()
         if self._kinds is None or mode == "generated":
@@ -474,10 +475,12 @@ def sample(ts, xs, u, p, po):
             path = self._generated_path()
             if specialise.is_specialised(path):
                 return self.generated_kernels
+            rt = Path(interpreter().__file__)
+            if not specialise.is_specialised(rt):  # first run after install: this shape here, the library behind
+                specialise.specialise_in_background(rt)
+                return self.generated_kernels
             self._write_generated()
             specialise.specialise_in_background(path)
-        from .runtime import interpreter, runtime_kernels
-
         if sys.stderr.isatty() and not _announced_runtime() and not interpreter_cached(interpreter()):
             print("compiling the model kernels (the run-time composition of every block kind: once per install, "
                   "then loaded from the disk cache)", file=sys.stderr, flush=True)

@@ -10,11 +10,14 @@ Two sets of kernels compute the same numbers, bit for bit (``tests/test_runtime.
 
 ``SWASHPLATE_KERNELS`` chooses (:func:`policy`):
 
-* ``auto`` (the default): the shape's module if numba's disk cache holds it, else the run-time composition, while
-  a child process (at the lowest CPU priority, one for the cache directory, working through a queue of marker
-  files) compiles the shape's module for the next run; a long run in one process (a study) takes it up for the
-  systems it builds once the child is done;
-* ``runtime``: the run-time composition only, no child (the test suite: ``tests/conftest.py``);
+* ``auto`` (the default): the shape's module if numba's disk cache holds it; else the run-time composition if the
+  cache holds it, while a child process compiles the shape's module for the next run; else (the first run after
+  install) the shape's module compiled here (one shape compiles in a few seconds, the whole library in ~30), while
+  the child compiles the run-time composition for the next new shape. The child runs at the lowest CPU priority,
+  one per cache directory, working through a queue of marker files; a long run in one process (a study) takes its
+  work up for the systems it builds once it is done;
+* ``runtime``: the run-time composition only, compiled here when not cached, no child (the test suite,
+  ``tests/conftest.py``, and every command that runs many model shapes, ``reproduce``: :func:`many_shapes`);
 * ``generated``: the shape's module, compiled in this process when not cached (before the run-time composition).
 
 A system with a block of its own (not in the package's library) always gets its generated module.
@@ -22,12 +25,13 @@ A system with a block of its own (not in the package's library) always gets its 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["KERNELS_ENV", "POLICIES", "policy", "is_specialised", "specialise_in_background", "compile_queue",
+__all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "is_specialised", "specialise_in_background", "compile_queue",
            "compile_module", "wait_for_background"]
 
 KERNELS_ENV = "SWASHPLATE_KERNELS"
@@ -44,6 +48,21 @@ def policy() -> str:
 
         raise ConfigError(f"{KERNELS_ENV}={os.environ[KERNELS_ENV]!r}: use one of {', '.join(POLICIES)}")
     return v
+
+
+@contextlib.contextmanager
+def many_shapes():
+    """For a run of many model shapes (``reproduce``, and its pool workers, which inherit the environment): the
+    ``runtime`` policy unless the user set one, so that the run-time composition compiles once (~30 s, beside the
+    run's other work) instead of every shape's module in turn."""
+    set_here = KERNELS_ENV not in os.environ
+    if set_here:
+        os.environ[KERNELS_ENV] = "runtime"
+    try:
+        yield
+    finally:
+        if set_here:
+            os.environ.pop(KERNELS_ENV, None)
 
 
 def is_specialised(path: Path) -> bool:
@@ -67,18 +86,21 @@ def specialise_in_background(path: Path) -> bool:
     from ..solve._codegen import lock_held
     from ..solve._shared import NO_BACKGROUND_ENV
 
-    if os.environ.get(NO_BACKGROUND_ENV) or config.DISABLE_JIT:
+    if config.DISABLE_JIT:
         return False
     try:
         path.with_suffix(_QUEUE_SUFFIX).touch()
     except OSError:
+        return False
+    if os.environ.get(NO_BACKGROUND_ENV):  # a child, or a user who wants none: the marker waits for the next child
         return False
     lock = path.parent / "specialise.lock"
     running = _STARTED.get(path.parent)
     if (running is not None and running.poll() is None) or lock_held(lock):
         return False
     env = {**os.environ, NO_BACKGROUND_ENV: "1"}
-    code = f"from swashplate.systems.specialise import compile_queue; compile_queue({str(path.parent)!r})"
+    code = ("import os; os.nice(19); from swashplate.systems.specialise import compile_queue; "
+            f"compile_queue({str(path.parent)!r})")
     try:
         _STARTED[path.parent] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
                                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
@@ -89,16 +111,12 @@ def specialise_in_background(path: Path) -> bool:
 
 
 def compile_queue(directory: str) -> None:
-    """The child's work: at the lowest CPU priority, holding the directory's lock (leave at once if another child
-    holds it), compile every module marked by :func:`specialise_in_background` (newest first, until none is left;
-    a module that fails to compile is dropped from the queue)."""
+    """The child's work (it runs at the lowest CPU priority): holding the directory's lock (leave at once if another
+    child holds it), compile every module marked by :func:`specialise_in_background` (newest first, until none is
+    left; a module that fails to compile is dropped from the queue)."""
     from ..solve._codegen import compile_lock, lock_held
 
     d = Path(directory)
-    try:
-        os.nice(19)
-    except OSError:
-        pass
     lock = d / "specialise.lock"
     if lock_held(lock):
         return
