@@ -38,7 +38,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .block import Block
-from .jacobian import jacobian_source
+from .jacobian import SAMPLE_TEMPLATE, jacobian_source
 from .ode_system import to_ode_system  # noqa: F401  (re-exported: compose -> OdeSystem in one import)
 
 __all__ = ["compose", "System", "parse_connections", "to_ode_system"]
@@ -444,21 +444,7 @@ def jacobian_fd(t, x, u, p, po):
 
 
 {jac_text}
-
-@njit(cache=True)
-def sample(ts, xs, u, p, po):
-    n = ts.shape[0]
-    res = np.empty((NY, n))
-    w = np.empty(NW)
-    x = np.empty(NX)
-    for k in range(n):
-        for i in range(NX):
-            x[i] = xs[i, k]
-        outputs(ts[k], x, u, p, po, w)
-        for i in range(NY):
-            res[i, k] = w[i]
-    return res
-'''
+{SAMPLE_TEMPLATE.format(sizes="nx, ny, nw = NX, NY, NW")}'''
 
     @cached_property
     def kernels(self):

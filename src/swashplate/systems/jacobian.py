@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from ..physics.jit import kernel
 
-__all__ = ["accumulate_block", "accumulate_product", "copy_row", "jacobian_source"]
+__all__ = ["accumulate_block", "accumulate_product", "copy_row", "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE"]
 
 
 @kernel
@@ -53,11 +53,14 @@ def accumulate_product(dst, r0, m, d, i0):
                     dst[r0 + i, c] += mij * d[i0 + j, c]
 
 
-_FD = '''
+#: Block-local central differences of a block's kernels, as source: ``{fn}`` the function's name, ``{kind}`` a
+#: leading argument (``""``, or ``"kind, "`` for the run-time composition's dispatch), ``{fo}`` the output kernel,
+#: ``{rhs_p}`` / ``{rhs_m}`` the rhs calls at the two points (empty for a block without states).
+FD_TEMPLATE = '''
 
 @njit(cache=True)
-def _fd{k}(t, x, u, p, y, A, B, C, E, atol):
-    """Central differences of block {name}'s kernels (it gives no Jacobian)."""
+def {fn}({kind}t, x, u, p, y, A, B, C, E, atol):
+    """Central differences of {name}'s kernels (it gives no Jacobian)."""
     nx = x.shape[0]
     nu = u.shape[0]
     ny = y.shape[0]
@@ -74,12 +77,12 @@ def _fd{k}(t, x, u, p, y, A, B, C, E, atol):
         else:
             h = 1e-6 * abs(u[j - nx]) + 1e-9
             uu[j - nx] = u[j - nx] + h
-        {fo}(t, xx, uu, p, yp){rhs_p}
+        {fo}({kind}t, xx, uu, p, yp){rhs_p}
         if j < nx:
             xx[j] = x[j] - h
         else:
             uu[j - nx] = u[j - nx] - h
-        {fo}(t, xx, uu, p, ym){rhs_m}
+        {fo}({kind}t, xx, uu, p, ym){rhs_m}
         if j < nx:
             xx[j] = x[j]
         else:
@@ -132,7 +135,8 @@ def jacobian_source(system, ref) -> str:
                 rhs_p, rhs_m = f"\n        {fr}(t, xx, uu, p, yp, fp)", f"\n        {fr}(t, xx, uu, p, ym, fm)"
             else:
                 rhs_p = rhs_m = ""
-            helpers.append(_FD.format(k=k, name=b.name, fo=fo, rhs_p=rhs_p, rhs_m=rhs_m))
+            helpers.append(FD_TEMPLATE.format(fn=f"_fd{k}", kind="", name=f"block {b.name}", fo=fo, rhs_p=rhs_p,
+                                              rhs_m=rhs_m))
             lines.append(f"    _fd{k}({args}, ATOL_ARR[{xo[k]}:{xo[k + 1]}])  # {b.name}: central differences")
         # outputs: own state columns, then through the inputs (feedthrough blocks only)
         if nx:
@@ -175,4 +179,24 @@ def jacobian(t, x, u, p, po):
     J = np.zeros((NX, NX))
 {lines}
     return J
+'''
+
+
+#: The generated modules' ``sample`` (every output at sampled states), as source: ``{sizes}`` a line binding ``nx``,
+#: ``ny``, ``nw`` (constants of a generated module, or read from ``po`` by the run-time composition).
+SAMPLE_TEMPLATE = '''
+@njit(cache=True)
+def sample(ts, xs, u, p, po):
+    {sizes}
+    n = ts.shape[0]
+    res = np.empty((ny, n))
+    w = np.empty(nw)
+    x = np.empty(nx)
+    for k in range(n):
+        for i in range(nx):
+            x[i] = xs[i, k]
+        outputs(ts[k], x, u, p, po, w)
+        for i in range(ny):
+            res[i, k] = w[i]
+    return res
 '''

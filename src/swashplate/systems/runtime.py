@@ -150,50 +150,7 @@ def block_rhs(kind, t, x, u, p, y, dx):
 {rhs}
 
 
-@njit(cache=True)
-def block_differences(kind, t, x, u, p, y, A, B, C, E, atol):
-    """Central differences of one block's kernels (a kind without a Jacobian kernel), as the generated _fdK."""
-    nx = x.shape[0]
-    nu = u.shape[0]
-    ny = y.shape[0]
-    xx = x.copy()
-    uu = u.copy()
-    yp = np.empty(ny)
-    ym = np.empty(ny)
-    fp = np.empty(nx)
-    fm = np.empty(nx)
-    for j in range(nx + nu):
-        if j < nx:
-            h = max(1e-6 * abs(x[j]), atol[j])
-            xx[j] = x[j] + h
-        else:
-            h = 1e-6 * abs(u[j - nx]) + 1e-9
-            uu[j - nx] = u[j - nx] + h
-        block_outputs(kind, t, xx, uu, p, yp)
-        if nx:
-            block_rhs(kind, t, xx, uu, p, yp, fp)
-        if j < nx:
-            xx[j] = x[j] - h
-        else:
-            uu[j - nx] = u[j - nx] - h
-        block_outputs(kind, t, xx, uu, p, ym)
-        if nx:
-            block_rhs(kind, t, xx, uu, p, ym, fm)
-        if j < nx:
-            xx[j] = x[j]
-        else:
-            uu[j - nx] = u[j - nx]
-        for i in range(ny):
-            if j < nx:
-                C[i, j] = (yp[i] - ym[i]) / (2.0 * h)
-            else:
-                E[i, j - nx] = (yp[i] - ym[i]) / (2.0 * h)
-        for i in range(nx):
-            if j < nx:
-                A[i, j] = (fp[i] - fm[i]) / (2.0 * h)
-            else:
-                B[i, j - nx] = (fp[i] - fm[i]) / (2.0 * h)
-
+{differences}
 
 @njit(cache=True)
 def block_jacobian(kind, t, x, u, p, y, A, B, C, E, atol):
@@ -345,25 +302,12 @@ def jacobian(t, x, u, p, po):
     return J
 
 
-@njit(cache=True)
-def sample(ts, xs, u, p, po):
-    nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
-    n = ts.shape[0]
-    res = np.empty((ny, n))
-    w = np.empty(nw)
-    x = np.empty(nx)
-    for k in range(n):
-        for i in range(nx):
-            x[i] = xs[i, k]
-        outputs(ts[k], x, u, p, po, w)
-        for i in range(ny):
-            res[i, k] = w[i]
-    return res
-'''
+{sample}'''
 
 
 def _source() -> str:
     from .compose import _kernel_ref
+    from .jacobian import FD_TEMPLATE, SAMPLE_TEMPLATE
 
     imports, seen = [], {}
 
@@ -383,8 +327,14 @@ def _source() -> str:
         call = (f"{ref(fj, 'jacobian_kernel')}(t, x, u, p, y, A, B, C, E)" if fj is not None
                 else "block_differences(kind, t, x, u, p, y, A, B, C, E, atol)")
         jacs.append(f"    {kw} kind == {kid}:\n        {call}")
+    differences = FD_TEMPLATE.format(
+        fn="block_differences", kind="kind, ", name="a block kind without a Jacobian kernel", fo="block_outputs",
+        rhs_p="\n        if nx:\n            block_rhs(kind, t, xx, uu, p, yp, fp)",
+        rhs_m="\n        if nx:\n            block_rhs(kind, t, xx, uu, p, ym, fm)")
+    sample = SAMPLE_TEMPLATE.format(sizes="nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)")
     return _HEAD.format(digest="{digest}", imports="\n".join(imports), outputs="\n".join(outs),
-                        rhs="\n".join(rhss) or "    pass", jacobian="\n".join(jacs))
+                        rhs="\n".join(rhss) or "    pass", jacobian="\n".join(jacs), differences=differences.strip(),
+                        sample=sample.strip())
 
 
 _MODULE = None
