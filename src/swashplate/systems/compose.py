@@ -462,14 +462,11 @@ def jacobian_fd(t, x, u, p, po):
             if specialise.is_specialised(path):
                 return self.generated_kernels
             rt = Path(interpreter().__file__)
-            if not specialise.is_specialised(rt):  # first run after install: this shape here, the library behind
-                specialise.specialise_in_background(rt)
+            if not specialise.is_specialised(rt):  # first run after install: this shape here, the library after
+                specialise.specialise_in_background(rt, at_exit=True)
                 return self.generated_kernels
             self._write_generated()
             specialise.specialise_in_background(path)
-        if sys.stderr.isatty() and not _announced_runtime() and not interpreter_cached(interpreter()):
-            print("compiling the model kernels (the run-time composition of every block kind: once per install, "
-                  "then loaded from the disk cache)", file=sys.stderr, flush=True)
         return runtime_kernels(self)
 
     @cached_property
@@ -527,22 +524,6 @@ def jacobian_fd(t, x, u, p, po):
     def sample(self, ts, xs, u=None) -> np.ndarray:
         return self.kernels.sample(np.ascontiguousarray(ts, dtype=float), np.ascontiguousarray(xs, dtype=float),
                                    self._u(u), self.p, self.po)
-
-
-_ANNOUNCED: list = []
-
-
-def _announced_runtime() -> bool:
-    if _ANNOUNCED:
-        return True
-    _ANNOUNCED.append(True)
-    return False
-
-
-def interpreter_cached(module) -> bool:
-    from ..solve._codegen import numba_cached
-
-    return numba_cached(Path(module.__file__), "rhs")
 
 
 def compose(blocks: list[Block], connections=(), name: str = "system") -> System:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import hashlib
 import sys
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 
@@ -121,10 +122,18 @@ _CACHE: dict = {}
 
 
 def runtime_kernels(system) -> RuntimeKernels:
+    """The run-time composition's kernels for ``system`` (one line on a terminal when they are about to compile)."""
     key = (system.n_states, system.n_outputs, system.n_block_inputs)
     r = _CACHE.get(key)
     if r is None:
-        r = _CACHE[key] = RuntimeKernels(interpreter(), system.n_states, system.n_outputs,
+        module = interpreter()
+        if not _CACHE and sys.stderr.isatty():
+            from ..solve._codegen import numba_cached
+
+            if not numba_cached(Path(module.__file__), "rhs"):
+                print("compiling the model kernels: the run-time composition of every block kind (once per install, "
+                      "~30 s, then loaded from the disk cache for every model)", file=sys.stderr, flush=True)
+        r = _CACHE[key] = RuntimeKernels(module, system.n_states, system.n_outputs,
                                          system.n_outputs + system.n_block_inputs)
     return r
 

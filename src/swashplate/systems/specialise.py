@@ -73,17 +73,18 @@ def is_specialised(path: Path) -> bool:
 
 
 _STARTED: dict = {}
+_AT_EXIT: set = set()
 _QUEUE_SUFFIX = ".wanted"
 
 
-def specialise_in_background(path: Path) -> bool:
+def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
     """Ask for the generated module ``path`` (already written) to be compiled into numba's disk cache: a marker file
     beside it, and a child that compiles every marked module of the directory, one after the other, unless one is
-    at work there already (it picks the marker up). True if a child was started. Nothing in a child, or with the
-    JIT disabled."""
+    at work there already (it picks the marker up). True if a child was started. ``at_exit``: start the child when
+    this process exits instead (it would slow this process's own compilation). Nothing in a child, or with the JIT
+    disabled."""
     from numba.core import config
 
-    from ..solve._codegen import lock_held
     from ..solve._shared import NO_BACKGROUND_ENV
 
     if config.DISABLE_JIT:
@@ -94,15 +95,29 @@ def specialise_in_background(path: Path) -> bool:
         return False
     if os.environ.get(NO_BACKGROUND_ENV):  # a child, or a user who wants none: the marker waits for the next child
         return False
-    lock = path.parent / "specialise.lock"
-    running = _STARTED.get(path.parent)
+    if at_exit:
+        import atexit
+
+        if path.parent not in _AT_EXIT:
+            _AT_EXIT.add(path.parent)
+            atexit.register(_start_child, path.parent)
+        return False
+    return _start_child(path.parent)
+
+
+def _start_child(directory: Path) -> bool:
+    from ..solve._codegen import lock_held
+    from ..solve._shared import NO_BACKGROUND_ENV
+
+    lock = directory / "specialise.lock"
+    running = _STARTED.get(directory)
     if (running is not None and running.poll() is None) or lock_held(lock):
         return False
     env = {**os.environ, NO_BACKGROUND_ENV: "1"}
     code = ("import os; os.nice(19); from swashplate.systems.specialise import compile_queue; "
-            f"compile_queue({str(path.parent)!r})")
+            f"compile_queue({str(directory)!r})")
     try:
-        _STARTED[path.parent] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+        _STARTED[directory] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
                                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
                                                  start_new_session=True)
     except OSError:
