@@ -9,7 +9,9 @@ Python dispatcher) and prints, all measured in the same run:
 * ``previous``: the same composition with the kernels as they were before issue 10 (every block kernel compiled
   with NRT reference counting, the chamber loop calling the per-piston physics functions: kept below);
 * ``python``: the pure-Python right-hand side (``NUMBA_DISABLE_JIT=1``, in a subprocess);
-* ``jac``: the assembled analytic/chain-rule Jacobian and the compiled forward-difference one.
+* ``jac``: the assembled analytic/chain-rule Jacobian and the compiled forward-difference one;
+* ``run-time``, ``rt jac``: the same on the run-time composition (``systems/runtime.py``: one interpreter for every
+  system, no per-shape compilation); the other columns run the module generated for the shape.
 
     .venv/bin/python benchmarks/bench_rhs.py [--calls 200000] [--python-calls 300]
 """
@@ -231,21 +233,26 @@ def main() -> None:
     if a.child:
         print(json.dumps({"us": python_us(a.child, a.python_calls)}))
         return
+    os.environ.setdefault("SWASHPLATE_KERNELS", "generated")  # 'rhs', 'jac': the module generated for the shape
+    from swashplate.systems.runtime import runtime_kernels
+
     systems = build_systems()
-    print(f"{'system':18s} {'n':>3s} {'rhs us':>8s} {'in place':>9s} {'previous':>9s} {'python':>9s} "
-          f"{'prev/rhs':>8s} {'py/rhs':>8s} {'jac us':>8s} {'fd jac us':>9s}")
+    print(f"{'system':18s} {'n':>3s} {'rhs us':>8s} {'in place':>9s} {'run-time':>9s} {'previous':>9s} "
+          f"{'python':>9s} {'prev/rhs':>8s} {'py/rhs':>8s} {'jac us':>8s} {'rt jac':>8s} {'fd jac us':>9s}")
     for name, s in systems.items():
         cur = kernel_us(s, a.calls)
+        rt = kernel_us(types.SimpleNamespace(kernels=runtime_kernels(s), x0=s.x0, u0=s.u0, p=s.p, po=s.po), a.calls)
         prev = math.nan if a.no_previous else kernel_us(previous_system(s), a.calls)["rhs"]
         env = dict(os.environ, NUMBA_DISABLE_JIT="1")
         out = subprocess.run([sys.executable, __file__, "--child", name, "--python-calls", str(a.python_calls)],
                              env=env, capture_output=True, text=True, check=True).stdout
         py = json.loads(out.strip().splitlines()[-1])["us"]
-        print(f"{name:18s} {s.n_states:3d} {cur['rhs']:8.3f} {cur['evaluate']:9.3f} {prev:9.3f} {py:9.1f} "
-              f"{prev / cur['rhs']:8.1f} {py / cur['rhs']:8.0f} {cur.get('jac', math.nan):8.2f} "
-              f"{cur['jac_fd']:9.2f}", flush=True)
-    print("us per call (thread CPU time), best of 5, from a compiled loop; 'previous': the kernels before issue 10 measured in this "
-          "run; 'python': NUMBA_DISABLE_JIT=1")
+        print(f"{name:18s} {s.n_states:3d} {cur['rhs']:8.3f} {cur['evaluate']:9.3f} {rt['rhs']:9.3f} {prev:9.3f} "
+              f"{py:9.1f} {prev / cur['rhs']:8.1f} {py / cur['rhs']:8.0f} {cur.get('jac', math.nan):8.2f} "
+              f"{rt['jac']:8.2f} {cur['jac_fd']:9.2f}", flush=True)
+    print("us per call (thread CPU time), best of 5, from a compiled loop; 'rhs', 'jac': the module generated for the "
+          "shape, 'run-time', 'rt jac': the run-time composition (systems/runtime.py); 'previous': the kernels before "
+          "issue 10 measured in this run; 'python': NUMBA_DISABLE_JIT=1")
 
 
 if __name__ == "__main__":
