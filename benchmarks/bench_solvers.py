@@ -123,8 +123,8 @@ def main() -> None:
         methods.insert(0, "LSODA")
     # every row on the kernels generated for its model shape (what `auto` runs once the background child has compiled
     # them, systems/specialise.py), except the NAME@runtime rows: the run-time composition (a shape's first run)
-    os.environ.setdefault("SWASHPLATE_KERNELS", "generated")
-    kernels = os.environ["SWASHPLATE_KERNELS"]
+    users = os.environ.get("SWASHPLATE_KERNELS")
+    kernels = users or "generated"
     print("sim-s/wall-s: end to end (model build from the caches + integration + outputs) and integration only "
           "(the solver's steps and dense output); x LSODA on both; x pure Py end to end")
     print(f"{'case':30s} {'backend':20s} {'sim-s/wall-s':>12s} {'integr.':>8s} {'wall s':>8s} {'steps':>7s} "
@@ -149,7 +149,10 @@ def main() -> None:
         print(f"{case:30s} {'pure Py':20s} {py:12.4f} {'':8s} {'':8s} {'':7s} {'':10s} {py / rates['LSODA']:8.3f} "
               f"{'':9s} {1.0:10.1f}")
     if a.reproduce:
-        os.environ.pop("SWASHPLATE_KERNELS")  # the default policy, as a user runs it
+        if users is None:  # the default policy, as a user runs it
+            os.environ.pop("SWASHPLATE_KERNELS", None)
+        else:
+            os.environ["SWASHPLATE_KERNELS"] = users
         reproduce_wall()  # warm the caches: its children compile every shape's module (waited for)
         from swashplate.systems.compose import _cache_dir
         from swashplate.systems.specialise import wait_for_background
