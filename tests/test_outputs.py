@@ -41,7 +41,8 @@ def test_step_json_carries_the_full_run_record(step_out):
     assert rec["config"]["sha256"] == hashlib.sha256(cfg.read_bytes()).hexdigest()
     assert rec["config"]["parameters"] == json.loads(json.dumps(load_parameters(cfg).as_dict()))
     assert rec["solver"]["method"] == "auto" and rec["solver"]["sample_rate_hz"] == 2000
-    assert rec["solver_stats"]["method"] == "ROS34PW2"  # auto: the compiled integrator for a compiled model
+    # auto: the mechanism's own choice, Rodas4 at atol / 10 (systems/electromechanical.py)
+    assert rec["solver_stats"]["method"] == "Rodas4" and rec["solver_stats"]["atol_scale"] == pytest.approx(0.1)
     assert rec["solver_stats"]["steps"] > 0
 
 

@@ -113,7 +113,7 @@ def test_auto_is_the_compiled_ros34pw2_for_a_compiled_model_and_lsoda_without_a_
 
 
 def test_default_solver_agrees_with_the_lsoda_and_radau_cross_checks_on_the_mechanism_step():
-    """The default (auto: ROS34PW2) against LSODA and Radau at the same rtol, over a 0 -> 18 deg step's first
+    """The default (auto: Rodas4 at atol / 10) against LSODA and Radau at the same rtol, over a 0 -> 18 deg step's first
     60 ms (the current-limited rise, the approach, the settling): the swash angle within 2e-6 rad everywhere and the
     metrics read off it (rise time one 10 kHz sample) as the cross-checks give them."""
     from swashplate.experiments.step import run_step
@@ -122,7 +122,7 @@ def test_default_solver_agrees_with_the_lsoda_and_radau_cross_checks_on_the_mech
     p = default_parameters()
     runs = {m: run_step(p, target_deg=18.0, duration_s=0.06, options=SolverOptions(method=m, progress=False))
             for m in ("auto", "LSODA", "Radau")}
-    assert runs["auto"].result.stats.method == "ROS34PW2"
+    assert runs["auto"].result.stats.method == "Rodas4" and runs["auto"].result.stats.atol_scale == pytest.approx(0.1)
     a = runs["auto"].result["swash_angle_rad"]
     for m in ("LSODA", "Radau"):
         np.testing.assert_allclose(a, runs[m].result["swash_angle_rad"], rtol=0, atol=2e-6)

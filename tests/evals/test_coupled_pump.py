@@ -67,10 +67,10 @@ def test_lumped_pump_moment_approximates_the_per_chamber_step(paper_params):
     tail = lumped.result.time_s > 0.07
     assert lumped.result["load_moment_nm"][tail].mean() == pytest.approx(
         full.result["swash_moment_nm"][full.result.time_s > 0.07].mean(), rel=0.08)
-    # and a smaller model: no chamber states (auto: Rodas4 with the composed Jacobian for the per-chamber pump,
-    # ROS34PW2 for the mechanism with the lumped moment), with far fewer right-hand side evaluations on one integrator
-    assert (full.result.stats.method, lumped.result.stats.method) == ("Rodas4", "ROS34PW2")
+    # and a smaller model: no chamber states (auto: Rodas4 with the composed Jacobian for both, the mechanism with the
+    # lumped moment at atol / 10), with far fewer right-hand side evaluations on one integrator at one tolerance
+    assert (full.result.stats.method, lumped.result.stats.method) == ("Rodas4", "Rodas4")
     assert len(lumped.result.state_names) <= len(full.result.state_names) - 9 - 1  # 9 chambers and the shaft
-    same = run_step(paper_params, target_deg=18.0, duration_s=0.1, pump=PumpLoad(pre_roll_s=0.02),
-                    options=SolverOptions(progress=False, method="ROS34PW2"))
-    assert lumped.result.stats.rhs_calls < same.result.stats.rhs_calls / 2
+    same = [run_step(paper_params, target_deg=18.0, duration_s=0.1, pump=PumpLoad(pre_roll_s=0.02, model=m),
+                     options=SolverOptions(progress=False, method="ROS34PW2")) for m in ("lumped", "chambers")]
+    assert same[0].result.stats.rhs_calls < same[1].result.stats.rhs_calls / 2

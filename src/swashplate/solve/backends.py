@@ -12,8 +12,9 @@ integrator is being compiled for a model (once per model and install).
 
 Every entry is exercised by the test suite (tests are parametrised over :data:`BACKENDS`).
 
-The default method ``auto`` (:class:`~swashplate.solve.SolverOptions`) is ROS34PW2 for a system with a compiled
-kernel, else LSODA; LSODA and Radau stay as cross-checks (``tests/evals/test_golden.py`` holds both to the same
+The default method ``auto`` (:class:`~swashplate.solve.SolverOptions`) is the system's own choice
+(``OdeSystem.auto_method``, with ``auto_atol_scale``: Rodas4 for every model of the mechanism or the pump), else
+ROS34PW2 for a system with a compiled kernel (the valve baseline), else LSODA; LSODA and Radau stay as cross-checks (``tests/evals/test_golden.py`` holds both to the same
 tight-tolerance reference).
 
 * ``LSODA``: ODEPACK's automatic Adams/BDF switching with a finite-difference Jacobian

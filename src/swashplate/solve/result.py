@@ -25,6 +25,9 @@ class SolverStats:
     #: error-test (and non-finite) rejections; None where the backend does not report them (scipy's LSODA,
     #: BDF and Radau do not expose their step failures)
     rejected_steps: int | None = None
+    #: the factor on the system's absolute tolerances the run used (``SolverOptions.atol_scale``, times the
+    #: system's ``auto_atol_scale`` where ``auto`` chose its method)
+    atol_scale: float | None = None
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)

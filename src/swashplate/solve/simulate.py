@@ -85,7 +85,10 @@ def simulate(
     check_trace_memory(duration_s, options.sample_rate_hz, len(system.output_units))
     n_samples = max(2, int(round(duration_s * options.sample_rate_hz)) + 1)
     t_out = np.linspace(t0, t1, n_samples)
-    atol = np.asarray(system.atol, dtype=float) * options.atol_scale
+    atol_scale = options.atol_scale
+    if options.method == "auto" and method == getattr(system, "auto_method", None):
+        atol_scale *= getattr(system, "auto_atol_scale", 1.0)  # the system's own choice of method and tolerance
+    atol = np.asarray(system.atol, dtype=float) * atol_scale
     y = np.array(system.y0, dtype=float)
     if not np.all(np.isfinite(y)):
         bad = [n for n, v in zip(system.state_names, y, strict=True) if not np.isfinite(v)]
@@ -163,6 +166,7 @@ def simulate(
         wall_time_s=wall,
         rtol=options.rtol,
         rejected_steps=nrej,
+        atol_scale=atol_scale,
     )
     metadata = dict(system.metadata)
     if resample is not None:

@@ -78,6 +78,14 @@ def check_initial_angle(params, initial_angle_rad: float) -> None:
         )
 
 
+#: ``auto`` on the mechanism alone: Rodas4 with the composed Jacobian at every absolute tolerance / 10. At the
+#: states' own atol its step's peak nut deflection (4 um) is atol-limited, 2.2e-4 off the rtol-1e-10 reference (and
+#: rtol barely moves it: 1.7e-4 at 3e-7); at atol / 10 it is within 1.2e-6, in 521 steps against ROS34PW2's 1 884
+#: (1.3x end to end, 1.5x integrating; README, Benchmarks).
+MECHANISM_AUTO_METHOD = "Rodas4"
+MECHANISM_AUTO_ATOL_SCALE = 0.1
+
+
 def input_breakpoints(*signals: Signal) -> tuple[float, ...]:
     return tuple(sorted(set().union(*(s.breakpoints for s in signals))))
 
@@ -114,5 +122,7 @@ def build_electromechanical(
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         metadata={"friction": friction if isinstance(friction, bool) else friction.spec.kind},
+        auto_method=MECHANISM_AUTO_METHOD,
+        auto_atol_scale=MECHANISM_AUTO_ATOL_SCALE,
     )
 

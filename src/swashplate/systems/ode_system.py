@@ -30,6 +30,8 @@ class OdeSystem:
     derivative as ``rhs`` (``jac_kernel(t, y, *kernel_args) -> (n, n)`` likewise, optional).
     auto_method: the backend that ``SolverOptions(method="auto")`` resolves to for this system, chosen by the
     system's builder from the benchmarks (None: the package default, ROS34PW2 for a compiled kernel).
+    auto_atol_scale: multiplies every absolute tolerance when ``auto`` resolves to ``auto_method`` (the mechanism
+    alone: Rodas4 at atol / 10, where at its own atol it is atol-limited on the nut deflection).
     composed_jacobian: the composition's chain-rule Jacobian kernel (the ``jac_kernel`` form; compiled on first
     use, once per model shape). A backend that needs a fresh Jacobian every step (Rodas4) uses it where
     ``jac_kernel`` is None; the others keep their in-loop differences and compile nothing more.
@@ -52,11 +54,12 @@ class OdeSystem:
     jac_kernel: Callable | None = None
     auto_method: str | None = None
     composed_jacobian: Callable | None = None
+    auto_atol_scale: float = 1.0
 
 
 def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
                   check=None, metadata=None, fd_jacobian: bool = False, jacobian: bool = False,
-                  compiled_jacobian: bool = False, auto_method: str | None = None):
+                  compiled_jacobian: bool = False, auto_method: str | None = None, auto_atol_scale: float = 1.0):
     """The :class:`OdeSystem` the solver layer integrates for a composed
     :class:`~swashplate.systems.compose.System` (re-exported there): the composed kernel with
     its arguments ``(u, p, po)``; outputs by qualified name (every block output and state) and under ``aliases``
@@ -65,7 +68,7 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
     differences for the others; one compiled call); ``fd_jacobian``: to the generated compiled forward-difference
     one instead (n + 1 right-hand sides in one compiled call). ``compiled_jacobian``: the chain-rule Jacobian as
     ``jac_kernel`` only, for the compiled integrators (``jac``, which the scipy backends use, as the other two
-    flags say). ``auto_method``: :attr:`OdeSystem.auto_method`."""
+    flags say). ``auto_method``, ``auto_atol_scale``: :attr:`OdeSystem.auto_method`, :attr:`OdeSystem.auto_atol_scale`."""
     uvec = system._u(u)
     args = (uvec, system.p, system.po)
     k = system.kernels
@@ -111,5 +114,6 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         jac=jac if jacobian else (jac_fd if fd_jacobian else None),
         jac_kernel=k.jacobian if jacobian or compiled_jacobian else None,
         auto_method=auto_method,
+        auto_atol_scale=auto_atol_scale,
         composed_jacobian=k.jacobian,
     )
