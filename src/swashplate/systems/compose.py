@@ -451,6 +451,7 @@ def jacobian_fd(t, x, u, p, po):
         """The kernels (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian``, ``jacobian_fd``,
         ``NX``, ``NY``, ``NW``): the run-time composition's or the module generated for this shape, as
         ``SWASHPLATE_KERNELS`` says (:mod:`~swashplate.systems.specialise`; the same numbers either way)."""
+        from ..solve._codegen import write_source
         from . import specialise
         from .runtime import interpreter, runtime_kernels
 
@@ -465,8 +466,12 @@ def jacobian_fd(t, x, u, p, po):
             if not specialise.is_specialised(rt):  # first run after install: this shape here, the library after
                 specialise.specialise_in_background(rt, at_exit=True)
                 return self.generated_kernels
-            self._write_generated()
-            specialise.specialise_in_background(path)
+            try:  # the shape's module for the child to compile (a cache it cannot write: no specialising)
+                write_source(path, self._generated[1])
+            except OSError:
+                pass
+            else:
+                specialise.specialise_in_background(path)
         return runtime_kernels(self)
 
     @cached_property
@@ -477,14 +482,6 @@ def jacobian_fd(t, x, u, p, po):
 
     def _generated_path(self) -> Path:
         return self._generated[0]
-
-    def _write_generated(self) -> None:
-        path, src = self._generated
-        if not path.is_file() or path.read_text() != src:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(src)
-            os.replace(tmp, path)
 
     @cached_property
     def generated_kernels(self):
