@@ -149,7 +149,7 @@ def run_reproduction(params, settings: ReproSettings, workers: int | None = None
     workers = default_workers() if workers is None else workers
     t0 = time.perf_counter()
     results: dict[tuple[str, str], ExperimentOutput] = {}
-    with many_shapes():  # every model on the run-time composition (compiled once), workers included
+    with many_shapes():  # shapes not compiled yet on the run-time composition (compiled once), workers included
         _run_jobs(jobs, sets, settings, workers, progress, results)
     wall = time.perf_counter() - t0
     outputs = [results[(n, "assumed")] for n in names]

@@ -463,7 +463,8 @@ def jacobian_fd(t, x, u, p, po):
             if specialise.is_specialised(path):
                 return self.generated_kernels
             rt = Path(interpreter().__file__)
-            if not specialise.is_specialised(rt):  # first run after install: this shape here, the library after
+            if not specialise.is_specialised(rt) and not specialise.many_shapes_run():
+                # first run after install: this shape here, the library after
                 specialise.specialise_in_background(rt, at_exit=True)
                 return self.generated_kernels
             try:  # the shape's module for the child to compile (a cache it cannot write: no specialising)

@@ -13,11 +13,12 @@ Two sets of kernels compute the same numbers, bit for bit (``tests/test_runtime.
 * ``auto`` (the default): the shape's module if numba's disk cache holds it; else the run-time composition if the
   cache holds it, while a child process compiles the shape's module for the next run; else (the first run after
   install) the shape's module compiled here (one shape compiles in a few seconds, the whole library in ~30), while
-  the child compiles the run-time composition for the next new shape. The child runs at the lowest CPU priority,
+  the child compiles the run-time composition for the next new shape; in a run of many shapes (``reproduce``:
+  :func:`many_shapes`) the run-time composition, compiled here, and the child compiles the shapes' modules. The child runs at the lowest CPU priority,
   one per cache directory, working through a queue of marker files; a long run in one process (a study) takes its
   work up for the systems it builds once it is done;
 * ``runtime``: the run-time composition only, compiled here when not cached, no child (the test suite,
-  ``tests/conftest.py``, and every command that runs many model shapes, ``reproduce``: :func:`many_shapes`);
+  ``tests/conftest.py``);
 * ``generated``: the shape's module, compiled in this process when not cached (before the run-time composition).
 
 A system with a block of its own (not in the package's library) always gets its generated module.
@@ -31,7 +32,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "is_specialised", "specialise_in_background", "compile_queue",
+__all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "many_shapes_run", "is_specialised", "specialise_in_background", "compile_queue",
            "compile_module", "wait_for_background"]
 
 KERNELS_ENV = "SWASHPLATE_KERNELS"
@@ -50,19 +51,29 @@ def policy() -> str:
     return v
 
 
+#: Set by :func:`many_shapes` (inherited by pool workers): under ``auto``, a shape whose module is not compiled runs
+#: on the run-time composition even where that must be compiled first.
+MANY_SHAPES_ENV = "SWASHPLATE_MANY_SHAPES"
+
+
 @contextlib.contextmanager
 def many_shapes():
-    """For a run of many model shapes (``reproduce``, and its pool workers, which inherit the environment): the
-    ``runtime`` policy unless the user set one, so that the run-time composition compiles once (~30 s, beside the
-    run's other work) instead of every shape's module in turn."""
-    set_here = KERNELS_ENV not in os.environ
+    """For a run of many model shapes (``reproduce``, and its pool workers, which inherit the environment): under
+    ``auto``, the run-time composition (compiled once, ~30 s beside the run's other work) for every shape whose
+    own module is not compiled yet, instead of compiling each shape's module in turn; the child compiles those for
+    the next run."""
+    set_here = MANY_SHAPES_ENV not in os.environ
     if set_here:
-        os.environ[KERNELS_ENV] = "runtime"
+        os.environ[MANY_SHAPES_ENV] = "1"
     try:
         yield
     finally:
         if set_here:
-            os.environ.pop(KERNELS_ENV, None)
+            os.environ.pop(MANY_SHAPES_ENV, None)
+
+
+def many_shapes_run() -> bool:
+    return bool(os.environ.get(MANY_SHAPES_ENV))
 
 
 def is_specialised(path: Path) -> bool:
