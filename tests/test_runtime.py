@@ -172,3 +172,26 @@ def test_the_default_policy_compiles_one_shape_first_then_the_library_then_each_
     monkeypatch.setenv("SWASHPLATE_KERNELS", "fastest")
     with pytest.raises(ConfigError, match="SWASHPLATE_KERNELS='fastest': use one of auto, runtime, generated"):
         _ = build(1).kernels
+
+
+def test_a_run_of_many_shapes_takes_the_run_time_composition_and_queues_each_shape(monkeypatch, tmp_path):
+    """``reproduce`` (``many_shapes``) under ``auto`` on an empty cache: no per-shape compilation in the run; each
+    shape's module goes to the child's queue, the run-time composition does not (it is compiled by the run)."""
+    from swashplate.systems import specialise
+    from swashplate.systems.blocks.sources import signal_source
+    from swashplate.systems.signals import Signal
+
+    monkeypatch.setenv("SWASHPLATE_KERNELS", "auto")
+    monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("SWASHPLATE_NO_BACKGROUND_COMPILE", "1")
+    monkeypatch.delenv("SWASHPLATE_MANY_SHAPES", raising=False)
+    monkeypatch.setattr("swashplate.systems.runtime._MODULE", None)
+    for name in [m for m in sys.modules if m.startswith(("_swashplate_runtime_", "_swashplate_system_"))]:
+        monkeypatch.delitem(sys.modules, name)
+    with specialise.many_shapes():
+        assert specialise.many_shapes_run()
+        systems = [compose([signal_source(f"s{k}", Signal.constant(1.0)) for k in range(n)]) for n in (1, 2)]
+        assert all(s.kernels.__class__.__name__ == "RuntimeKernels" for s in systems)
+    assert not specialise.many_shapes_run()
+    assert sorted(m.stem for m in (tmp_path / "systems").glob("*.wanted")) == sorted(
+        s._generated_path().stem for s in systems)

@@ -176,10 +176,22 @@ def compile_module(path: Path) -> None:
     sys.modules[path.stem] = module
     spec.loader.exec_module(module)
     v, m, iv = types.float64[::1], types.float64[:, ::1], types.int64[::1]
-    module.rhs.compile(RHS_SIGNATURE.args)
-    module.jacobian.compile(JAC_SIGNATURE.args)
+    for disp, sig in ((module.rhs, RHS_SIGNATURE), (module.jacobian, JAC_SIGNATURE)):
+        _compile_both_keys(disp, sig)
     module.sample.compile((v, m, v, v, iv))
     module.evaluate.compile((types.float64, v, v, v, iv, v, v))
+
+
+def _compile_both_keys(disp, sig) -> None:
+    """Compile ``disp`` for ``sig`` into numba's disk cache under both keys a run looks it up by: the full signature
+    (the integrator's function pointer, ``types.FunctionType``) and the argument types alone (a call from Python).
+    numba saves a compilation under the key it was asked with only; the second key reuses the same compiled code
+    (numba's cache API: where it differs, a run compiles that key once itself)."""
+    disp.compile(sig)
+    try:
+        disp._cache.save_overload(tuple(sig.args), disp.overloads[tuple(sig.args)])
+    except Exception:  # noqa: BLE001 - an internal API of numba: the run then compiles the other key once
+        pass
 
 
 def wait_for_background(timeout_s: float | None = None, directory: Path | None = None) -> bool:
