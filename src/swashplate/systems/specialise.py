@@ -60,8 +60,9 @@ MANY_SHAPES_ENV = "SWASHPLATE_MANY_SHAPES"
 def many_shapes():
     """For a run of many model shapes (``reproduce``, and its pool workers, which inherit the environment): under
     ``auto``, the run-time composition (compiled once, ~30 s beside the run's other work) for every shape whose
-    own module is not compiled yet, instead of compiling each shape's module in turn; the child compiles those for
-    the next run."""
+    own module is not compiled yet, instead of compiling each shape's module in turn. The shapes' modules are queued
+    during the run and the child that compiles them starts when it is over (beside the run it cost a fresh
+    ``reproduce`` ~14 s)."""
     set_here = MANY_SHAPES_ENV not in os.environ
     if set_here:
         os.environ[MANY_SHAPES_ENV] = "1"
@@ -70,6 +71,12 @@ def many_shapes():
     finally:
         if set_here:
             os.environ.pop(MANY_SHAPES_ENV, None)
+            from ..solve._shared import NO_BACKGROUND_ENV
+            from .compose import _cache_dir
+
+            d = _cache_dir()
+            if not os.environ.get(NO_BACKGROUND_ENV) and any(d.glob(f"*{_QUEUE_SUFFIX}")):
+                _start_child(d)
 
 
 def many_shapes_run() -> bool:
@@ -104,8 +111,8 @@ def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
         path.with_suffix(_QUEUE_SUFFIX).touch()
     except OSError:
         return False
-    if os.environ.get(NO_BACKGROUND_ENV):  # a child, or a user who wants none: the marker waits for the next child
-        return False
+    if os.environ.get(NO_BACKGROUND_ENV) or many_shapes_run():  # a child, a user who wants none, or a run of many
+        return False  # shapes (its end starts the child): the marker waits
     if at_exit:
         import atexit
 
