@@ -195,3 +195,17 @@ def test_a_run_of_many_shapes_takes_the_run_time_composition_and_queues_each_sha
     assert not specialise.many_shapes_run()
     assert sorted(m.stem for m in (tmp_path / "systems").glob("*.wanted")) == sorted(
         s._generated_path().stem for s in systems)
+
+
+def test_a_module_that_does_not_compile_leaves_the_queue_and_is_not_queued_again(monkeypatch, tmp_path):
+    from swashplate.systems import specialise
+
+    monkeypatch.setenv("SWASHPLATE_NO_BACKGROUND_COMPILE", "1")
+    bad = tmp_path / "_swashplate_system_broken.py"
+    bad.write_text("this is not python\n")
+    specialise.specialise_in_background(bad)
+    assert bad.with_suffix(".wanted").exists()
+    specialise.compile_queue(str(tmp_path))  # the child's work, here
+    assert not bad.with_suffix(".wanted").exists() and bad.with_suffix(".failed").exists()
+    specialise.specialise_in_background(bad)
+    assert not bad.with_suffix(".wanted").exists()

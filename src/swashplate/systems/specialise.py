@@ -93,6 +93,7 @@ def is_specialised(path: Path) -> bool:
 _STARTED: dict = {}
 _AT_EXIT: set = set()
 _QUEUE_SUFFIX = ".wanted"
+_FAILED_SUFFIX = ".failed"
 
 
 def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
@@ -105,7 +106,7 @@ def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
 
     from ..solve._shared import NO_BACKGROUND_ENV
 
-    if config.DISABLE_JIT:
+    if config.DISABLE_JIT or path.with_suffix(_FAILED_SUFFIX).exists():
         return False
     try:
         path.with_suffix(_QUEUE_SUFFIX).touch()
@@ -146,7 +147,7 @@ def _start_child(directory: Path) -> bool:
 def compile_queue(directory: str) -> None:
     """The child's work (it runs at the lowest CPU priority): holding the directory's lock (leave at once if another
     child holds it), compile every module marked by :func:`specialise_in_background` (newest first, until none is
-    left; a module that fails to compile is dropped from the queue)."""
+    left; a module that fails to compile is dropped from the queue and marked, so that no run queues it again)."""
     from ..solve._codegen import compile_lock, lock_held
 
     d = Path(directory)
@@ -165,7 +166,7 @@ def compile_queue(directory: str) -> None:
                     if module.is_file() and not is_specialised(module):
                         compile_module(module)
                 except Exception:  # noqa: BLE001 - a module that does not compile stays generic; the run is unaffected
-                    pass
+                    module.with_suffix(_FAILED_SUFFIX).touch()  # and is not queued again
                 mark.unlink(missing_ok=True)
 
 
