@@ -38,7 +38,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .block import Block
-from .jacobian import SAMPLE_TEMPLATE, jacobian_source
+from .jacobian import JACOBIAN_FD_SOURCE, SAMPLE_TEMPLATE, jacobian_source
 from .ode_system import to_ode_system  # noqa: F401  (re-exported: compose -> OdeSystem in one import)
 
 __all__ = ["compose", "System", "parse_connections", "to_ode_system"]
@@ -66,6 +66,22 @@ def parse_connections(connections) -> list[tuple[str, str]]:
             a, b = c
             out.append((str(a), str(b)))
     return out
+
+
+def kernel_imports():
+    """``(ref, imports)`` for generated source: ``ref(fn, what)`` gives the import alias (``_k0``, ``_k1``, ...) of a
+    module-level block kernel, adding its import line to ``imports`` the first time."""
+    imports: list[str] = []
+    seen: dict[tuple[str, str], str] = {}
+
+    def ref(fn, what):
+        key = _kernel_ref(fn, what)
+        if key not in seen:
+            seen[key] = f"_k{len(seen)}"
+            imports.append(f"from {key[0]} import {key[1]} as {seen[key]}")
+        return seen[key]
+
+    return ref, imports
 
 
 def _kernel_ref(fn, what: str) -> tuple[str, str]:
@@ -198,6 +214,19 @@ class System:
         """The offsets of the blocks' parameter vectors in ``p`` (``n_blocks + 1``), then the structure table of
         the run-time composition (:func:`~swashplate.systems.runtime.structure_table`)."""
         return np.concatenate([np.cumsum([0] + [b.p.size for b in self.blocks]), self._structure]).astype(np.int64)
+
+    @cached_property
+    def input_slots(self) -> tuple[int, ...]:
+        """Where each block input (blocks in order, their inputs in order) takes its value: the signal slot ``w[s]``
+        of the output feeding it (``s >= 0``), or the external input ``u[-1 - s]`` (the generated modules' gathers
+        and the run-time composition's table)."""
+        ext = {slot: m for m, slot in enumerate(self.external_inputs)}
+        out = []
+        for k, b in enumerate(self.blocks):
+            for j in range(len(b.spec.inputs)):
+                s = self._source.get((k, j))
+                out.append(-1 - ext[(k, j)] if s is None else self._yo[s[0]] + s[1])
+        return tuple(out)
 
     @cached_property
     def _kinds(self) -> list[int] | None:
@@ -347,26 +376,17 @@ class System:
 
     # ---------------------------------------------------------------------------------------------- kernels
     def _source_text(self) -> str:
-        imports, calls_out, calls_rhs = [], [], []
+        calls_out, calls_rhs = [], []
         ny = self.n_outputs
-        seen: dict[tuple[str, str], str] = {}
-
-        def ref(fn, what):
-            key = _kernel_ref(fn, what)
-            if key not in seen:
-                alias = f"_k{len(seen)}"
-                seen[key] = alias
-                imports.append(f"from {key[0]} import {key[1]} as {alias}")
-            return seen[key]
-
-        ext = {slot: m for m, slot in enumerate(self.external_inputs)}
+        ref, imports = kernel_imports()
+        slots = self.input_slots
 
         def gather(k):
             b = self.blocks[k]
             i0 = ny + self._io[k]
             for j in range(len(b.spec.inputs)):
-                src = self._source.get((k, j))
-                rhs_val = f"u[{ext[(k, j)]}]" if src is None else f"w[{self._yo[src[0]] + src[1]}]"
+                s = slots[self._io[k] + j]
+                rhs_val = f"u[{-1 - s}]" if s < 0 else f"w[{s}]"
                 calls_out.append(f"    w[{i0 + j}] = {rhs_val}  # {b.name}.{b.spec.inputs[j].name}")
 
         for k in self._order:  # blocks without feedthrough first: their output kernels do not read u
@@ -427,21 +447,7 @@ def rhs(t, x, u, p, po):
     return dx
 
 
-@njit(cache=True)
-def jacobian_fd(t, x, u, p, po):
-    """Forward-difference d rhs / dx, step h_j = max(1e-7 |x_j|, 0.1 atol_j), in one compiled call."""
-    f0 = rhs(t, x, u, p, po)
-    jac = np.empty((NX, NX))
-    xx = x.copy()
-    for j in range(NX):
-        h = max(1e-7 * abs(x[j]), 0.1 * ATOL[j])
-        xx[j] = x[j] + h
-        f1 = rhs(t, xx, u, p, po)
-        for i in range(NX):
-            jac[i, j] = (f1[i] - f0[i]) / h
-        xx[j] = x[j]
-    return jac
-
+{JACOBIAN_FD_SOURCE}
 
 {jac_text}
 {SAMPLE_TEMPLATE.format(sizes="nx, ny, nw = NX, NY, NW")}'''

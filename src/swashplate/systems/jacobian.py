@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from ..physics.jit import kernel
 
-__all__ = ["accumulate_block", "accumulate_product", "copy_row", "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE"]
+__all__ = ["accumulate_block", "accumulate_product", "copy_row", "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE",
+           "JACOBIAN_FD_SOURCE"]
 
 
 @kernel
@@ -111,9 +112,9 @@ def jacobian_source(system, ref) -> str:
         b = system.blocks[k]
         lines = []
         for j in range(len(b.spec.inputs)):
-            src = system._source.get((k, j))
-            if src is not None:
-                lines.append(f"    copy_row(D, _i({ny + io[k] + j}), _i({yo[src[0]] + src[1]}))  # {b.name}.{b.spec.inputs[j].name}")
+            s = system.input_slots[io[k] + j]
+            if s >= 0:
+                lines.append(f"    copy_row(D, _i({ny + io[k] + j}), _i({s}))  # {b.name}.{b.spec.inputs[j].name}")
         return lines
 
     def local(k):
@@ -199,4 +200,28 @@ def sample(ts, xs, u, p, po):
         for i in range(ny):
             res[i, k] = w[i]
     return res
+'''
+
+
+#: The generated modules' ``jacobian_fd`` (forward differences of ``rhs``), as source: the sizes and the absolute
+#: tolerances read from the kernels' arguments (``po`` ends with the block count, ``p[po[n_blocks]:]`` holds the
+#: atol), so the generated modules and the run-time composition share it.
+JACOBIAN_FD_SOURCE = '''
+@njit(cache=True)
+def jacobian_fd(t, x, u, p, po):
+    """Forward-difference d rhs / dx, step h_j = max(1e-7 |x_j|, 0.1 atol_j), in one compiled call."""
+    nb = po[po.shape[0] - 1]
+    nx = x.shape[0]
+    a0 = po[nb]
+    f0 = rhs(t, x, u, p, po)
+    jac = np.empty((nx, nx))
+    xx = x.copy()
+    for j in range(nx):
+        h = max(1e-7 * abs(x[j]), 0.1 * p[a0 + j])
+        xx[j] = x[j] + h
+        f1 = rhs(t, xx, u, p, po)
+        for i in range(nx):
+            jac[i, j] = (f1[i] - f0[i]) / h
+        xx[j] = x[j]
+    return jac
 '''

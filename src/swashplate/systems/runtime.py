@@ -94,16 +94,10 @@ def kind_ids(blocks) -> list[int] | None:
 
 def structure_table(system, kinds: list[int]) -> np.ndarray:
     """The tail of ``po`` after the parameter offsets (module docstring), ending with the number of blocks."""
-    nb = len(system.blocks)
-    ext = {slot: m for m, slot in enumerate(system.external_inputs)}
-    src = []
-    for k, b in enumerate(system.blocks):
-        for j in range(len(b.spec.inputs)):
-            s = system._source.get((k, j))
-            src.append(-1 - ext[(k, j)] if s is None else system._yo[s[0]] + s[1])
     ny = system.n_outputs
     parts = [[system.n_states, ny, ny + system.n_block_inputs], kinds, system._xo, system._yo, system._io,
-             [int(b.spec.feedthrough) for b in system.blocks], system._order, src, [nb]]
+             [int(b.spec.feedthrough) for b in system.blocks], system._order, system.input_slots,
+             [len(system.blocks)]]
     return np.array([v for part in parts for v in part], dtype=np.int64)
 
 
@@ -188,6 +182,15 @@ def _gather(k, u, po, w, ny, io, src):
         w[ny + j] = w[s] if s >= 0 else u[-1 - s]
 
 
+@njit(inline="always")
+def _gather_rows(k, po, D, ny, io, src):
+    """The chain rule's gather: each input's row of D = dw/dx is its source output's (external inputs: zero)."""
+    for j in range(po[io + k], po[io + k + 1]):
+        s = po[src + j]
+        if s >= 0:
+            copy_row(D, ny + j, s)
+
+
 @kernel
 def outputs(t, x, u, p, po, w):
     nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
@@ -230,24 +233,7 @@ def rhs(t, x, u, p, po):
     return dx
 
 
-@njit(cache=True)
-def jacobian_fd(t, x, u, p, po):
-    """Forward-difference d rhs / dx, step h_j = max(1e-7 |x_j|, 0.1 atol_j), in one compiled call."""
-    nb = po[po.shape[0] - 1]
-    nx = x.shape[0]
-    a0 = po[nb]
-    f0 = rhs(t, x, u, p, po)
-    jac = np.empty((nx, nx))
-    xx = x.copy()
-    for j in range(nx):
-        h = max(1e-7 * abs(x[j]), 0.1 * p[a0 + j])
-        xx[j] = x[j] + h
-        f1 = rhs(t, xx, u, p, po)
-        for i in range(nx):
-            jac[i, j] = (f1[i] - f0[i]) / h
-        xx[j] = x[j]
-    return jac
-
+{jacobian_fd}
 
 @njit(cache=True)
 def jacobian(t, x, u, p, po):
@@ -260,16 +246,12 @@ def jacobian(t, x, u, p, po):
     D = np.zeros((nw, nx))
     J = np.zeros((nx, nx))
     # every block's df/dx and df/du, kept for the last pass (the rows of J need the late gathers' rows of D)
-    n_ab = 0
-    for k in range(nb):
-        nxk = po[xo + k + 1] - po[xo + k]
-        n_ab += nxk * (nxk + po[io + k + 1] - po[io + k])
-    AB = np.zeros(n_ab)
     ab = np.empty(nb + 1, dtype=np.int64)
     ab[0] = 0
     for k in range(nb):
         nxk = po[xo + k + 1] - po[xo + k]
         ab[k + 1] = ab[k] + nxk * (nxk + po[io + k + 1] - po[io + k])
+    AB = np.zeros(ab[nb])
     for m in range(nb):
         k = po[order + m]
         x0, x1 = po[xo + k], po[xo + k + 1]
@@ -279,10 +261,7 @@ def jacobian(t, x, u, p, po):
         if nxk == 0 and not fk:
             continue  # a source: its outputs depend on t alone, their rows of D stay zero
         if fk:
-            for j in range(i0, i1):
-                s = po[src + j - ny]
-                if s >= 0:
-                    copy_row(D, j, s)
+            _gather_rows(k, po, D, ny, io, src)
         A = AB[ab[k]:ab[k] + nxk * nxk].reshape((nxk, nxk))
         B = AB[ab[k] + nxk * nxk:ab[k + 1]].reshape((nxk, nuk))
         C = np.zeros((nyk, nxk))
@@ -296,10 +275,7 @@ def jacobian(t, x, u, p, po):
     for m in range(nb):
         k = po[order + m]
         if not po[feed + k]:
-            for j in range(ny + po[io + k], ny + po[io + k + 1]):
-                s = po[src + j - ny]
-                if s >= 0:
-                    copy_row(D, j, s)
+            _gather_rows(k, po, D, ny, io, src)
     for k in range(nb):
         x0, x1 = po[xo + k], po[xo + k + 1]
         nxk, nuk = x1 - x0, po[io + k + 1] - po[io + k]
@@ -315,17 +291,10 @@ def jacobian(t, x, u, p, po):
 
 
 def _source() -> str:
-    from .compose import _kernel_ref
-    from .jacobian import FD_TEMPLATE, SAMPLE_TEMPLATE
+    from .compose import kernel_imports
+    from .jacobian import FD_TEMPLATE, JACOBIAN_FD_SOURCE, SAMPLE_TEMPLATE
 
-    imports, seen = [], {}
-
-    def ref(fn, what):
-        key = _kernel_ref(fn, what)
-        if key not in seen:
-            seen[key] = f"_k{len(seen)}"
-            imports.append(f"from {key[0]} import {key[1]} as {seen[key]}")
-        return seen[key]
+    ref, imports = kernel_imports()
 
     outs, rhss, jacs = [], [], []
     for (fo, fr, fj), kid in _kinds().items():
@@ -343,7 +312,7 @@ def _source() -> str:
     sample = SAMPLE_TEMPLATE.format(sizes="nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)")
     return _HEAD.format(digest="{digest}", imports="\n".join(imports), outputs="\n".join(outs),
                         rhs="\n".join(rhss) or "    pass", jacobian="\n".join(jacs), differences=differences.strip(),
-                        sample=sample.strip())
+                        sample=sample.strip(), jacobian_fd=JACOBIAN_FD_SOURCE.strip())
 
 
 _MODULE = None
