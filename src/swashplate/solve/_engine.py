@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 
 from ..physics.search import last_at_or_before
-from ._linalg import all_finite, grow, grow_rows, lu_factor, lu_solve
+from ._linalg import all_finite, grow, grow_rows, lu_factor, lu_pattern, lu_solve
 
 __all__ = ["advance", "advance_inline", "dense_eval", "no_jac", "STATUS_MESSAGES", "STATUS_RUNNING", "Tableau"]
 
@@ -188,6 +188,9 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
     yy = np.empty(n)
     ynew = np.empty(n)
     fnew = np.empty(n)
+    lu_ptr = np.empty(2 * n + 1, dtype=np.int64)  # the factors' nonzero pattern (_linalg.lu_factor)
+    lu_idx = np.empty(max(n * n, 1), dtype=np.int64)
+    lu_w = np.empty(n)
     m = ist[I_M]
     nfev = ist[I_NFEV]
     if ist[I_STARTED] == 0:
@@ -220,6 +223,8 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
     hacc = fst[F_HACC]
     erracc = fst[F_ERRACC]
     h_lu = fst[F_HLU]
+    if h_lu > 0.0:  # resuming with the factors of the last call in E: their pattern
+        lu_pattern(E, piv, lu_ptr, lu_idx)
     status = STATUS_RUNNING
     t_fail = t
 
@@ -251,7 +256,7 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
                     E[i, j] = -J[i, j]
                 E[i, i] += fac
             nlu += 1
-            if not lu_factor(E, piv):
+            if not lu_factor(E, piv, lu_ptr, lu_idx):
                 h_lu = -1.0
                 if jac_age > 0:
                     need_jac = True
@@ -281,7 +286,7 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
                 for j in range(st):
                     v += ih * TC[st, j] * U[j, i]
                 U[st, i] = v
-            lu_solve(E, piv, U[st])
+            lu_solve(E, piv, lu_ptr, lu_idx, U[st], lu_w)
             if not all_finite(U[st]):
                 ok = False
                 break

@@ -2,7 +2,7 @@
 
 LU factorisation with partial pivoting (Doolittle; Golub & Van Loan, *Matrix Computations*, 4th ed., Alg. 3.4.1)
 and the matching forward/back substitution, written out so that they inline into the integrators' loops and
-are fast for the 10-50 states of our plant; growth of the per-step output buffers by doubling.
+are fast for the 10-50 states of our plant (dense storage, the zeros skipped); growth of the per-step output buffers by doubling.
 """
 
 from __future__ import annotations
@@ -12,59 +12,105 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["lu_factor", "lu_solve", "all_finite", "grow", "grow_rows"]
+__all__ = ["lu_factor", "lu_pattern", "lu_solve", "all_finite", "grow", "grow_rows"]
 
 
 @njit(cache=True)
-def lu_factor(a, piv):
-    """In-place LU with partial pivoting (Doolittle). Returns False if a pivot is zero or not finite."""
+def lu_factor(a, perm, ptr, idx):
+    """In-place LU with partial pivoting (Doolittle), rows swapped through ``perm``. False if a pivot is zero or
+    not finite.
+
+    ``perm[k]`` is the row of ``a`` that holds the ``k``-th pivot row (the rows themselves stay in place). The
+    elimination skips the zeros of the pivot row and of the multipliers and records the factors' pattern for
+    :func:`lu_solve`: for step ``k``, ``idx[ptr[2k]:ptr[2k+1]]`` are the columns ``j > k`` of the pivot row's nonzeros
+    (row ``k`` of ``U``), ``idx[ptr[2k+1]:ptr[2k+2]]`` the rows of the nonzero multipliers (column ``k`` of ``L``);
+    ``ptr`` has ``2 n + 1`` entries, ``idx`` room for ``n (n - 1)``. Pivots, multipliers and updates are those of the
+    dense loop with row swaps, in the same order (a skipped term is ``m * 0``): the same factors to the last bit. The
+    work is that of the nonzeros: for the system Jacobians of our plant (chambers coupled only through the lines and
+    the swash plate, a mechanism chain) a fraction of the dense ``n^3 / 3``.
+    """
     n = a.shape[0]
+    for i in range(n):
+        perm[i] = i
+    q = 0
     for k in range(n):
         p = k
-        amax = abs(a[k, k])
+        amax = abs(a[perm[k], k])
         for i in range(k + 1, n):
-            v = abs(a[i, k])
+            v = abs(a[perm[i], k])
             if v > amax:
                 amax = v
                 p = i
-        piv[k] = p
         if not (amax > 0.0) or not math.isfinite(amax):
             return False
-        if p != k:
-            for j in range(n):
-                tmp = a[k, j]
-                a[k, j] = a[p, j]
-                a[p, j] = tmp
-        inv = 1.0 / a[k, k]
+        rk = perm[p]
+        perm[p] = perm[k]
+        perm[k] = rk
+        ptr[2 * k] = q
+        for j in range(k + 1, n):
+            if a[rk, j] != 0.0:
+                idx[q] = j
+                q += 1
+        ptr[2 * k + 1] = q
+        u1 = q
+        inv = 1.0 / a[rk, k]
         for i in range(k + 1, n):
-            m = a[i, k] * inv
-            a[i, k] = m
+            r = perm[i]
+            m = a[r, k] * inv
+            a[r, k] = m
             if m != 0.0:
-                for j in range(k + 1, n):
-                    a[i, j] -= m * a[k, j]
+                idx[q] = r
+                q += 1
+                for c in range(ptr[2 * k], u1):
+                    j = idx[c]
+                    a[r, j] -= m * a[rk, j]
+    ptr[2 * n] = q
     return True
 
 
 @njit(cache=True)
-def lu_solve(a, piv, b):
-    """Solve ``A x = b`` in place in ``b`` with the factors of :func:`lu_factor`."""
+def lu_pattern(a, perm, ptr, idx):
+    """The pattern ``ptr``, ``idx`` of the factors in ``a``, ``perm`` of :func:`lu_factor` (to resume with them)."""
     n = a.shape[0]
+    q = 0
     for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
+        rk = perm[k]
+        ptr[2 * k] = q
+        for j in range(k + 1, n):
+            if a[rk, j] != 0.0:
+                idx[q] = j
+                q += 1
+        ptr[2 * k + 1] = q
+        for i in range(k + 1, n):
+            r = perm[i]
+            if a[r, k] != 0.0:
+                idx[q] = r
+                q += 1
+    ptr[2 * n] = q
+
+
+@njit(cache=True)
+def lu_solve(a, perm, ptr, idx, b, w):
+    """Solve ``A x = b`` in place in ``b`` with the factors of :func:`lu_factor` (``w``: ``n`` floats of scratch).
+
+    Forward substitution by columns of ``L`` over the rows in place, back substitution by rows of ``U``: each sum
+    takes the terms of the dense row-wise substitutions in the same order, without the zero ones."""
+    n = a.shape[0]
     for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= a[i, j] * b[j]
-        b[i] = s
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= a[i, j] * b[j]
-        b[i] = s / a[i, i]
+        w[i] = b[i]
+    for k in range(n):
+        yk = w[perm[k]]
+        b[k] = yk
+        for c in range(ptr[2 * k + 1], ptr[2 * k + 2]):
+            r = idx[c]
+            w[r] -= a[r, k] * yk
+    for k in range(n - 1, -1, -1):
+        rk = perm[k]
+        s = b[k]
+        for c in range(ptr[2 * k], ptr[2 * k + 1]):
+            j = idx[c]
+            s -= a[rk, j] * b[j]
+        b[k] = s / a[rk, k]
 
 
 @njit(cache=True)
