@@ -185,3 +185,26 @@ def test_table_segment_is_the_last_table_time_at_or_before_t():
     for t in [-1.0, 0.0, 0.05, 0.1, 0.2, 0.25, 0.3, 0.4, 0.7, 1.0, 2.0, *np.linspace(0.001, 0.999, 37)]:
         want = -1 if t <= tt[0] else (len(tt) - 1 if t >= tt[-1] else np.searchsorted(tt, t, side="right") - 1)
         assert table_segment(tt, t) == want, t
+
+
+def test_autonomy_is_read_from_the_kernels_and_the_sources_hold(paper_params):
+    """A block is autonomous when its kernels never read t (from their source) or, for a source, when its signal
+    is held between breakpoints; a system is when every block is (then the integrators take f_t = 0)."""
+    from swashplate.systems.block import kernels_read_time
+    from swashplate.systems.blocks.lumped_pump import LUMPED_PUMP
+    from swashplate.systems.blocks.sources import SIGNAL, signal_source
+    from swashplate.systems.runtime import library_specs
+
+    step = _mechanism(paper_params)
+    assert step.autonomous and to_ode_system(step).autonomous
+    assert kernels_read_time(SIGNAL) and kernels_read_time(LUMPED_PUMP)  # eval_signal(..., t); cos(k w t)
+    assert not LUMPED_PUMP.autonomous and not Block("m", LUMPED_PUMP, np.zeros(40)).autonomous
+    assert signal_source("s", Signal.steps([0.0, 0.1], [0.0, 1.0])).autonomous
+    assert not signal_source("s", Signal.sine(0.0, 1.0, 10.0)).autonomous
+    assert not signal_source("s", Signal.table([0.0, 1.0], [0.0, 1.0])).autonomous
+    sine = mechanism_system(paper_params, command=Signal.sine(0.1, 0.01, 5.0), load=Signal.constant(0.0),
+                            piezo=Signal.constant(paper_params.piezo_preload.force_n))
+    assert not sine.autonomous and not to_ode_system(sine).autonomous
+    # every library kernel that reads t is one of these (a new one must say how it depends on t)
+    readers = {s.kind for s in library_specs() if kernels_read_time(s)}
+    assert readers == {"signal", "swash_source", "shaft_speed", "lumped_pump"}

@@ -227,3 +227,25 @@ def test_pump_agrees_with_lsoda():
     assert abs(a["flow_ripple_pct"] / b["flow_ripple_pct"] - 1) < 0.02
     assert abs(a["mean_swash_moment_nm"] / b["mean_swash_moment_nm"] - 1) < 0.01
     assert abs(a["mean_delivery_pressure_mpa"] / b["mean_delivery_pressure_mpa"] - 1) < 1e-3
+
+
+@pytest.mark.parametrize("module", ["rosenbrock", "rosw"])
+def test_autonomous_skips_the_time_difference_and_changes_no_number(module):
+    """y' = A y (no t): f_t = 0 given instead of differenced (exactly zero) gives the same steps and states to the
+    last bit, one right-hand side call fewer per Jacobian; a time-dependent kernel must not take the shortcut."""
+    from swashplate.solve import rosw as W
+
+    solve = {"rosenbrock": R.solve, "rosw": W.solve}[module]
+    A = _stiff_matrix()
+    args = _linear_args(A, np.zeros(4), 0.0)
+    y0 = np.array([1.0, -0.5, 0.25, 2.0])
+    runs = [solve(linear, 0.0, 1.0, y0, 1e-7, 1e-10, args=args, jac_kernel=linear_jac, autonomous=a)
+            for a in (False, True)]
+    (ts0, sol0, nfev0, njev0, *_), (ts1, sol1, nfev1, njev1, *_) = runs
+    assert np.array_equal(ts0, ts1) and np.array_equal(sol0(ts0), sol1(ts1))
+    assert njev0 == njev1 > 0 and nfev0 - nfev1 == njev0
+    # forced (depends on t): the difference matters, so "autonomous" would change the answer
+    forced = _linear_args(A, np.ones(4), 50.0)
+    a, b = (solve(linear, 0.0, 1.0, y0, 1e-7, 1e-10, args=forced, jac_kernel=linear_jac, autonomous=x)[1](1.0)
+            for x in (False, True))
+    assert not np.array_equal(a, b)

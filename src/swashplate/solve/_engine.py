@@ -9,7 +9,8 @@ A Rosenbrock method of ``s`` stages in the transformed variables of Hairer & Wan
 is given by its tableau ``(a, C, m, e, c, d, H, γ)`` (:mod:`.rosenbrock`, :mod:`.rosw`). Stage 1 reuses
 ``f(t, y)`` of the previous step (the right-hand side at the accepted point). ``J = ∂f/∂y`` comes from the
 system's compiled ``jac_kernel``, else by compiled forward differences with increments
-``δ_j = √ε max(|y_j|, atol_j / rtol)``, and ``f_t`` by a forward difference in ``t``. ``J`` is computed at the
+``δ_j = √ε max(|y_j|, atol_j / rtol)``, and ``f_t`` by a forward difference in ``t`` (zero without one for an
+autonomous system: every model whose inputs are held constant between its breakpoints). ``J`` is computed at the
 start, after ``jac_max_age`` accepted steps (1: every step, as a classical Rosenbrock method needs; more: a
 W-method, which keeps its order with a held ``J``), after an error-test failure when it is older than the current
 step and after a non-finite stage. ``I/(hγ) - J`` is factored (:mod:`._linalg`) only when ``J`` or ``h`` changes;
@@ -89,7 +90,9 @@ def _store(a, vals):
 
 # Element loops instead of slice assignment (``a[:] = b``): the same copies, but numba's slice assignment compiles
 # a shape-mismatch error path with string formatting for every array type, ~10 s of the entry point's compilation.
-@njit(inline="always")
+# Plain functions, not inlined at numba IR level: LLVM inlines them all the same, and the entry point compiles
+# ~1.2 s faster (5.8 s against 7.0 s cold, measured) than with an IR copy per call site.
+@njit
 def _copy(dst, src):
     if src.shape[0] != dst.shape[0]:
         raise ValueError("the kernel returned an array of the wrong length")
@@ -97,7 +100,7 @@ def _copy(dst, src):
         dst[i] = src[i]
 
 
-@njit(inline="always")
+@njit
 def _copy_row(dst, r, src):
     if src.shape[0] != dst.shape[1]:
         raise ValueError("the kernel returned an array of the wrong length")
@@ -105,7 +108,7 @@ def _copy_row(dst, r, src):
         dst[r, i] = src[i]
 
 
-@njit(inline="always")
+@njit
 def _copy2(dst, src):
     if src.shape[0] != dst.shape[0] or src.shape[1] != dst.shape[1]:
         raise ValueError("the jacobian kernel returned an array of the wrong shape")
@@ -144,11 +147,12 @@ def _first_step(kernel, args, t, y, f0, rtol, atol, span, max_step, err_exp, yy)
 
 
 @njit(inline="always")
-def _jacobian(kernel, jac, use_jac, args, t, t1, y, f0, rtol, atol, J, ft, yy):
-    """``J`` (from ``jac`` or forward differences) and ``f_t`` at ``(t, y)``; returns the right-hand side calls."""
+def _jacobian(kernel, jac, use_jac, autonomous, args, t, t1, y, f0, rtol, atol, J, ft, yy):
+    """``J`` (from ``jac`` or forward differences) and ``f_t`` at ``(t, y)`` (zero for an ``autonomous`` system);
+    returns the right-hand side calls."""
     n = y.shape[0]
     sq = SQRT_EPS
-    calls = 1
+    calls = 0
     if use_jac:
         _copy2(J, jac(t, y, *args))
     else:
@@ -162,14 +166,18 @@ def _jacobian(kernel, jac, use_jac, args, t, t1, y, f0, rtol, atol, J, ft, yy):
             for i in range(n):
                 J[i, j] = (fj[i] - f0[i]) / dj
         calls += n
+    if autonomous:
+        for i in range(n):
+            ft[i] = 0.0
+        return calls
     tt = t + sq * max(abs(t), abs(t1))
     fj = kernel(tt, y, *args)
     for i in range(n):
         ft[i] = (fj[i] - f0[i]) / (tt - t)
-    return calls
+    return calls + 1
 
 
-def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, t_pause,
+def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, autonomous, t_pause,
              ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s):
     """Advance from the state in ``ist``/``fst``/``y``/``f0``/``J``/``ft``/``E``/``piv`` towards ``t1``.
 
@@ -244,7 +252,7 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
         if t + 1.0001 * h >= t1:
             h = t1 - t
         if need_jac:
-            nfev += _jacobian(kernel, jac, use_jac, args, t, t1, y, f0, rtol, atol, J, ft, yy)
+            nfev += _jacobian(kernel, jac, use_jac, autonomous, args, t, t1, y, f0, rtol, atol, J, ft, yy)
             njev += 1
             need_jac = False
             jac_age = 0
@@ -420,7 +428,7 @@ def dense_eval_compiled() -> None:
 # ---- per-kernel compiled entry points and the Python driver ------------------------------------------------
 
 _RUNNERS: dict = {}
-_PARAMS = ("args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, t_pause, ist, fst, y, f0, J, ft, E, piv, "
+_PARAMS = ("args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, "
            "ts, ys, q1s, q2s")
 
 
@@ -468,8 +476,11 @@ def runner(kernel, jac_kernel=None, args=None):
 
 
 def solve(name: str, tab: tuple, kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=math.inf,
-          first_step=None, max_steps=None, jac_max_age=1, progress=None, pauses: int = 100):
+          first_step=None, max_steps=None, jac_max_age=1, autonomous=False, progress=None, pauses: int = 100):
     """Integrate with tableau ``tab``; ``(t_steps, sol, nfev, njev, n_rejected, status, message, n_lu)``.
+
+    ``autonomous``: the kernel does not depend on ``t`` (between the caller's breakpoints), so ``f_t = 0`` and its
+    forward difference, which would be exactly zero, is not computed (one right-hand side call per Jacobian).
 
     ``sol(t)`` evaluates the dense output: shape ``(n,)`` for a scalar ``t``, else ``(n, len(t))``.
     ``progress(t)``, if given, is called ``pauses`` times along the run (the steps do not depend on it).
@@ -496,7 +507,7 @@ def solve(name: str, tab: tuple, kernel, t0, t1, y0, rtol, atol, *, args=(), jac
     marks = [t0 + (t1 - t0) * k / pauses for k in range(1, pauses)] if progress is not None else []
     for t_pause in [*marks, math.inf]:
         ts, ys, q1s, q2s = run(tuple(args), tab, float(t1), float(rtol), atol, float(max_step), max_steps,
-                               int(jac_max_age), float(t_pause), ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s)
+                               int(jac_max_age), bool(autonomous), float(t_pause), ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s)
         if progress is not None:
             progress(float(fst[F_T]))
         if ist[I_STATUS] != STATUS_RUNNING:

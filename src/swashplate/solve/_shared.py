@@ -82,12 +82,12 @@ def accepts(args) -> bool:
 
 def signature() -> tuple:
     """The argument types of the entry point: ``(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step,
-    max_steps, jac_max_age, t_pause, ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s)``."""
+    max_steps, jac_max_age, autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s)``."""
     from .rosw import ENGINE_TABLEAU
 
     return (types.FunctionType(RHS_SIGNATURE), types.FunctionType(JAC_SIGNATURE), types.boolean,
             types.Tuple((_VEC, _VEC, _IVEC)), typeof(ENGINE_TABLEAU), types.float64, types.float64, _VEC,
-            types.float64, types.int64, types.int64, types.float64, _IVEC, _VEC, _VEC, _VEC, _MAT, _VEC, _MAT,
+            types.float64, types.int64, types.int64, types.boolean, types.float64, _IVEC, _VEC, _VEC, _VEC, _MAT, _VEC, _MAT,
             _IVEC, _VEC, _MAT, _MAT, _MAT)
 
 

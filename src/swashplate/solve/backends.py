@@ -202,7 +202,7 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
             _precompile_while_waiting(system, jac)
         t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(
             system.kernel, t0, t1, y0, rtol, atol * atol_factor, args=system.kernel_args, jac_kernel=jac,
-            max_step=max_step, progress=progress, **options,
+            max_step=max_step, autonomous=getattr(system, "autonomous", False), progress=progress, **options,
         )
         return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
                              nrej=nrej)

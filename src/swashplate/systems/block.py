@@ -23,6 +23,10 @@ The kernels have the python-control form (``nlsys(updfcn, outfcn)``), in place a
                                   zeroed by the caller); blocks without one are differentiated by central differences
                                   (the composed Jacobian: :mod:`swashplate.systems.jacobian`)
 
+A block whose kernels never read ``t`` (or, for a source, whose signal is held between breakpoints) is
+*autonomous* (:attr:`Block.autonomous`); a system of autonomous blocks has ``f_t = 0``, which the compiled
+integrators then do not difference.
+
 ``x``, ``u``, ``y``, ``dx`` are views of the composed system's vectors, ``p`` the block's parameter vector (the
 declared parameters first, then an optional variable-length tail: tables, signal samples). ``feedthrough`` says
 whether ``outputs`` reads ``u``; the composition orders the output evaluations by it
@@ -32,6 +36,7 @@ whether ``outputs`` reads ``u``; the composition orders the output evaluations b
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections import namedtuple
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -41,7 +46,8 @@ import numpy as np
 from ..errors import ConfigError
 from ..params import SECTIONS
 
-__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output", "aliases"]
+__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output", "aliases",
+           "kernels_read_time"]
 
 
 @dataclass(frozen=True)
@@ -132,8 +138,9 @@ class Layout:
         return p
 
     def spec(self, output_kernel: Callable, rhs_kernel: Callable | None = None, *, feedthrough: bool = True,
-             doc: str = "", jacobian: Callable | None = None) -> BlockSpec:
-        return BlockSpec(self, output_kernel, rhs_kernel, feedthrough, doc, jacobian)
+             doc: str = "", jacobian: Callable | None = None,
+             autonomous: bool | Callable[[np.ndarray], bool] | None = None) -> BlockSpec:
+        return BlockSpec(self, output_kernel, rhs_kernel, feedthrough, doc, jacobian, autonomous)
 
 
 @dataclass(frozen=True)
@@ -148,6 +155,10 @@ class BlockSpec:
     #: optional ``jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu)`` filling the zeroed dense ∂f/∂x, ∂f/∂u, ∂h/∂x,
     #: ∂h/∂u (:mod:`swashplate.systems.jacobian`); without it the composition differentiates the block locally
     jacobian_kernel: Callable | None = None
+    #: whether the kernels' results stay the same as ``t`` changes between the system's breakpoints: None (the
+    #: default) decides from the kernels' source (:func:`kernels_read_time`); a callable of the block's parameter
+    #: vector decides per instance (a signal source: a held table is constant between its breakpoints, a sine is not)
+    autonomous: bool | Callable[[np.ndarray], bool] | None = None
 
     def __post_init__(self) -> None:
         if bool(self.layout.states) != (self.rhs_kernel is not None):
@@ -184,6 +195,15 @@ class Block:
             raise ValueError(f"block {self.name}: x0 has shape {x0.shape}, expected ({len(self.spec.states)},)")
         object.__setattr__(self, "x0", x0)
 
+    @property
+    def autonomous(self) -> bool:
+        """Whether this block's kernels give the same results at every ``t`` between the system's breakpoints
+        (:attr:`BlockSpec.autonomous`)."""
+        a = self.spec.autonomous
+        if a is None:
+            return not kernels_read_time(self.spec)
+        return bool(a(self.p)) if callable(a) else bool(a)
+
     def param(self, name: str) -> float:
         return float(self.p[[q.name for q in self.spec.params].index(name)])
 
@@ -203,6 +223,30 @@ class Block:
         for k, v in values.items():
             x0[names.index(k)] = float(v)
         return Block(self.name, self.spec, self.p, x0)
+
+
+def kernels_read_time(spec: BlockSpec) -> bool:
+    """Whether any kernel of ``spec`` reads its first argument ``t`` (passing it on to a function counts as
+    reading it), from the kernels' Python source; True when a source cannot be read (the safe answer)."""
+    return any(_reads_first_argument(fn) for fn in (spec.output_kernel, spec.rhs_kernel, spec.jacobian_kernel)
+               if fn is not None)
+
+
+@functools.cache
+def _reads_first_argument(fn) -> bool:
+    import ast
+    import inspect
+    import textwrap
+
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(getattr(fn, "py_func", fn))))
+    except (OSError, TypeError, SyntaxError):
+        return True
+    defs = [n for n in tree.body if isinstance(n, ast.FunctionDef)]
+    if len(defs) != 1 or not defs[0].args.args:
+        return True
+    name = defs[0].args.args[0].arg
+    return any(isinstance(n, ast.Name) and n.id == name for stmt in defs[0].body for n in ast.walk(stmt))
 
 
 def block_output(block: Block, t: float, inputs: dict[str, float] | None = None, x=None) -> dict[str, float]:

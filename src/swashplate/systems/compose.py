@@ -29,7 +29,7 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -251,6 +251,12 @@ class System:
         """The kernels' arguments after ``(t, x)``: ``(u, p, po)`` with the inputs at their defaults."""
         return (self.u0, self.p, self.po)
 
+    @property
+    def autonomous(self) -> bool:
+        """Whether the composed right-hand side is the same at every ``t`` between the breakpoints: every block is
+        (:attr:`~swashplate.systems.block.Block.autonomous`), so ``f_t = 0``."""
+        return all(b.autonomous for b in self.blocks)
+
     def state_index(self, qname: str) -> int:
         k, j = self._find(qname, "states")
         return self._xo[k] + j
@@ -345,9 +351,9 @@ class System:
             visit(k, [])
         return order
 
-    def jacobian_sparsity(self) -> np.ndarray:
-        """Structural pattern of ``∂f/∂x`` (bool, n x n): a block's derivatives depend on its own states and on
-        the states reaching its inputs (through feedthrough blocks' inputs, transitively)."""
+    def _reach(self) -> Callable[[int], set[int]]:
+        """``states_of(k)``: the states block ``k``'s outputs depend on (its own; through its inputs, transitively,
+        if it is a feedthrough block)."""
         reach: dict[int, set[int]] = {}
 
         def states_of(k) -> set[int]:
@@ -362,16 +368,29 @@ class System:
             reach[k] = s
             return s
 
-        pat = np.zeros((self.n_states, self.n_states), dtype=bool)
+        return states_of
+
+    def input_columns(self) -> list[list[int]]:
+        """For each block, the sorted states its connected inputs depend on: the columns where the rows of
+        ``dw/dx`` of its inputs can be nonzero (the generated Jacobian works on those alone)."""
+        states_of = self._reach()
+        out = []
         for k, b in enumerate(self.blocks):
-            if not b.spec.states:
-                continue
-            cols = set(range(self._xo[k], self._xo[k + 1]))
+            cols: set[int] = set()
             for j in range(len(b.spec.inputs)):
                 src = self._source.get((k, j))
                 if src is not None:
                     cols |= states_of(src[0])
-            pat[self._xo[k]:self._xo[k + 1], sorted(cols)] = True
+            out.append(sorted(cols))
+        return out
+
+    def jacobian_sparsity(self) -> np.ndarray:
+        """Structural pattern of ``∂f/∂x`` (bool, n x n): a block's derivatives depend on its own states and on
+        the states reaching its inputs (through feedthrough blocks' inputs, transitively)."""
+        pat = np.zeros((self.n_states, self.n_states), dtype=bool)
+        for k, (b, cols) in enumerate(zip(self.blocks, self.input_columns(), strict=True)):
+            if b.spec.states:
+                pat[self._xo[k]:self._xo[k + 1], sorted(set(cols) | set(range(self._xo[k], self._xo[k + 1])))] = True
         return pat
 
     # ---------------------------------------------------------------------------------------------- kernels
@@ -417,7 +436,7 @@ class System:
 import numpy as np
 from numba import njit
 from swashplate.physics.jit import kernel
-from swashplate.systems.jacobian import accumulate_block, accumulate_product, copy_row
+from swashplate.systems.jacobian import accumulate_block, accumulate_product, accumulate_product_at, copy_row, copy_row_at
 {chr(10).join(imports)}
 
 NX = {self.n_states}

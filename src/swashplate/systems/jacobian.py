@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from ..physics.jit import kernel
 
-__all__ = ["accumulate_block", "accumulate_product", "copy_row", "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE",
+__all__ = ["accumulate_block", "accumulate_product", "accumulate_product_at", "copy_row", "copy_row_at",
+           "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE",
            "JACOBIAN_FD_SOURCE"]
 
 
@@ -51,6 +52,26 @@ def accumulate_product(dst, r0, m, d, i0):
             mij = m[i, j]
             if mij != 0.0:
                 for c in range(nc):
+                    dst[r0 + i, c] += mij * d[i0 + j, c]
+
+
+@kernel
+def copy_row_at(d, dst, src, cols):
+    """``d[dst, cols] = d[src, cols]``: :func:`copy_row` on the columns that can be nonzero."""
+    for q in range(cols.shape[0]):
+        c = cols[q]
+        d[dst, c] = d[src, c]
+
+
+@kernel
+def accumulate_product_at(dst, r0, m, d, i0, cols):
+    """:func:`accumulate_product` on the columns ``cols`` alone (the others of ``d``'s rows are structural zeros)."""
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            mij = m[i, j]
+            if mij != 0.0:
+                for q in range(cols.shape[0]):
+                    c = cols[q]
                     dst[r0 + i, c] += mij * d[i0 + j, c]
 
 
@@ -107,6 +128,16 @@ def jacobian_source(system, ref) -> str:
     ny = system.n_outputs
     xo, yo, io = system._xo, system._yo, system._io
     helpers, body, gathers_late = [], [], []
+    # the state columns each block's input rows of D can be nonzero in (System.input_columns): the generated copies
+    # and products run over those alone, a skipped term being exactly zero (the same J as over every column)
+    cols_in = system.input_columns()
+    consts = {}
+
+    def cols(k):
+        c = tuple(cols_in[k])
+        if c not in consts:
+            consts[c] = f"_COLS{len(consts)}"
+        return consts[c]
 
     def gather(k):
         b = system.blocks[k]
@@ -114,7 +145,7 @@ def jacobian_source(system, ref) -> str:
         for j in range(len(b.spec.inputs)):
             s = system.input_slots[io[k] + j]
             if s >= 0:
-                lines.append(f"    copy_row(D, _i({ny + io[k] + j}), _i({s}))  # {b.name}.{b.spec.inputs[j].name}")
+                lines.append(f"    copy_row_at(D, _i({ny + io[k] + j}), _i({s}), {cols(k)})  # {b.name}.{b.spec.inputs[j].name}")
         return lines
 
     def local(k):
@@ -143,7 +174,7 @@ def jacobian_source(system, ref) -> str:
         if nx:
             lines.append(f"    accumulate_block(D, _i({yo[k]}), _i({xo[k]}), C{k})")
         if sp.feedthrough and nu:
-            lines.append(f"    accumulate_product(D, _i({yo[k]}), E{k}, D, _i({i0}))")
+            lines.append(f"    accumulate_product_at(D, _i({yo[k]}), E{k}, D, _i({i0}), {cols(k)})")
         return lines
 
     for k in system._order:
@@ -163,11 +194,13 @@ def jacobian_source(system, ref) -> str:
             continue
         body.append(f"    accumulate_block(J, _i({xo[k]}), _i({xo[k]}), A{k})")
         if nu:
-            body.append(f"    accumulate_product(J, _i({xo[k]}), B{k}, D, _i({ny + io[k]}))")
+            body.append(f"    accumulate_product_at(J, _i({xo[k]}), B{k}, D, _i({ny + io[k]}), {cols(k)})")
     lines = "\n".join(body) or "    pass"
+    tables = "".join(f"{name} = np.array({list(c)}, dtype=np.int64)\n" for c, name in consts.items())
     return "".join(helpers) + f'''
 
 ATOL_ARR = np.array(ATOL + (0.0,))
+{tables}
 _i = np.int64  # row and column offsets as int64, not as literals: numba compiles a helper once per literal value
 
 

@@ -35,6 +35,9 @@ class OdeSystem:
     composed_jacobian: the composition's chain-rule Jacobian kernel (the ``jac_kernel`` form; compiled on first
     use, once per model shape). A backend that needs a fresh Jacobian every step (Rodas4) uses it where
     ``jac_kernel`` is None; the others keep their in-loop differences and compile nothing more.
+    autonomous: the right-hand side does not change with ``t`` between the breakpoints (every block's kernels
+    ignore ``t``, the sources are held: :attr:`~swashplate.systems.compose.System.autonomous`), so the compiled
+    integrators take ``f_t = 0`` instead of differencing it (the difference would be exactly zero).
     """
 
     name: str
@@ -55,6 +58,7 @@ class OdeSystem:
     auto_method: str | None = None
     composed_jacobian: Callable | None = None
     auto_atol_scale: float = 1.0
+    autonomous: bool = False
 
 
 def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
@@ -116,4 +120,5 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         auto_method=auto_method,
         auto_atol_scale=auto_atol_scale,
         composed_jacobian=k.jacobian,
+        autonomous=system.autonomous,
     )

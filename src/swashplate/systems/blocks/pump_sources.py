@@ -83,7 +83,8 @@ def swash_out(t, x, u, p, y):
     y[YW.acceleration] = gdd
 
 
-SWASH_SOURCE = SWASH_LAYOUT.spec(swash_out, feedthrough=False, doc="The swash angle of a SwashInput.")
+SWASH_SOURCE = SWASH_LAYOUT.spec(swash_out, feedthrough=False, doc="The swash angle of a SwashInput.",
+                                 autonomous=lambda p: int(p[PW.kind]) == 0)  # constant: the same at every t
 
 
 def swash_source(swash, name: str = "swash") -> Block:
@@ -123,7 +124,8 @@ def speed_out(t, x, u, p, y):
     y[YS.acceleration] = a
 
 
-SHAFT_SPEED = SPEED_LAYOUT.spec(speed_out, feedthrough=False, doc="Shaft speed: constant or a linear table.")
+SHAFT_SPEED = SPEED_LAYOUT.spec(speed_out, feedthrough=False, doc="Shaft speed: constant or a linear table.",
+                                autonomous=lambda p: p[PS.table] == 0.0)  # constant: the same at every t
 
 
 def shaft_speed(speed_rad_s: float, table_time_s=None, table_speed_rad_s=None, name: str = "shaft") -> Block:

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var
-from ..signals import Signal, eval_signal
+from ..signals import HOLD, Signal, eval_signal
 
 __all__ = ["SIGNAL", "signal_source"]
 
@@ -28,7 +28,13 @@ def _spec(unit: str):
         params=(Param("kind", "1"), Param("c0", unit), Param("c1", unit), Param("c2", "Hz"), Param("c3", "s"),
                 Param("n", "1")),
     )
-    return layout.spec(_signal_out, feedthrough=False, doc="A time signal: hold / linear table / sine (systems/signals.py).")
+    return layout.spec(_signal_out, feedthrough=False, doc="A time signal: hold / linear table / sine (systems/signals.py).",
+                       autonomous=_held)
+
+
+def _held(p) -> bool:
+    """A held table (steps) is constant between its breakpoints; a linear table or a sine changes with ``t``."""
+    return int(p[0]) == HOLD
 
 
 SIGNAL = _spec("1")
