@@ -118,8 +118,9 @@ def test_the_pump_alone_runs_rodas4_with_the_composed_jacobian(paper_params):
 
 def test_rodas4_on_the_mechanism_uses_its_composed_jacobian_and_ros34pw2_does_not(paper_params):
     """Rodas4 needs a fresh Jacobian every step: on a composed model without a jac_kernel it takes the composition's
-    chain-rule Jacobian (the blocks' hand-derived ones, one compiled call: 1 right-hand side per Jacobian, for f_t)
-    instead of n + 1 right-hand sides; ROS34PW2, which holds its Jacobian, keeps the in-loop differences."""
+    chain-rule Jacobian (the blocks' hand-derived ones, one compiled call, no right-hand side: the step model is
+    autonomous, so f_t = 0 is not differenced) instead of n + 1 right-hand sides; ROS34PW2, which holds its
+    Jacobian, keeps the in-loop differences (n right-hand sides each)."""
     from swashplate.experiments.step import run_step
 
     n = 12
@@ -128,9 +129,10 @@ def test_rodas4_on_the_mechanism_uses_its_composed_jacobian_and_ros34pw2_does_no
     s = runs["Rodas4"].stats
     assert runs["Rodas4"].metadata["system"].n_states == n
     assert s.method == "Rodas4" and s.jacobian_evals == s.steps
-    assert s.rhs_calls == 2 * s.segments + 5 * (s.steps + s.rejected_steps) + s.steps + s.jacobian_evals
+    assert runs["Rodas4"].metadata["system"].autonomous
+    assert s.rhs_calls == 2 * s.segments + 5 * (s.steps + s.rejected_steps) + s.steps
     w = runs["ROS34PW2"].stats
-    # ROS34PW2: 3 stage calls per attempt, 1 more when accepted, n + 1 per (held) Jacobian
-    assert w.rhs_calls == 2 * w.segments + 3 * (w.steps + w.rejected_steps) + w.steps + (n + 1) * w.jacobian_evals
+    # ROS34PW2: 3 stage calls per attempt, 1 more when accepted, n per (held) Jacobian
+    assert w.rhs_calls == 2 * w.segments + 3 * (w.steps + w.rejected_steps) + w.steps + n * w.jacobian_evals
     a, b = runs["Rodas4"]["swash_angle_deg"], runs["ROS34PW2"]["swash_angle_deg"]
     assert np.max(np.abs(a - b)) < 1e-3 * np.max(np.abs(b))  # the same step response, two integrators
