@@ -47,10 +47,7 @@ def lu_factor(a, perm, ptr, idx):
         perm[p] = perm[k]
         perm[k] = rk
         ptr[2 * k] = q
-        for j in range(k + 1, n):
-            if a[rk, j] != 0.0:
-                idx[q] = j
-                q += 1
+        q = _upper_nonzeros(a, rk, k, idx, q)
         ptr[2 * k + 1] = q
         u1 = q
         inv = 1.0 / a[rk, k]
@@ -69,17 +66,23 @@ def lu_factor(a, perm, ptr, idx):
 
 
 @njit(cache=True)
+def _upper_nonzeros(a, r, k, idx, q):
+    """Append to ``idx`` (from ``q``) the columns ``j > k`` where row ``r`` of ``a`` is nonzero; the new end."""
+    for j in range(k + 1, a.shape[1]):
+        if a[r, j] != 0.0:
+            idx[q] = j
+            q += 1
+    return q
+
+
+@njit(cache=True)
 def lu_pattern(a, perm, ptr, idx):
     """The pattern ``ptr``, ``idx`` of the factors in ``a``, ``perm`` of :func:`lu_factor` (to resume with them)."""
     n = a.shape[0]
     q = 0
     for k in range(n):
-        rk = perm[k]
         ptr[2 * k] = q
-        for j in range(k + 1, n):
-            if a[rk, j] != 0.0:
-                idx[q] = j
-                q += 1
+        q = _upper_nonzeros(a, perm[k], k, idx, q)
         ptr[2 * k + 1] = q
         for i in range(k + 1, n):
             r = perm[i]
