@@ -158,9 +158,13 @@ def test_the_default_policy_compiles_one_shape_first_then_the_library_then_each_
     ts = np.linspace(0.0, 1.0, 7)
     first = build(1)
     assert first.kernels is first.generated_kernels
-    assert [m.stem for m in queue.glob("*.wanted")] == [Path(interpreter().__file__).stem]
+    # the library, and the first shape's module for the functions its run did not compile
+    assert sorted(m.stem for m in queue.glob("*.wanted")) == sorted(
+        [Path(interpreter().__file__).stem, first._generated_path().stem])
     specialise.compile_queue(str(queue))
     assert specialise.is_specialised(Path(interpreter().__file__)) and not list(queue.glob("*.wanted"))
+    assert specialise.is_specialised(first._generated_path())
+    assert build(1).kernels.__name__ == first._generated_path().stem  # its next run: the shape's own module
     second = build(2)
     assert second.kernels.__class__.__name__ == "RuntimeKernels"
     assert [m.stem for m in queue.glob("*.wanted")] == [second._generated_path().stem]

@@ -489,9 +489,12 @@ def rhs(t, x, u, p, po):
                 return self.generated_kernels
             rt = Path(interpreter().__file__)
             if not specialise.is_specialised(rt) and not specialise.many_shapes_run():
-                # first run after install: this shape here, the library after
+                # first run after install: this shape here, the library after, and this shape's functions the run
+                # did not call (evaluate), so that its next run finds the module complete
+                kernels = self.generated_kernels
                 specialise.specialise_in_background(rt, at_exit=True)
-                return self.generated_kernels
+                specialise.specialise_in_background(path, at_exit=True)
+                return kernels
             try:  # the shape's module for the child to compile (a cache it cannot write: no specialising)
                 write_source(path, self._generated[1])
             except OSError:

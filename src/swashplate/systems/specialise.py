@@ -83,11 +83,21 @@ def many_shapes_run() -> bool:
     return bool(os.environ.get(MANY_SHAPES_ENV))
 
 
+_SPECIALISED: set = set()
+
+
 def is_specialised(path: Path) -> bool:
-    """Whether numba's disk cache holds every function of the generated module ``path`` that a run calls."""
+    """Whether numba's disk cache holds every function of the generated module ``path`` that a run calls (a yes is
+    remembered for the process: a cache does not lose its entries under a running command; a no is asked again,
+    since a child may be filling it)."""
     from ..solve._codegen import numba_cached
 
-    return path.is_file() and all(numba_cached(path, fn) for fn in FUNCTIONS)
+    if path in _SPECIALISED:
+        return True
+    ok = path.is_file() and all(numba_cached(path, fn) for fn in FUNCTIONS)
+    if ok:
+        _SPECIALISED.add(path)
+    return ok
 
 
 _STARTED: dict = {}
