@@ -167,3 +167,29 @@ def test_model_kernels_compile_first_while_another_process_compiles_the_integrat
     monkeypatch.setattr(_shared, "compiling_elsewhere", lambda: True)
     backends._precompile_while_waiting(system, None)
     assert lonely.signatures == [_shared.RHS_SIGNATURE.args]
+
+
+def test_numba_cached_reads_the_index_files_of_every_name_in_one_listing(tmp_path, monkeypatch):
+    """``numba_cached(path, *fns)``: every name needs its ``<module>.<fn>-<line>.pyXY.nbi`` beside the module (or
+    under ``$NUMBA_CACHE_DIR``); a data file (``.nbc``), a longer name or another module's index does not count."""
+    from swashplate.solve._codegen import numba_cached
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    module = tmp_path / "mod.py"
+    module.write_text("")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    for name in ("mod.rhs-12.py311.nbi", "mod.rhs-12.py311.1.nbc", "mod.sample-40.py311.1.nbc",
+                 "mod.jacobian_fd-60.py311.nbi", "other.sample-3.py311.nbi"):
+        (cache / name).write_text("")
+    assert numba_cached(module, "rhs")
+    assert not numba_cached(module, "sample") and not numba_cached(module, "jacobian")
+    assert not numba_cached(module, "rhs", "sample")
+    (cache / "mod.sample-40.py311.nbi").write_text("")
+    assert numba_cached(module, "rhs", "sample")
+    elsewhere = tmp_path / "numba" / "deep"
+    elsewhere.mkdir(parents=True)
+    (elsewhere / "mod.evaluate-80.py311.nbi").write_text("")
+    assert not numba_cached(module, "evaluate")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    assert numba_cached(module, "rhs", "sample", "evaluate")

@@ -87,13 +87,22 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "swashplate" / "rosenbrock"
 
 
-def numba_cached(path: Path, fn: str) -> bool:
-    """Whether numba's disk cache holds a compiled ``fn`` of the module file ``path`` (its index file is present,
-    beside the module or under ``$NUMBA_CACHE_DIR``)."""
-    where = [path.parent / "__pycache__"]
+def numba_cached(path: Path, *fns: str) -> bool:
+    """Whether numba's disk cache holds a compiled function of the module file ``path`` for every name in ``fns``
+    (its index file ``<module>.<fn>-<line>.pyXY.nbi`` is present, beside the module or under ``$NUMBA_CACHE_DIR``).
+    Each directory is listed once for all the names (a cache directory holds a thousand files and more)."""
+    missing = {f"{path.stem}.{fn}-" for fn in fns}
+    roots = [path.parent / "__pycache__"]
     if os.environ.get("NUMBA_CACHE_DIR"):
-        where.append(Path(os.environ["NUMBA_CACHE_DIR"]))
-    return any(any(w.rglob(f"{path.stem}.{fn}-*.nbi")) for w in where if w.is_dir())
+        roots.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    for root in roots:
+        for _, _, files in os.walk(root):
+            for name in files:
+                if name.endswith(".nbi"):
+                    missing = {m for m in missing if not name.startswith(m)}
+                    if not missing:
+                        return True
+    return not missing
 
 
 def is_cached(run) -> bool:

@@ -94,7 +94,7 @@ def is_specialised(path: Path) -> bool:
 
     if path in _SPECIALISED:
         return True
-    ok = path.is_file() and all(numba_cached(path, fn) for fn in FUNCTIONS)
+    ok = path.is_file() and numba_cached(path, *FUNCTIONS)
     if ok:
         _SPECIALISED.add(path)
     return ok
