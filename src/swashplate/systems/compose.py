@@ -123,6 +123,12 @@ class _Slot:
     index: int
 
 
+#: ``(name, ((block, id(spec)), ...), connections) -> (digest, source, specs)`` of the shapes this process generated
+#: (the oldest dropped beyond ``_GENERATED_MAX``: specs built anew for every system would otherwise pile up)
+_GENERATED: dict = {}
+_GENERATED_MAX = 256
+
+
 class System:
     """Blocks plus connections (see the module docstring). Build with :func:`compose`."""
 
@@ -505,9 +511,18 @@ def rhs(t, x, u, p, po):
 
     @cached_property
     def _generated(self) -> tuple[Path, str]:
-        src = self._source_text()
-        digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
-        return _cache_dir() / f"_swashplate_system_{digest}.py", src
+        # the source follows from the block names, their specs and the connections, so a process that builds the
+        # same shape again (a study, a sweep) writes and hashes it once. Specs by identity (hashing the frozen
+        # dataclasses costs as much as writing the source): the entry holds them, so their ids stay theirs
+        key = (self.name, tuple((b.name, id(b.spec)) for b in self.blocks), self.connections)
+        hit = _GENERATED.get(key)
+        if hit is None:
+            src = self._source_text()
+            digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
+            hit = _GENERATED[key] = (digest, src, tuple(b.spec for b in self.blocks))
+            while len(_GENERATED) > _GENERATED_MAX:
+                _GENERATED.pop(next(iter(_GENERATED)))
+        return _cache_dir() / f"_swashplate_system_{hit[0]}.py", hit[1]
 
     def _generated_path(self) -> Path:
         return self._generated[0]

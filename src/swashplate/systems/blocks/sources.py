@@ -6,6 +6,8 @@ Parameter vector: the declared ``kind``, four coefficients and the table length 
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from ...physics.jit import kernel
@@ -21,7 +23,9 @@ def _signal_out(t, x, u, p, y):
     y[0] = eval_signal(int(p[0]), p[1:5], p[6:6 + n], p[6 + n:6 + 2 * n], t)
 
 
+@cache
 def _spec(unit: str):
+    """The source spec for signals in ``unit`` (one object per unit: a system's shape is recognised by its specs)."""
     layout = Layout(
         "signal",
         outputs=(Var("value", unit),),
