@@ -57,7 +57,9 @@ def accumulate_product(dst, r0, m, d, i0):
 
 @kernel
 def copy_row_at(d, dst, src, cols):
-    """``d[dst, cols] = d[src, cols]``: :func:`copy_row` on the columns that can be nonzero."""
+    """``d[dst, cols] = d[src, cols]``: :func:`copy_row` on the columns that can be nonzero (the generated modules,
+    whose column lists are constants; the run-time composition keeps the dense twins, whose plain loops vectorise:
+    its Jacobian through these with every column measured ~1.5x slower on the pump)."""
     for q in range(cols.shape[0]):
         c = cols[q]
         d[dst, c] = d[src, c]
