@@ -81,6 +81,15 @@ def test_runtime_kernels_equal_the_generated_ones_bit_for_bit(paper_params):
         rt.evaluate(t, x, *args, w, dx)
         np.testing.assert_array_equal(dx, gen.rhs(t, x, *args), err_msg=name)
         assert np.isfinite(w).all(), name  # every signal slot written
+        # the in-place Jacobian: on the outputs evaluate left in w (what the integrator does after an accepted
+        # step), and computing them itself; J starts dirty, since the integrator reuses its buffer
+        want = gen.jacobian(t, x, *args)
+        for kernels in (rt, gen):
+            for have_w in (True, False):
+                J = np.full((s.n_states, s.n_states), np.nan)
+                ww = w.copy() if have_w else np.full(rt.NW, np.nan)
+                kernels.jacobian_into(t, x, *args, ww, have_w, J)
+                np.testing.assert_array_equal(J, want, err_msg=name)
 
 
 def test_the_structure_travels_in_po_and_a_new_shape_compiles_nothing(paper_params):

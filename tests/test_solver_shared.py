@@ -193,3 +193,71 @@ def test_numba_cached_reads_the_index_files_of_every_name_in_one_listing(tmp_pat
     assert not numba_cached(module, "evaluate")
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
     assert numba_cached(module, "rhs", "sample", "evaluate")
+
+
+# ---- the in-place forms (evaluate, jacobian_into) of a composed system -----------------------------------------
+# A stiff linear pair y' = A y + b. Its in-place kernels keep (t, y) in the signal scratch w, so the Jacobian kernel
+# can check the engine's claim that w holds the outputs at (t, y) already; they count into u (the caller's array).
+_A = np.array([[-1.0, 2.0], [0.0, -300.0]])
+
+
+@njit(cache=True)
+def lin_rhs(t, y, u, p, po):
+    return np.array([p[0] * y[0] + p[1] * y[1] + 1.0, p[2] * y[0] + p[3] * y[1]])
+
+
+@njit(cache=True)
+def lin_jac(t, y, u, p, po):
+    return np.array([[p[0], p[1]], [p[2], p[3]]])
+
+
+@njit(cache=True)
+def lin_evaluate(t, y, u, p, po, w, dy):
+    w[0] = t
+    w[1] = y[0]
+    w[2] = y[1]
+    dy[0] = p[0] * y[0] + p[1] * y[1] + 1.0
+    dy[1] = p[2] * y[0] + p[3] * y[1]
+    u[0] += 1.0
+
+
+@njit(cache=True)
+def lin_jac_into(t, y, u, p, po, w, have_w, J):
+    if have_w:
+        u[1] += 1.0
+        if w[0] != t or w[1] != y[0] or w[2] != y[1]:
+            u[3] += 1.0  # the engine said w was at (t, y) and it was not
+    else:
+        u[2] += 1.0
+    J[0, 0], J[0, 1], J[1, 0], J[1, 1] = p[0], p[1], p[2], p[3]
+
+
+def test_in_place_forms_give_the_same_steps_and_reuse_the_outputs_of_the_accepted_point():
+    p = _A.ravel().copy()
+    plain = _args([0.0, 0.0, 0.0, 0.0], p)
+    inplace = _args([0.0, 0.0, 0.0, 0.0], p)
+    assert E.runner(lin_rhs, lin_jac, plain)[1] == "shared"
+    y0 = np.array([1.0, 1.0])
+    for progress in (None, lambda t: None):  # a paused run resumes with w unknown: an outputs pass there
+        inplace[0][:] = 0.0
+        ts_a, sol_a, nfev_a, njev_a, *_ = E.solve("Rodas4", R.TABLEAU, lin_rhs, 0.0, 2.0, y0, 1e-8, 1e-10,
+                                                  args=plain, jac_kernel=lin_jac, progress=progress, pauses=5)
+        ts_b, sol_b, nfev_b, njev_b, *_ = E.solve("Rodas4", R.TABLEAU, lin_rhs, 0.0, 2.0, y0, 1e-8, 1e-10,
+                                                  args=inplace, jac_kernel=lin_jac, autonomous=False,
+                                                  inplace=(lin_evaluate, lin_jac_into, 3), progress=progress,
+                                                  pauses=5)
+        np.testing.assert_array_equal(ts_a, ts_b)  # the same steps, to the last bit
+        np.testing.assert_array_equal(sol_a(ts_a), sol_b(ts_b))
+        assert (nfev_a, njev_a) == (nfev_b, njev_b)
+        calls, reused, fresh, wrong = inplace[0]
+        assert calls == nfev_b  # every right-hand side went through evaluate
+        assert wrong == 0
+        assert reused + fresh == njev_b
+        # Rodas4 takes a Jacobian after every accepted step, each at the point of the right-hand side call that
+        # accepted it; only the first one (after the initial-step estimate) and those after a pause compute w
+        assert fresh == (1 if progress is None else 5)
+    # y(2) against the matrix exponential
+    from scipy.linalg import expm
+    b = np.array([1.0, 0.0])
+    want = expm(_A * 2.0) @ (y0 + np.linalg.solve(_A, b)) - np.linalg.solve(_A, b)
+    np.testing.assert_allclose(sol_b(2.0), want, rtol=1e-6, atol=1e-9)

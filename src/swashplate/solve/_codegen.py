@@ -42,7 +42,7 @@ _jac = {jexpr}
 
 @njit(cache=True)
 def run({params}):
-    return _integrate(_kernel, _jac, {use_jac}, {params})
+    return _integrate(_kernel, _jac, {use_jac}, None, None, False, {params})
 '''
 
 
@@ -138,7 +138,8 @@ def load_generated(path: Path, src: str, stale: str | None = None, lock: bool = 
 
 
 def generated_entry(prefix: str, integrator, params: str, kernel, jac_kernel, own_files: list[Path]):
-    """Write (once) and import the entry module calling ``integrator(kernel, jac, use_jac, <params>)``.
+    """Write (once) and import the entry module calling ``integrator(kernel, jac, use_jac, None, None, False,
+    <params>)`` (no in-place forms: :func:`swashplate.solve._engine.runner`).
 
     ``integrator``: an importable ``njit(inline="always")`` function; ``params``: its remaining parameters, as
     source text. Returns the compiled ``run(<params>)``, or None for a kernel that cannot be imported by name.

@@ -34,7 +34,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from ..physics.search import last_at_or_before
 from ._linalg import all_finite, grow, grow_rows, lu_factor, lu_pattern, lu_solve
@@ -117,8 +118,57 @@ def _copy2(dst, src):
             dst[i, j] = src[i, j]
 
 
+def _call(kernel, ekernel, inplace, t, y, args, w, dst):
+    """``dst = f(t, y)``: ``kernel(t, y, *args)`` returning a new array, or, with ``inplace``, the composed form's
+    in-place kernel ``ekernel(t, y, u, p, po, w, dst)`` (``w`` its signal scratch, which then holds every output
+    and input at ``(t, y)``). The generated and per-process entry points pass ``ekernel = None``: numba then types the
+    first form alone (:func:`_call_typed`); this body is the JIT-disabled path."""
+    if ekernel is not None and inplace:
+        ekernel(t, y, *args, w, dst)
+    else:
+        _copy(dst, kernel(t, y, *args))
+
+
+@overload(_call, inline="always")
+def _call_typed(kernel, ekernel, inplace, t, y, args, w, dst):
+    if isinstance(ekernel, types.NoneType):
+        def impl(kernel, ekernel, inplace, t, y, args, w, dst):
+            _copy(dst, kernel(t, y, *args))
+    else:
+        def impl(kernel, ekernel, inplace, t, y, args, w, dst):
+            if inplace:
+                ekernel(t, y, args[0], args[1], args[2], w, dst)
+            else:
+                _copy(dst, kernel(t, y, *args))
+    return impl
+
+
+def _jac_call(jac, ejac, inplace, t, y, args, w, have_w, J):
+    """``J = ∂f/∂y (t, y)``: ``jac(t, y, *args)``, or with ``inplace`` the composed form's
+    ``ejac(t, y, u, p, po, w, have_w, J)``, which skips the outputs pass when ``have_w`` (``w`` holds the outputs at
+    ``(t, y)`` already: the engine's last right-hand side call was there)."""
+    if ejac is not None and inplace:
+        ejac(t, y, *args, w, have_w, J)
+    else:
+        _copy2(J, jac(t, y, *args))
+
+
+@overload(_jac_call, inline="always")
+def _jac_call_typed(jac, ejac, inplace, t, y, args, w, have_w, J):
+    if isinstance(ejac, types.NoneType):
+        def impl(jac, ejac, inplace, t, y, args, w, have_w, J):
+            _copy2(J, jac(t, y, *args))
+    else:
+        def impl(jac, ejac, inplace, t, y, args, w, have_w, J):
+            if inplace:
+                ejac(t, y, args[0], args[1], args[2], w, have_w, J)
+            else:
+                _copy2(J, jac(t, y, *args))
+    return impl
+
+
 @njit(inline="always")
-def _first_step(kernel, args, t, y, f0, rtol, atol, span, max_step, err_exp, yy):
+def _first_step(kernel, ekernel, inplace, args, w, t, y, f0, rtol, atol, span, max_step, err_exp, yy, f1):
     """Initial step (Hairer, Nørsett & Wanner I, §II.4): ``h = min(100 h_a, h_b)``; 1 right-hand side call."""
     n = y.shape[0]
     d0 = 0.0
@@ -133,7 +183,7 @@ def _first_step(kernel, args, t, y, f0, rtol, atol, span, max_step, err_exp, yy)
     ha = min(ha, span, max_step)
     for i in range(n):
         yy[i] = y[i] + ha * f0[i]
-    f1 = kernel(t + ha, yy, *args)
+    _call(kernel, ekernel, inplace, t + ha, yy, args, w, f1)
     d2 = 0.0
     for i in range(n):
         sc = atol[i] + rtol * abs(y[i])
@@ -147,14 +197,14 @@ def _first_step(kernel, args, t, y, f0, rtol, atol, span, max_step, err_exp, yy)
 
 
 @njit(inline="always")
-def _jacobian(kernel, jac, use_jac, autonomous, args, t, t1, y, f0, rtol, atol, J, ft, yy):
-    """``J`` (from ``jac`` or forward differences) and ``f_t`` at ``(t, y)`` (zero for an ``autonomous`` system);
-    returns the right-hand side calls."""
+def _jacobian(kernel, jac, use_jac, ekernel, ejac, inplace, args, w, have_w, t, t1, y, f0, rtol, atol, J, ft, yy, fj):
+    """``J`` at ``(t, y)``, from ``jac`` or by forward differences (``fj`` their scratch); returns the right-hand
+    side calls."""
     n = y.shape[0]
     sq = SQRT_EPS
     calls = 0
     if use_jac:
-        _copy2(J, jac(t, y, *args))
+        _jac_call(jac, ejac, inplace, t, y, args, w, have_w, J)
     else:
         for j in range(n):
             yj = y[j]
@@ -162,28 +212,41 @@ def _jacobian(kernel, jac, use_jac, autonomous, args, t, t1, y, f0, rtol, atol, 
             _copy(yy, y)
             yy[j] = yj + dj
             dj = yy[j] - yj
-            fj = kernel(t, yy, *args)
+            _call(kernel, ekernel, inplace, t, yy, args, w, fj)
             for i in range(n):
                 J[i, j] = (fj[i] - f0[i]) / dj
         calls += n
+    return calls
+
+
+@njit(inline="always")
+def _time_derivative(kernel, ekernel, inplace, autonomous, args, w, t, t1, y, f0, ft, fj):
+    """``f_t`` at ``(t, y)`` by a forward difference in ``t``, or zero for an ``autonomous`` system; returns the
+    right-hand side calls."""
+    n = y.shape[0]
     if autonomous:
         for i in range(n):
             ft[i] = 0.0
-        return calls
-    tt = t + sq * max(abs(t), abs(t1))
-    fj = kernel(tt, y, *args)
+        return 0
+    tt = t + SQRT_EPS * max(abs(t), abs(t1))
+    _call(kernel, ekernel, inplace, tt, y, args, w, fj)
     for i in range(n):
         ft[i] = (fj[i] - f0[i]) / (tt - t)
-    return calls + 1
+    return 1
 
 
-def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, autonomous, t_pause,
-             ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s):
+def _advance(kernel, jac, use_jac, ekernel, ejac, inplace, args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age,
+             autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, w, ts, ys, q1s, q2s):
     """Advance from the state in ``ist``/``fst``/``y``/``f0``/``J``/``ft``/``E``/``piv`` towards ``t1``.
 
     Returns after the first accepted step at or beyond ``t_pause`` (status stays ``STATUS_RUNNING``), at ``t1``
     (``STATUS_OK``) or on failure. Step ``i`` runs from ``ts[i]`` to ``ts[i + 1]`` with states ``ys[i]``,
     ``ys[i + 1]`` and dense coefficients ``q1s[i]``, ``q2s[i]``; the buffers may be reallocated, so they are returned.
+
+    ``inplace`` (composed models): the right-hand side is ``ekernel(t, y, u, p, po, w, dy)`` and the Jacobian
+    ``ejac(t, y, u, p, po, w, have_w, J)``, with ``w`` the model's signal scratch; the Jacobian after an accepted
+    step reuses the outputs in ``w`` of the right-hand side call at the new point (the same numbers, one outputs
+    pass fewer). Else ``kernel(t, y, *args) -> dy`` and ``jac(t, y, *args) -> J``.
     """
     TA, TC, TM, TE, TCI, TD, TH, consts = tab
     gamma, err_exp, hold = consts[0], consts[1], consts[2]
@@ -201,9 +264,11 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
     lu_w = np.empty(n)
     m = ist[I_M]
     nfev = ist[I_NFEV]
+    have_w = False  # whether w holds the outputs at (t, y) (in place only; not kept across calls)
     if ist[I_STARTED] == 0:
         ist[I_STARTED] = 1
-        _copy(f0, kernel(t, y, *args))
+        _call(kernel, ekernel, inplace, t, y, args, w, f0)
+        have_w = True
         nfev += 1
         if not all_finite(f0):
             ist[I_NFEV] = nfev
@@ -211,7 +276,9 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
             fst[F_TFAIL] = t
             return ts, ys, q1s, q2s
         if not fst[F_H] > 0.0:
-            fst[F_H] = _first_step(kernel, args, t, y, f0, rtol, atol, t1 - t, max_step, err_exp, yy)
+            fst[F_H] = _first_step(kernel, ekernel, inplace, args, w, t, y, f0, rtol, atol, t1 - t, max_step, err_exp,
+                                   yy, fnew)
+            have_w = False
             nfev += 1
         fst[F_H] = min(fst[F_H], max_step, t1 - t)
         ist[I_FIRST] = 1
@@ -252,7 +319,13 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
         if t + 1.0001 * h >= t1:
             h = t1 - t
         if need_jac:
-            nfev += _jacobian(kernel, jac, use_jac, autonomous, args, t, t1, y, f0, rtol, atol, J, ft, yy)
+            nfev += _jacobian(kernel, jac, use_jac, ekernel, ejac, inplace, args, w, have_w, t, t1, y, f0, rtol, atol, J,
+                              ft, yy, fnew)
+            if not use_jac:
+                have_w = False
+            nfev += _time_derivative(kernel, ekernel, inplace, autonomous, args, w, t, t1, y, f0, ft, fnew)
+            if not autonomous:
+                have_w = False
             njev += 1
             need_jac = False
             jac_age = 0
@@ -286,7 +359,8 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
                     for j in range(st):
                         v += TA[st, j] * U[j, i]
                     yy[i] = v
-                _copy_row(U, st, kernel(t + TCI[st] * h, yy, *args))
+                _call(kernel, ekernel, inplace, t + TCI[st] * h, yy, args, w, U[st])
+                have_w = False
                 nfev += 1
             hd = TD[st] * h
             for i in range(n):
@@ -314,7 +388,8 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
             ok = math.isfinite(err)
         tn = t + h
         if ok and err <= 1.0:
-            _copy(fnew, kernel(tn, ynew, *args))
+            _call(kernel, ekernel, inplace, tn, ynew, args, w, fnew)
+            have_w = False
             nfev += 1
             ok = all_finite(fnew)
         if not ok:
@@ -361,6 +436,7 @@ def _advance(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_step
             _copy(y, ynew)
             _copy(f0, fnew)
             _copy_row(ys, m, y)
+            have_w = t == tn  # w: the outputs at (tn, ynew), the new (t, y) but where the last step was cut to t1
             if reject:
                 hnew = min(hnew, h)
             elif h < hnew < hold * h:
@@ -429,17 +505,21 @@ def dense_eval_compiled() -> None:
 
 _RUNNERS: dict = {}
 _PARAMS = ("args, tab, t1, rtol, atol, max_step, max_steps, jac_max_age, autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, "
-           "ts, ys, q1s, q2s")
+           "w, ts, ys, q1s, q2s")
 
 
-def runner(kernel, jac_kernel=None, args=None):
+def runner(kernel, jac_kernel=None, args=None, inplace=None):
     """``(run, kind)``: the compiled entry point for ``kernel``, shared by every tableau.
 
     ``kind`` ``"shared"``: kernel arguments ``args`` in the composed form ``(u, p, po)`` (every model of the
     package): the one entry point of :mod:`._shared`, compiled once for every model (the kernel is called through a
     function pointer). ``"generated"``: another importable kernel gets a generated, disk-cached entry module with
     the kernel inlined (:mod:`._codegen`). ``"process"``: others (closures, ``__main__``) fall back to
-    :data:`advance`, compiled per process."""
+    :data:`advance`, compiled per process.
+
+    ``inplace``: ``(evaluate, jacobian_into)`` of a composed system (its in-place forms, :func:`_advance`), used by
+    the shared entry point instead of ``kernel`` and ``jac_kernel`` (``jacobian_into`` the same Jacobian as
+    ``jac_kernel``); the other entry points ignore it."""
     from pathlib import Path
 
     from numba.core import config
@@ -448,17 +528,23 @@ def runner(kernel, jac_kernel=None, args=None):
     from ._codegen import generated_entry
 
     shared = args is not None and _shared.accepts(tuple(args)) and not config.DISABLE_JIT
-    key = (kernel, jac_kernel, shared)
+    inplace = tuple(inplace) if shared and inplace is not None else None
+    key = (kernel, jac_kernel, shared, inplace)
     r = _RUNNERS.get(key)
     if r is not None:
         return r
     jac = no_jac if jac_kernel is None else jac_kernel
     use_jac = jac_kernel is not None
     if shared:
-        jac = _shared.no_jac if jac_kernel is None else jac_kernel
+        if inplace is None:
+            fns = (kernel, _shared.no_jac if jac_kernel is None else jac_kernel, use_jac, _shared.no_evaluate,
+                   _shared.no_jac_into, False)
+        else:  # placeholders for the forms that return arrays: nothing of the model compiled that the run never calls
+            fns = (_shared.no_rhs, _shared.no_jac, use_jac, inplace[0],
+                   _shared.no_jac_into if jac_kernel is None else inplace[1], True)
 
         def run(*a):
-            return _shared.entry()(kernel, jac, use_jac, *a)
+            return _shared.entry()(*fns, *a)
 
         r = _RUNNERS[key] = (run, "shared")
         return r
@@ -469,18 +555,22 @@ def runner(kernel, jac_kernel=None, args=None):
         kind = "process"
 
         def run(*a):
-            return advance(kernel, jac, use_jac, *a)
+            return advance(kernel, jac, use_jac, None, None, False, *a)
 
     r = _RUNNERS[key] = (run, kind)
     return r
 
 
 def solve(name: str, tab: tuple, kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=math.inf,
-          first_step=None, max_steps=None, jac_max_age=1, autonomous=False, progress=None, pauses: int = 100):
+          first_step=None, max_steps=None, jac_max_age=1, autonomous=False, inplace=None, progress=None,
+          pauses: int = 100):
     """Integrate with tableau ``tab``; ``(t_steps, sol, nfev, njev, n_rejected, status, message, n_lu)``.
 
     ``autonomous``: the kernel does not depend on ``t`` (between the caller's breakpoints), so ``f_t = 0`` and its
     forward difference, which would be exactly zero, is not computed (one right-hand side call per Jacobian).
+
+    ``inplace``: ``(evaluate, jacobian_into, n_work)`` of a composed system (:func:`runner`; ``n_work`` the length of
+    its signal scratch).
 
     ``sol(t)`` evaluates the dense output: shape ``(n,)`` for a scalar ``t``, else ``(n, len(t))``.
     ``progress(t)``, if given, is called ``pauses`` times along the run (the steps do not depend on it).
@@ -491,7 +581,8 @@ def solve(name: str, tab: tuple, kernel, t0, t1, y0, rtol, atol, *, args=(), jac
     y = np.array(y0, dtype=float)
     n = y.shape[0]
     atol = np.array(np.broadcast_to(np.asarray(atol, dtype=float), y.shape))  # writeable: the entry's type
-    run, _ = runner(kernel, jac_kernel, tuple(args))
+    run, kind = runner(kernel, jac_kernel, tuple(args), None if inplace is None else inplace[:2])
+    w = np.empty(int(inplace[2]) if inplace is not None and kind == "shared" else 0)
     ist = np.zeros(N_IST, dtype=np.int64)
     fst = np.zeros(N_FST)
     fst[F_T] = t0
@@ -507,7 +598,7 @@ def solve(name: str, tab: tuple, kernel, t0, t1, y0, rtol, atol, *, args=(), jac
     marks = [t0 + (t1 - t0) * k / pauses for k in range(1, pauses)] if progress is not None else []
     for t_pause in [*marks, math.inf]:
         ts, ys, q1s, q2s = run(tuple(args), tab, float(t1), float(rtol), atol, float(max_step), max_steps,
-                               int(jac_max_age), bool(autonomous), float(t_pause), ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s)
+                               int(jac_max_age), bool(autonomous), float(t_pause), ist, fst, y, f0, J, ft, E, piv, w, ts, ys, q1s, q2s)
         if progress is not None:
             progress(float(fst[F_T]))
         if ist[I_STATUS] != STATUS_RUNNING:

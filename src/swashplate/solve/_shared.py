@@ -36,7 +36,8 @@ from numba import njit, typeof, types
 from ._codegen import load_generated, lock_held, numba_cached
 
 __all__ = ["accepts", "background_started", "compile_in_background", "compiling_elsewhere", "entry", "is_cached",
-           "no_jac", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE"]
+           "no_evaluate", "no_jac", "no_jac_into", "no_rhs", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE",
+           "EVALUATE_SIGNATURE", "JAC_INTO_SIGNATURE"]
 
 _VEC = types.float64[::1]
 _IVEC = types.int64[::1]
@@ -45,12 +46,33 @@ _MAT = types.float64[:, ::1]
 RHS_SIGNATURE = _VEC(types.float64, _VEC, _VEC, _VEC, _IVEC)
 #: ``jacobian(t, x, u, p, po) -> J``.
 JAC_SIGNATURE = _MAT(types.float64, _VEC, _VEC, _VEC, _IVEC)
+#: ``evaluate(t, x, u, p, po, w, dx)``: the right-hand side in place (``w`` the system's signal scratch).
+EVALUATE_SIGNATURE = types.none(types.float64, _VEC, _VEC, _VEC, _IVEC, _VEC, _VEC)
+#: ``jacobian_into(t, x, u, p, po, w, have_w, J)``: the Jacobian in place; ``have_w``: ``w`` holds the outputs at
+#: ``(t, x)`` already.
+JAC_INTO_SIGNATURE = types.none(types.float64, _VEC, _VEC, _VEC, _IVEC, _VEC, types.boolean, _MAT)
+
+
+# Stand-ins for the forms a run does not call (use_jac False, or the in-place forms instead of the others)
+@njit(cache=True)
+def no_jac(t, x, u, p, po):  # pragma: no cover - placeholder, never called
+    """Stand-in for a missing ``jac_kernel`` in the composed form (the integrator then uses finite differences)."""
+    return np.empty((0, 0))
 
 
 @njit(cache=True)
-def no_jac(t, x, u, p, po):  # pragma: no cover - placeholder, never called (use_jac is False)
-    """Stand-in for a missing ``jac_kernel`` in the composed form (the integrator then uses finite differences)."""
-    return np.empty((0, 0))
+def no_rhs(t, x, u, p, po):  # pragma: no cover - placeholder, never called
+    return np.empty(0)
+
+
+@njit(cache=True)
+def no_evaluate(t, x, u, p, po, w, dx):  # pragma: no cover - placeholder, never called
+    pass
+
+
+@njit(cache=True)
+def no_jac_into(t, x, u, p, po, w, have_w, J):  # pragma: no cover - placeholder, never called
+    pass
 
 
 _PREFIX = "_swashplate_shared_rosenbrock_"
@@ -81,14 +103,16 @@ def accepts(args) -> bool:
 
 
 def signature() -> tuple:
-    """The argument types of the entry point: ``(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step,
-    max_steps, jac_max_age, autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, ts, ys, q1s, q2s)``."""
+    """The argument types of the entry point: ``(kernel, jac, use_jac, ekernel, ejac, inplace, args, tab, t1, rtol,
+    atol, max_step, max_steps, jac_max_age, autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, w, ts, ys, q1s,
+    q2s)``."""
     from .rosw import ENGINE_TABLEAU
 
     return (types.FunctionType(RHS_SIGNATURE), types.FunctionType(JAC_SIGNATURE), types.boolean,
+            types.FunctionType(EVALUATE_SIGNATURE), types.FunctionType(JAC_INTO_SIGNATURE), types.boolean,
             types.Tuple((_VEC, _VEC, _IVEC)), typeof(ENGINE_TABLEAU), types.float64, types.float64, _VEC,
             types.float64, types.int64, types.int64, types.boolean, types.float64, _IVEC, _VEC, _VEC, _VEC, _MAT, _VEC, _MAT,
-            _IVEC, _VEC, _MAT, _MAT, _MAT)
+            _IVEC, _VEC, _VEC, _MAT, _MAT, _MAT)
 
 
 _DIGEST: str | None = None
@@ -130,7 +154,7 @@ def entry():
     from ._engine import _PARAMS
 
     path = _path()
-    src = _TEMPLATE.format(digest=path.stem[len(_PREFIX):], params="kernel, jac, use_jac, " + _PARAMS)
+    src = _TEMPLATE.format(digest=path.stem[len(_PREFIX):], params="kernel, jac, use_jac, ekernel, ejac, inplace, " + _PARAMS)
     # under a lock: one process compiles, the others wait and load its cache; older integrator versions removed
     module = load_generated(path, src, stale=f"{_PREFIX}*.py", lock=True)
     _ENTRY = module.run

@@ -167,7 +167,7 @@ def _announce(method: str, system, run, kind: str) -> None:
           file=sys.stderr, flush=True)
 
 
-def _precompile_while_waiting(system, jac_kernel) -> None:
+def _precompile_while_waiting(system, jac_kernel, inplace=None) -> None:
     """While another process compiles the integrator (the background child of
     :func:`~swashplate.solve._shared.compile_in_background`, or a parallel worker), compile the model's own kernels
     at the signatures the integrator calls them with, instead of after it."""
@@ -176,7 +176,12 @@ def _precompile_while_waiting(system, jac_kernel) -> None:
     if _shared.is_cached() or not (_shared.background_started() is not None or _shared.compiling_elsewhere()):
         return
     _engine.dense_eval_compiled()
-    for k, sig in ((system.kernel, _shared.RHS_SIGNATURE), (jac_kernel, _shared.JAC_SIGNATURE)):
+    if inplace is not None:
+        pairs = ((inplace[0], _shared.EVALUATE_SIGNATURE), (inplace[1] if jac_kernel is not None else None,
+                                                           _shared.JAC_INTO_SIGNATURE))
+    else:
+        pairs = ((system.kernel, _shared.RHS_SIGNATURE), (jac_kernel, _shared.JAC_SIGNATURE))
+    for k, sig in pairs:
         if k is not None and hasattr(k, "compile"):
             k.compile(sig.args)
 
@@ -196,13 +201,18 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
         jac = system.jac_kernel
         if jac is None and composed:
             jac = getattr(system, "composed_jacobian", None)
-        entry, kind = _engine.runner(system.kernel, jac, tuple(system.kernel_args))
+        inplace = getattr(system, "inplace_kernels", None)
+        if inplace is not None and jac is not None and jac is not getattr(system, "composed_jacobian", None):
+            inplace = None  # a Jacobian of the user's own: the forms that return arrays
+        entry, kind = _engine.runner(system.kernel, jac, tuple(system.kernel_args),
+                                     None if inplace is None else inplace[:2])
         _announce(method, system, entry, kind)
         if kind == "shared":
-            _precompile_while_waiting(system, jac)
+            _precompile_while_waiting(system, jac, inplace)
         t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(
             system.kernel, t0, t1, y0, rtol, atol * atol_factor, args=system.kernel_args, jac_kernel=jac,
-            max_step=max_step, autonomous=getattr(system, "autonomous", False), progress=progress, **options,
+            max_step=max_step, autonomous=getattr(system, "autonomous", False), inplace=inplace, progress=progress,
+            **options,
         )
         return BackendResult(t_steps=t_steps, sol=sol, nfev=nfev, njev=njev, success=status == 0, message=msg,
                              nrej=nrej)

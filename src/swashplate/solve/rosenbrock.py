@@ -103,11 +103,11 @@ TABLEAU = _tableau()
 
 
 def solve(kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=math.inf, first_step=None,
-          max_steps=None, jac_every=1, autonomous=False, progress=None):
+          max_steps=None, jac_every=1, autonomous=False, inplace=None, progress=None):
     """Integrate with Rodas4 and return ``(t_steps, sol, nfev, njev, n_rejected, status, message)``.
 
     ``sol(t)`` evaluates the continuous extension: shape ``(n,)`` for a scalar ``t``, else ``(n, len(t))``.
     """
     return _engine.solve("Rodas4", TABLEAU, kernel, t0, t1, y0, rtol, atol, args=args, jac_kernel=jac_kernel,
                          max_step=max_step, first_step=first_step, max_steps=max_steps, jac_max_age=jac_every,
-                         autonomous=autonomous, progress=progress)[:7]
+                         autonomous=autonomous, inplace=inplace, progress=progress)[:7]

@@ -74,7 +74,7 @@ ENGINE_TABLEAU = _engine.Tableau(*TABLEAU, np.zeros((0, 4)), GAMMA, ERR_EXP, HOL
 
 
 def solve(kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=math.inf, first_step=None,
-          max_steps=None, jac_max_age=None, autonomous=False, progress=None, pauses: int = 100):
+          max_steps=None, jac_max_age=None, autonomous=False, inplace=None, progress=None, pauses: int = 100):
     """Integrate with ROS34PW2 and return ``(t_steps, sol, nfev, njev, n_rejected, status, message, n_lu)``.
 
     ``sol(t)`` evaluates the dense output: shape ``(n,)`` for a scalar ``t``, else ``(n, len(t))``.
@@ -85,5 +85,4 @@ def solve(kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=
     return _engine.solve("ROS34PW2", ENGINE_TABLEAU, kernel, t0, t1, y0, rtol, atol, args=args,
                          jac_kernel=jac_kernel, max_step=max_step, first_step=first_step, max_steps=max_steps,
                          jac_max_age=ROSW_JAC_MAX_AGE if jac_max_age is None else jac_max_age, autonomous=autonomous,
-                         progress=progress,
-                         pauses=pauses)
+                         inplace=inplace, progress=progress, pauses=pauses)

@@ -14,6 +14,7 @@ set or table length never recompiles), the structural sparsity of the Jacobian, 
     rhs(t, x, u, p, po) -> dx             the composed right-hand side (what the solver layer integrates)
     evaluate(t, x, u, p, po, w, dx)       in place: all outputs and inputs into ``w``, derivatives into ``dx``
     jacobian(t, x, u, p, po) -> J         d rhs/dx, chain rule over the blocks (:mod:`~swashplate.systems.jacobian`)
+    jacobian_into(t, x, u, p, po, w, have_w, J)   the same in place; ``have_w``: ``w`` holds the outputs at (t, x)
     sample(ts, X, u, p, po) -> Y          every output at sampled states, shape (n_outputs, n_t)
 
 Kernel source is generated from the composition (one straight-line function calling each block's compiled
@@ -479,8 +480,8 @@ def rhs(t, x, u, p, po):
 
     @cached_property
     def kernels(self):
-        """The kernels (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian``, ``jacobian_fd``,
-        ``NX``, ``NY``, ``NW``): the run-time composition's or the module generated for this shape, as
+        """The kernels (attributes ``rhs``, ``evaluate``, ``outputs``, ``sample``, ``jacobian``, ``jacobian_into``,
+        ``jacobian_fd``, ``NX``, ``NY``, ``NW``): the run-time composition's or the module generated for this shape, as
         ``SWASHPLATE_KERNELS`` says (:mod:`~swashplate.systems.specialise`; the same numbers either way)."""
         from ..solve._codegen import write_source
         from . import specialise
@@ -538,7 +539,7 @@ def rhs(t, x, u, p, po):
         from ..solve._codegen import load_generated, numba_cached
 
         module = load_generated(path, src)
-        if sys.stderr.isatty() and not numba_cached(path, "rhs"):  # a terminal: captured output stays as it was
+        if sys.stderr.isatty() and not numba_cached(path, "evaluate"):  # a terminal: captured output stays as it was
             print(f"compiling the model kernels of {self.name} (first run only: then loaded from {path.parent})",
                   file=sys.stderr, flush=True)
         return module

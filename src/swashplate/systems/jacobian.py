@@ -125,7 +125,8 @@ def {fn}({kind}t, x, u, p, y, A, B, C, E, atol):
 
 
 def jacobian_source(system, ref) -> str:
-    """The generated ``jacobian`` (and one ``_fdK`` per block without a Jacobian kernel) for ``system``;
+    """The generated ``jacobian_into`` and ``jacobian`` (and one ``_fdK`` per block without a Jacobian kernel) for
+    ``system``;
     ``ref(fn, what)`` gives the import alias of a block kernel (compose's)."""
     ny = system.n_outputs
     xo, yo, io = system._xo, system._yo, system._io
@@ -207,13 +208,23 @@ _i = np.int64  # row and column offsets as int64, not as literals: numba compile
 
 
 @njit(cache=True)
-def jacobian(t, x, u, p, po):
-    """d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian)."""
-    w = np.empty(NW)
-    outputs(t, x, u, p, po, w)
+def jacobian_into(t, x, u, p, po, w, have_w, J):
+    """J = d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian); w: the signal
+    scratch, holding the outputs at (t, x) already if have_w."""
+    if not have_w:
+        outputs(t, x, u, p, po, w)
     D = np.zeros((NW, NX))
-    J = np.zeros((NX, NX))
+    for i in range(NX):
+        for j in range(NX):
+            J[i, j] = 0.0
 {lines}
+
+
+@njit(cache=True)
+def jacobian(t, x, u, p, po):
+    """d rhs / dx (jacobian_into, in a new array)."""
+    J = np.empty((NX, NX))
+    jacobian_into(t, x, u, p, po, np.empty(NW), False, J)
     return J
 '''
 

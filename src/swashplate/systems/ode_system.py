@@ -38,6 +38,10 @@ class OdeSystem:
     autonomous: the right-hand side does not change with ``t`` between the breakpoints (every block's kernels
     ignore ``t``, the sources are held: :attr:`~swashplate.systems.compose.System.autonomous`), so the compiled
     integrators take ``f_t = 0`` instead of differencing it (the difference would be exactly zero).
+    inplace_kernels: ``(evaluate, jacobian_into, n_work)`` of a composed system: ``kernel`` and
+    ``composed_jacobian`` in place, writing into caller-owned buffers (``n_work`` the length of the signal
+    scratch ``w``), which the compiled integrators call instead (no arrays allocated per call, and the Jacobian
+    after an accepted step reuses the outputs of the right-hand side there). The same numbers.
     """
 
     name: str
@@ -59,6 +63,7 @@ class OdeSystem:
     composed_jacobian: Callable | None = None
     auto_atol_scale: float = 1.0
     autonomous: bool = False
+    inplace_kernels: tuple | None = None
 
 
 def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=None, breakpoints=(),
@@ -121,4 +126,5 @@ def to_ode_system(system, *, y0=None, u=None, name: str | None = None, aliases=N
         auto_atol_scale=auto_atol_scale,
         composed_jacobian=k.jacobian,
         autonomous=system.autonomous,
+        inplace_kernels=(k.evaluate, k.jacobian_into, k.NW),
     )

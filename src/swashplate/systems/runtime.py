@@ -108,7 +108,7 @@ class RuntimeKernels:
     def __init__(self, module, nx: int, ny: int, nw: int):
         self.module = module
         self.NX, self.NY, self.NW = nx, ny, nw
-        for name in ("rhs", "evaluate", "outputs", "sample", "jacobian", "jacobian_fd"):
+        for name in ("rhs", "evaluate", "outputs", "sample", "jacobian", "jacobian_into", "jacobian_fd"):
             setattr(self, name, getattr(module, name))
 
 
@@ -124,7 +124,7 @@ def runtime_kernels(system) -> RuntimeKernels:
         if not _CACHE and sys.stderr.isatty():
             from ..solve._codegen import numba_cached
 
-            if not numba_cached(Path(module.__file__), "rhs"):
+            if not numba_cached(Path(module.__file__), "evaluate"):
                 print("compiling the model kernels: the run-time composition of every block kind (once per install, "
                       "~30 s, then loaded from the disk cache for every model)", file=sys.stderr, flush=True)
         r = _CACHE[key] = RuntimeKernels(module, system.n_states, system.n_outputs,
@@ -236,15 +236,17 @@ def rhs(t, x, u, p, po):
 {jacobian_fd}
 
 @njit(cache=True)
-def jacobian(t, x, u, p, po):
-    """d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian), in the generated
-    module's order."""
+def jacobian_into(t, x, u, p, po, w, have_w, J):
+    """J = d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian), in the generated
+    module's order; w: the signal scratch, holding the outputs at (t, x) already if have_w."""
     nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
     a0 = po[nb]
-    w = np.empty(nw)
-    outputs(t, x, u, p, po, w)
+    if not have_w:
+        outputs(t, x, u, p, po, w)
     D = np.zeros((nw, nx))
-    J = np.zeros((nx, nx))
+    for i in range(nx):
+        for j in range(nx):
+            J[i, j] = 0.0
     # every block's df/dx and df/du, kept for the last pass (the rows of J need the late gathers' rows of D)
     ab = np.empty(nb + 1, dtype=np.int64)
     ab[0] = 0
@@ -284,6 +286,14 @@ def jacobian(t, x, u, p, po):
         accumulate_block(J, x0, x0, AB[ab[k]:ab[k] + nxk * nxk].reshape((nxk, nxk)))
         if nuk:
             accumulate_product(J, x0, AB[ab[k] + nxk * nxk:ab[k + 1]].reshape((nxk, nuk)), D, ny + po[io + k])
+
+
+@njit(cache=True)
+def jacobian(t, x, u, p, po):
+    """d rhs / dx (jacobian_into, in a new array)."""
+    nb, nx, ny, nw, kind, xo, yo, io, feed, order, src = _layout(po)
+    J = np.empty((nx, nx))
+    jacobian_into(t, x, u, p, po, np.empty(nw), False, J)
     return J
 
 

@@ -38,7 +38,7 @@ __all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "many_shapes_run"
 KERNELS_ENV = "SWASHPLATE_KERNELS"
 POLICIES = ("auto", "runtime", "generated")
 #: the functions of a generated module a run calls (compiled by the child, all needed before it is used)
-FUNCTIONS = ("rhs", "sample", "jacobian", "evaluate")
+FUNCTIONS = ("rhs", "sample", "jacobian", "evaluate", "jacobian_into")
 
 
 def policy() -> str:
@@ -187,17 +187,18 @@ def compile_module(path: Path) -> None:
 
     from numba import types
 
-    from ..solve._shared import JAC_SIGNATURE, RHS_SIGNATURE
+    from ..solve._shared import EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE, JAC_SIGNATURE, RHS_SIGNATURE
 
     spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[path.stem] = module
     spec.loader.exec_module(module)
     v, m, iv = types.float64[::1], types.float64[:, ::1], types.int64[::1]
-    for disp, sig in ((module.rhs, RHS_SIGNATURE), (module.jacobian, JAC_SIGNATURE)):
+    # the integrator calls the in-place forms (evaluate, jacobian_into); rhs and jacobian serve the Python side
+    for disp, sig in ((module.evaluate, EVALUATE_SIGNATURE), (module.jacobian_into, JAC_INTO_SIGNATURE),
+                      (module.rhs, RHS_SIGNATURE), (module.jacobian, JAC_SIGNATURE)):
         _compile_both_keys(disp, sig)
     module.sample.compile((v, m, v, v, iv))
-    module.evaluate.compile((types.float64, v, v, v, iv, v, v))
 
 
 def _compile_both_keys(disp, sig) -> None:
