@@ -5,7 +5,9 @@ Each block gives (optionally) a compiled Jacobian kernel with the block-kernel f
     jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu)     the block's ∂f/∂x, ∂f/∂u, ∂h/∂x, ∂h/∂u into the
                                                         zeroed dense matrices (nx, nx), (nx, nu), (ny, nx), (ny, nu)
 
-(``y``: the block's outputs at the same point, as for ``rhs``); a block without one is differentiated locally by
+(``y``: the block's outputs at the same point, as for ``rhs``; the composition passes views, not arrays of their own:
+``dfdx`` and ``dydx`` are the block's places in ``J`` and ``D`` below, ``dfdu`` and ``dydu`` rows of one zeroed
+scratch, so a kernel must not assume contiguous arrays); a block without one is differentiated locally by
 central differences of its own ``outputs``/``rhs`` kernels (steps ``max(1e-6 |x_j|, atol_j)`` on a state,
 ``1e-6 |u_j| + 1e-9`` on an input). The composition then follows the evaluation order of
 :mod:`~swashplate.systems.compose`: ``D = dw/dx`` for every signal slot ``w`` (outputs and gathered inputs) —
@@ -15,24 +17,18 @@ dense with the structural zeros of :meth:`~swashplate.systems.compose.System.jac
 an arrow: chambers couple only through the lines, the shaft angle and the swash angle).
 
 :func:`jacobian_source` writes that as straight-line code into the composition's generated module (function
-``jacobian(t, x, u, p, po) -> J``, the ``jac_kernel`` form of :class:`~swashplate.systems.ode_system.OdeSystem`).
+``jacobian(t, x, u, p, po) -> J``, the ``jac_kernel`` form of :class:`~swashplate.systems.ode_system.OdeSystem`,
+and ``jacobian_into``, the same in place, which the compiled integrators call). Measured on mechanism + pump, the
+views instead of four zeroed arrays per block: 4.3-4.4 µs against 5.7-5.9 per Jacobian.
 """
 
 from __future__ import annotations
 
 from ..physics.jit import kernel
 
-__all__ = ["accumulate_block", "accumulate_product", "accumulate_product_at", "copy_row", "copy_row_at",
+__all__ = ["accumulate_product", "accumulate_product_at", "copy_row", "copy_row_at",
            "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE",
            "JACOBIAN_FD_SOURCE"]
-
-
-@kernel
-def accumulate_block(dst, r0, c0, m):
-    """``dst[r0 + i, c0 + j] += m[i, j]``."""
-    for i in range(m.shape[0]):
-        for j in range(m.shape[1]):
-            dst[r0 + i, c0 + j] += m[i, j]
 
 
 @kernel
@@ -151,6 +147,8 @@ def jacobian_source(system, ref) -> str:
                 lines.append(f"    copy_row_at(D, _i({ny + io[k] + j}), _i({s}), {cols(k)})  # {b.name}.{b.spec.inputs[j].name}")
         return lines
 
+    scratch = [0, 1]  # rows and columns of S, the zeroed scratch holding every block's B and E
+
     def local(k):
         b = system.blocks[k]
         sp = b.spec
@@ -158,8 +156,13 @@ def jacobian_source(system, ref) -> str:
         i0 = ny + io[k]
         args = (f"t, x[{xo[k]}:{xo[k + 1]}], w[{i0}:{i0 + nu}], p[po[{k}]:po[{k + 1}]], w[{yo[k]}:{yo[k + 1]}], "
                 f"A{k}, B{k}, C{k}, E{k}")
-        lines = [f"    A{k} = np.zeros(({nx}, {nx}))", f"    B{k} = np.zeros(({nx}, {nu}))",
-                 f"    C{k} = np.zeros(({nyk}, {nx}))", f"    E{k} = np.zeros(({nyk}, {nu}))"]
+        # A and C are the block's own places in J and D (zero until the block writes them: nothing else does);
+        # B and E rows of S. Views, no arrays allocated: the same numbers as accumulating zeroed blocks
+        r = scratch[0]
+        scratch[0] += nx + nyk
+        scratch[1] = max(scratch[1], nu)
+        lines = [f"    A{k} = J[{xo[k]}:{xo[k + 1]}, {xo[k]}:{xo[k + 1]}]", f"    B{k} = S[{r}:{r + nx}, 0:{nu}]",
+                 f"    C{k} = D[{yo[k]}:{yo[k] + nyk}, {xo[k]}:{xo[k + 1]}]", f"    E{k} = S[{r + nx}:{r + nx + nyk}, 0:{nu}]"]
         jk = getattr(sp, "jacobian_kernel", None)
         if jk is not None:
             lines.append(f"    {ref(jk, f'{sp.kind}.jacobian_kernel')}({args})  # {b.name}: analytic")
@@ -173,9 +176,7 @@ def jacobian_source(system, ref) -> str:
             helpers.append(FD_TEMPLATE.format(fn=f"_fd{k}", kind="", name=f"block {b.name}", fo=fo, rhs_p=rhs_p,
                                               rhs_m=rhs_m))
             lines.append(f"    _fd{k}({args}, ATOL_ARR[{xo[k]}:{xo[k + 1]}])  # {b.name}: central differences")
-        # outputs: own state columns, then through the inputs (feedthrough blocks only)
-        if nx:
-            lines.append(f"    accumulate_block(D, _i({yo[k]}), _i({xo[k]}), C{k})")
+        # outputs through the inputs (feedthrough blocks only); the own state columns are C, in place
         if sp.feedthrough and nu:
             lines.append(f"    accumulate_product_at(D, _i({yo[k]}), E{k}, D, _i({i0}), {cols(k)})")
         return lines
@@ -195,8 +196,7 @@ def jacobian_source(system, ref) -> str:
         nx, nu = len(b.spec.states), len(b.spec.inputs)
         if not nx:
             continue
-        body.append(f"    accumulate_block(J, _i({xo[k]}), _i({xo[k]}), A{k})")
-        if nu:
+        if nu:  # A is in J already
             body.append(f"    accumulate_product_at(J, _i({xo[k]}), B{k}, D, _i({ny + io[k]}), {cols(k)})")
     lines = "\n".join(body) or "    pass"
     tables = "".join(f"{name} = np.array({list(c)}, dtype=np.int64)\n" for c, name in consts.items())
@@ -214,6 +214,7 @@ def jacobian_into(t, x, u, p, po, w, have_w, J):
     if not have_w:
         outputs(t, x, u, p, po, w)
     D = np.zeros((NW, NX))
+    S = np.zeros(({scratch[0]}, {scratch[1]}))
     for i in range(NX):
         for j in range(NX):
             J[i, j] = 0.0

@@ -139,7 +139,7 @@ Library fingerprint {digest}."""
 import numpy as np
 from numba import njit
 from swashplate.physics.jit import kernel
-from swashplate.systems.jacobian import accumulate_block, accumulate_product, copy_row
+from swashplate.systems.jacobian import accumulate_product, copy_row
 {imports}
 
 
@@ -247,33 +247,33 @@ def jacobian_into(t, x, u, p, po, w, have_w, J):
     for i in range(nx):
         for j in range(nx):
             J[i, j] = 0.0
-    # every block's df/dx and df/du, kept for the last pass (the rows of J need the late gathers' rows of D)
-    ab = np.empty(nb + 1, dtype=np.int64)
-    ab[0] = 0
+    # A and C are each block's own places in J and D (zero until the block writes them), B and E rows of the
+    # zeroed scratch S (B kept for the last pass: the rows of J need the late gathers' rows of D). Views, as in the
+    # generated module (the block kernels compiled once for both)
+    sb = np.empty(nb + 1, dtype=np.int64)
+    sb[0] = 0
+    sc = 1
     for k in range(nb):
-        nxk = po[xo + k + 1] - po[xo + k]
-        ab[k + 1] = ab[k] + nxk * (nxk + po[io + k + 1] - po[io + k])
-    AB = np.zeros(ab[nb])
+        sb[k + 1] = sb[k] + po[xo + k + 1] - po[xo + k] + po[yo + k + 1] - po[yo + k]
+        sc = max(sc, po[io + k + 1] - po[io + k])
+    S = np.zeros((sb[nb], sc))
     for m in range(nb):
         k = po[order + m]
         x0, x1 = po[xo + k], po[xo + k + 1]
         i0, i1 = ny + po[io + k], ny + po[io + k + 1]
-        nxk, nuk, nyk = x1 - x0, i1 - i0, po[yo + k + 1] - po[yo + k]
+        y0, y1 = po[yo + k], po[yo + k + 1]
+        nxk, nuk = x1 - x0, i1 - i0
         fk = po[feed + k]
         if nxk == 0 and not fk:
             continue  # a source: its outputs depend on t alone, their rows of D stay zero
         if fk:
             _gather_rows(k, po, D, ny, io, src)
-        A = AB[ab[k]:ab[k] + nxk * nxk].reshape((nxk, nxk))
-        B = AB[ab[k] + nxk * nxk:ab[k + 1]].reshape((nxk, nuk))
-        C = np.zeros((nyk, nxk))
-        E = np.zeros((nyk, nuk))
-        block_jacobian(po[kind + k], t, x[x0:x1], w[i0:i1], p[po[k]:po[k + 1]], w[po[yo + k]:po[yo + k + 1]],
-                       A, B, C, E, p[a0 + x0:a0 + x1])
-        if nxk:
-            accumulate_block(D, po[yo + k], x0, C)
+        r = sb[k]
+        block_jacobian(po[kind + k], t, x[x0:x1], w[i0:i1], p[po[k]:po[k + 1]], w[y0:y1],
+                       J[x0:x1, x0:x1], S[r:r + nxk, 0:nuk], D[y0:y1, x0:x1], S[r + nxk:r + nxk + y1 - y0, 0:nuk],
+                       p[a0 + x0:a0 + x1])
         if fk and nuk:
-            accumulate_product(D, po[yo + k], E, D, i0)
+            accumulate_product(D, y0, S[r + nxk:r + nxk + y1 - y0, 0:nuk], D, i0)
     for m in range(nb):
         k = po[order + m]
         if not po[feed + k]:
@@ -281,12 +281,8 @@ def jacobian_into(t, x, u, p, po, w, have_w, J):
     for k in range(nb):
         x0, x1 = po[xo + k], po[xo + k + 1]
         nxk, nuk = x1 - x0, po[io + k + 1] - po[io + k]
-        if nxk == 0:
-            continue
-        accumulate_block(J, x0, x0, AB[ab[k]:ab[k] + nxk * nxk].reshape((nxk, nxk)))
-        if nuk:
-            accumulate_product(J, x0, AB[ab[k] + nxk * nxk:ab[k + 1]].reshape((nxk, nuk)), D, ny + po[io + k])
-
+        if nxk and nuk:
+            accumulate_product(J, x0, S[sb[k]:sb[k] + nxk, 0:nuk], D, ny + po[io + k])
 
 @njit(cache=True)
 def jacobian(t, x, u, p, po):
