@@ -443,7 +443,7 @@ class System:
 import numpy as np
 from numba import njit
 from swashplate.physics.jit import kernel
-from swashplate.systems.jacobian import accumulate_product_at, copy_row_at
+from swashplate.systems.jacobian import accumulate_product_at, block_view, copy_row_at
 {chr(10).join(imports)}
 
 NX = {self.n_states}

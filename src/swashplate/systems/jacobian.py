@@ -24,11 +24,21 @@ views instead of four zeroed arrays per block: 4.3-4.4 µs against 5.7-5.9 per J
 
 from __future__ import annotations
 
+from numba import njit
+
 from ..physics.jit import kernel
 
-__all__ = ["accumulate_product", "accumulate_product_at", "copy_row", "copy_row_at",
+__all__ = ["accumulate_product", "block_view", "accumulate_product_at", "copy_row", "copy_row_at",
            "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE",
            "JACOBIAN_FD_SOURCE"]
+
+
+@njit(cache=True)
+def block_view(m, r0, r1, c0, c1):
+    """``m[r0:r1, c0:c1]``. A function, not the slice written out: the generated Jacobian of mechanism + pump
+    compiles in 3.7 s instead of 4.8 with its ~80 views as calls (numba lowers every slice in full), and runs the
+    same (LLVM inlines it)."""
+    return m[r0:r1, c0:c1]
 
 
 @kernel
@@ -161,8 +171,12 @@ def jacobian_source(system, ref) -> str:
         r = scratch[0]
         scratch[0] += nx + nyk
         scratch[1] = max(scratch[1], nu)
-        lines = [f"    A{k} = J[{xo[k]}:{xo[k + 1]}, {xo[k]}:{xo[k + 1]}]", f"    B{k} = S[{r}:{r + nx}, 0:{nu}]",
-                 f"    C{k} = D[{yo[k]}:{yo[k] + nyk}, {xo[k]}:{xo[k + 1]}]", f"    E{k} = S[{r + nx}:{r + nx + nyk}, 0:{nu}]"]
+        def view(m, r0, r1, c0, c1):
+            return f"block_view({m}, _i({r0}), _i({r1}), _i({c0}), _i({c1}))"
+
+        lines = [f"    A{k} = {view('J', xo[k], xo[k + 1], xo[k], xo[k + 1])}", f"    B{k} = {view('S', r, r + nx, 0, nu)}",
+                 f"    C{k} = {view('D', yo[k], yo[k] + nyk, xo[k], xo[k + 1])}",
+                 f"    E{k} = {view('S', r + nx, r + nx + nyk, 0, nu)}"]
         jk = getattr(sp, "jacobian_kernel", None)
         if jk is not None:
             lines.append(f"    {ref(jk, f'{sp.kind}.jacobian_kernel')}({args})  # {b.name}: analytic")
