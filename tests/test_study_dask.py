@@ -212,3 +212,25 @@ def test_cli_study_on_the_embedded_cluster(tmp_path, run_cli):
     assert code == 0, stderr
     assert "2 cases (0 already done, 2 run now): 2 ok, 0 failed" in stdout
     assert len(pd.read_csv(tmp_path / "out" / "results.csv")) == 2
+
+
+def test_an_interrupted_close_that_times_out_kills_the_workers_instead_of_raising():
+    """Ctrl-C on a loaded machine: the cluster's ``close(timeout=2)`` timed out and its traceback reached the terminal
+    (seen in the full test run). Now the worker processes are killed and the one-line message stands."""
+    import subprocess
+    import sys
+
+    from swashplate.study.runner import _close_quickly
+
+    worker = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    calls = []
+
+    def close(timeout=None):
+        calls.append(timeout)
+        raise TimeoutError(f"timed out after {timeout} s.")
+
+    _close_quickly(close, 2, [worker.pid])
+    assert calls == [2]
+    assert worker.wait(timeout=10) == -9  # killed
+    with pytest.raises(TimeoutError):  # not interrupted: a failing close is the caller's to see
+        _close_quickly(close, None, [])

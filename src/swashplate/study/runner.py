@@ -108,6 +108,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     # its processes ignore a terminal's Ctrl-C (sent to the whole group): this process stops them, in one line
     cluster = start_deaf_to_ctrl_c(local_cluster, n)
     timeout = None
+    pids: list[int] = []
     try:
         client = Client(cluster)
         try:
@@ -115,11 +116,28 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         except BaseException as exc:
             if not isinstance(exc, Exception):  # interrupted: the workers are being stopped, do not wait long
                 timeout = 2
+                pids = [pid for w in list(cluster.workers.values()) if (pid := getattr(w, "pid", None))]
             raise
         finally:
-            client.close(**({} if timeout is None else {"timeout": timeout}))
+            _close_quickly(client.close, timeout, pids)
     finally:
-        cluster.close(timeout=timeout)
+        _close_quickly(cluster.close, timeout, pids)
+
+
+def _close_quickly(close, timeout, pids: list[int]) -> None:
+    """``close()``; interrupted (``timeout`` set), ``close(timeout=...)``, and should that time out (a loaded
+    machine: seen at 2 s), kill the worker processes ``pids`` instead of leaving a traceback on the terminal."""
+    if timeout is None:
+        close()
+        return
+    try:
+        close(timeout=timeout)
+    except Exception:  # noqa: BLE001 - TimeoutError, or a cluster half closed: the workers go at once
+        import signal
+
+        for pid in pids:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
 
 
 # ------------------------------------------------------------------------------------------------ storage
