@@ -539,9 +539,13 @@ def rhs(t, x, u, p, po):
         from ..solve._codegen import load_generated, numba_cached
 
         module = load_generated(path, src)
-        if sys.stderr.isatty() and not numba_cached(path, "evaluate"):  # a terminal: captured output stays as it was
-            print(f"compiling the model kernels of {self.name} (first run only: then loaded from {path.parent})",
-                  file=sys.stderr, flush=True)
+        if not numba_cached(path, "evaluate"):  # to be compiled here: the blocks' Jacobians on the other core
+            from . import specialise
+
+            specialise.block_jacobians_in_background(self)
+            if sys.stderr.isatty():  # a terminal: captured output stays as it was
+                print(f"compiling the model kernels of {self.name} (first run only: then loaded from {path.parent})",
+                      file=sys.stderr, flush=True)
         return module
 
     # ---------------------------------------------------------------------------------------------- evaluation

@@ -33,7 +33,7 @@ import sys
 from pathlib import Path
 
 __all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "many_shapes_run", "is_specialised", "specialise_in_background", "compile_queue",
-           "compile_module", "wait_for_background"]
+           "compile_module", "wait_for_background", "block_jacobians_in_background", "compile_block_jacobians"]
 
 KERNELS_ENV = "SWASHPLATE_KERNELS"
 POLICIES = ("auto", "runtime", "generated")
@@ -211,6 +211,49 @@ def _compile_both_keys(disp, sig) -> None:
         disp._cache.save_overload(tuple(sig.args), disp.overloads[tuple(sig.args)])
     except Exception:  # noqa: BLE001 - an internal API of numba: the run then compiles the other key once
         pass
+
+
+def block_jacobians_in_background(system) -> bool:
+    """Before this process compiles ``system``'s generated module (outputs, then the right-hand side, then the
+    Jacobian, which calls the blocks' Jacobian kernels last), start a child that compiles those block kernels into
+    numba's disk cache at the types the module calls them with (:func:`compile_block_jacobians`), on the other
+    core: when this process gets to them it loads them instead (numba looks in its disk cache before compiling). The
+    first ``step --pump``: ~4 s of compilation off its path. The child's work is never wasted (any later shape
+    loads them too) and never needed: should it be late, this process compiles a kernel itself. True if started.
+    Not under ``SWASHPLATE_KERNELS=runtime`` (the tests), in a child, or with the JIT disabled."""
+    from numba.core import config
+
+    from ..solve._codegen import importable_name
+    from ..solve._shared import NO_BACKGROUND_ENV
+
+    if config.DISABLE_JIT or os.environ.get(NO_BACKGROUND_ENV) or policy() == "runtime":
+        return False
+    kernels = {getattr(b.spec, "jacobian_kernel", None) for b in system.blocks} - {None}
+    names = sorted(":".join(n) for n in map(importable_name, kernels) if n)
+    if not names:
+        return False
+    env = {**os.environ, NO_BACKGROUND_ENV: "1"}
+    code = f"from swashplate.systems.specialise import compile_block_jacobians; compile_block_jacobians({names!r})"
+    try:
+        subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL, env=env, start_new_session=True)
+    except OSError:
+        return False
+    return True
+
+
+def compile_block_jacobians(names: list[str]) -> None:
+    """Compile (or load) each block Jacobian kernel ``"module:name"`` at the types of the composed Jacobians'
+    calls: ``t`` a float, ``x``, ``u``, ``p``, ``y`` contiguous vectors, the four matrices strided views
+    (:func:`~swashplate.systems.jacobian.block_view`)."""
+    import importlib
+
+    from numba import types
+
+    v, m = types.float64[::1], types.Array(types.float64, 2, "A")
+    for name in names:
+        mod, fn = name.split(":")
+        getattr(importlib.import_module(mod), fn).compile((types.float64, v, v, v, v, m, m, m, m))
 
 
 def wait_for_background(timeout_s: float | None = None, directory: Path | None = None) -> bool:
