@@ -497,7 +497,7 @@ def rhs(t, x, u, p, po):
             rt = Path(interpreter().__file__)
             if not specialise.is_specialised(rt) and not specialise.many_shapes_run():
                 # first run after install: this shape here, the library after, and this shape's functions the run
-                # did not call (evaluate), so that its next run finds the module complete
+                # did not call (rhs and jacobian for the Python side; jacobian_into where the run had no Jacobian)
                 kernels = self.generated_kernels
                 specialise.specialise_in_background(rt, at_exit=True)
                 specialise.specialise_in_background(path, at_exit=True)

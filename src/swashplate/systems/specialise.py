@@ -37,8 +37,10 @@ __all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "many_shapes_run"
 
 KERNELS_ENV = "SWASHPLATE_KERNELS"
 POLICIES = ("auto", "runtime", "generated")
-#: the functions of a generated module a run calls (compiled by the child, all needed before it is used)
-FUNCTIONS = ("rhs", "sample", "jacobian", "evaluate", "jacobian_into")
+#: the functions of a generated module a run calls (the compiled integrators' in-place kernels, the outputs'
+#: sampling): all needed before it is used. The child compiles ``rhs`` and ``jacobian`` too (the Python side's: the
+#: scipy cross-checks, ``System.f``); a run that calls them first compiles them itself.
+FUNCTIONS = ("evaluate", "jacobian_into", "sample")
 
 
 def policy() -> str:
