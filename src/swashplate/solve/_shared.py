@@ -183,7 +183,10 @@ def compile_in_background() -> bool:
         return False
     env = {**os.environ, NO_BACKGROUND_ENV: "1"}
     try:
-        proc = subprocess.Popen([sys.executable, "-c", "from swashplate.solve._shared import entry; entry()"],
+        # at a low priority: on a first run the command's own kernels (and the blocks' Jacobians, compiled by another
+        # child: systems.specialise) are what it waits for; this entry point is needed only when they are compiled
+        code = "import os; os.nice(10); from swashplate.solve._shared import entry; entry()"
+        proc = subprocess.Popen([sys.executable, "-c", code],
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 env=env)
     except OSError:
