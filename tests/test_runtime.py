@@ -92,6 +92,41 @@ def test_runtime_kernels_equal_the_generated_ones_bit_for_bit(paper_params):
                 np.testing.assert_array_equal(J, want, err_msg=name)
 
 
+def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(paper_params, monkeypatch):
+    """A command that compiles a shape's module has a child compile the blocks' Jacobian kernels beside it
+    (specialise.block_jacobians_in_background). Its types must be those of the composed Jacobians' calls, or its work
+    is silently wasted: after a Jacobian, compiling them again adds no signature."""
+    from swashplate.systems import specialise
+    from swashplate.systems.blocks.drive import drive_jacobian
+    from swashplate.systems.electromechanical import load_moment_signal
+    from swashplate.systems.mechanism import mechanism_system
+    from swashplate.systems.signals import Signal
+
+    p = paper_params
+    s = mechanism_system(p, command=Signal.constant(0.1), load=load_moment_signal(p),
+                         piezo=Signal.constant(p.piezo_preload.force_n))
+    for kernels in (s.kernels, s.generated_kernels):  # the run-time composition and the shape's module
+        w, dx, J = np.empty(kernels.NW), np.empty(kernels.NX), np.empty((kernels.NX, kernels.NX))
+        kernels.evaluate(0.0, s.x0, *s.args, w, dx)
+        kernels.jacobian_into(0.0, s.x0, *s.args, w, True, J)
+    before = list(drive_jacobian.signatures)
+    specialise.compile_block_jacobians(["swashplate.systems.blocks.drive:drive_jacobian"])
+    assert list(drive_jacobian.signatures) == before
+    # the child: the shape's analytic block Jacobians by importable name; none under the tests' policy or in a child
+    started = []
+    monkeypatch.setattr(specialise.subprocess, "Popen", lambda args, **kw: started.append((args, kw)))
+    monkeypatch.delenv("SWASHPLATE_NO_BACKGROUND_COMPILE", raising=False)
+    assert not specialise.block_jacobians_in_background(s) and not started  # SWASHPLATE_KERNELS=runtime here
+    monkeypatch.setenv("SWASHPLATE_KERNELS", "generated")
+    assert specialise.block_jacobians_in_background(s)
+    (args, kw), = started
+    assert "swashplate.systems.blocks.drive:drive_jacobian" in args[-1]
+    assert "swashplate.systems.blocks.friction:lugre_jacobian" in args[-1]
+    assert kw["env"]["SWASHPLATE_NO_BACKGROUND_COMPILE"] == "1"
+    monkeypatch.setenv("SWASHPLATE_NO_BACKGROUND_COMPILE", "1")
+    assert not specialise.block_jacobians_in_background(s) and len(started) == 1
+
+
 def test_the_structure_travels_in_po_and_a_new_shape_compiles_nothing(paper_params):
     """Two pumps of different sizes (9 and 7 pistons) share one set of compiled kernels; their tables differ."""
     import dataclasses
