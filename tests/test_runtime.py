@@ -95,24 +95,41 @@ def test_runtime_kernels_equal_the_generated_ones_bit_for_bit(paper_params):
 def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(paper_params, monkeypatch):
     """A command that compiles a shape's module has a child compile the blocks' Jacobian kernels beside it
     (specialise.block_jacobians_in_background). Its types must be those of the composed Jacobians' calls, or its work
-    is silently wasted: after a Jacobian, compiling them again adds no signature."""
+    is silently wasted: numba's own typing of those calls (block_view, a run-time slice of a matrix, a slice of a
+    vector) gives the same types."""
+    from numba import njit, types
+
     from swashplate.systems import specialise
     from swashplate.systems.blocks.drive import drive_jacobian
     from swashplate.systems.electromechanical import load_moment_signal
+    from swashplate.systems.jacobian import block_view
     from swashplate.systems.mechanism import mechanism_system
     from swashplate.systems.signals import Signal
 
+    i, v, m = types.int64, types.float64[::1], types.float64[:, ::1]
+
+    @njit
+    def matrix_slice(a, r0, r1):  # the run-time composition's J[x0:x1, x0:x1]
+        return a[r0:r1, r0:r1]
+
+    @njit
+    def vector_slice(a, r0, r1):  # x[a:b], p[po[k]:po[k + 1]], w[...]
+        return a[r0:r1]
+
+    def returned(disp, args):
+        disp.compile(args)
+        return disp.overloads[args].signature.return_type
+
+    view = returned(block_view, (m, i, i, i, i))
+    assert returned(matrix_slice, (m, i, i)) == view
+    vec = returned(vector_slice, (v, i, i))
+    assert specialise.block_jacobian_types() == (types.float64, vec, vec, vec, vec, view, view, view, view)
+    specialise.compile_block_jacobians(["swashplate.systems.blocks.drive:drive_jacobian"])
+    assert specialise.block_jacobian_types() in drive_jacobian.overloads
+    # the child: the shape's analytic block Jacobians by importable name; none under the tests' policy or in a child
     p = paper_params
     s = mechanism_system(p, command=Signal.constant(0.1), load=load_moment_signal(p),
                          piezo=Signal.constant(p.piezo_preload.force_n))
-    for kernels in (s.kernels, s.generated_kernels):  # the run-time composition and the shape's module
-        w, dx, J = np.empty(kernels.NW), np.empty(kernels.NX), np.empty((kernels.NX, kernels.NX))
-        kernels.evaluate(0.0, s.x0, *s.args, w, dx)
-        kernels.jacobian_into(0.0, s.x0, *s.args, w, True, J)
-    before = list(drive_jacobian.signatures)
-    specialise.compile_block_jacobians(["swashplate.systems.blocks.drive:drive_jacobian"])
-    assert list(drive_jacobian.signatures) == before
-    # the child: the shape's analytic block Jacobians by importable name; none under the tests' policy or in a child
     started = []
     monkeypatch.setattr(specialise.subprocess, "Popen", lambda args, **kw: started.append((args, kw)))
     monkeypatch.delenv("SWASHPLATE_NO_BACKGROUND_COMPILE", raising=False)

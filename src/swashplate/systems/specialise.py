@@ -33,7 +33,8 @@ import sys
 from pathlib import Path
 
 __all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "many_shapes_run", "is_specialised", "specialise_in_background", "compile_queue",
-           "compile_module", "wait_for_background", "block_jacobians_in_background", "compile_block_jacobians"]
+           "compile_module", "wait_for_background", "block_jacobians_in_background", "block_jacobian_types",
+           "compile_block_jacobians"]
 
 KERNELS_ENV = "SWASHPLATE_KERNELS"
 POLICIES = ("auto", "runtime", "generated")
@@ -244,18 +245,23 @@ def block_jacobians_in_background(system) -> bool:
     return True
 
 
-def compile_block_jacobians(names: list[str]) -> None:
-    """Compile (or load) each block Jacobian kernel ``"module:name"`` at the types of the composed Jacobians'
-    calls: ``t`` a float, ``x``, ``u``, ``p``, ``y`` contiguous vectors, the four matrices strided views
-    (:func:`~swashplate.systems.jacobian.block_view`)."""
-    import importlib
-
+def block_jacobian_types() -> tuple:
+    """The argument types of the composed Jacobians' calls of a block Jacobian kernel: ``t`` a float, ``x``, ``u``,
+    ``p``, ``y`` contiguous vectors (slices of contiguous ones), the four matrices strided views
+    (:func:`~swashplate.systems.jacobian.block_view`, the run-time composition's slices of ``J``, ``D`` and ``S``)."""
     from numba import types
 
     v, m = types.float64[::1], types.Array(types.float64, 2, "A")
+    return (types.float64, v, v, v, v, m, m, m, m)
+
+
+def compile_block_jacobians(names: list[str]) -> None:
+    """Compile (or load) each block Jacobian kernel ``"module:name"`` at :func:`block_jacobian_types`."""
+    import importlib
+
     for name in names:
         mod, fn = name.split(":")
-        getattr(importlib.import_module(mod), fn).compile((types.float64, v, v, v, v, m, m, m, m))
+        getattr(importlib.import_module(mod), fn).compile(block_jacobian_types())
 
 
 def wait_for_background(timeout_s: float | None = None, directory: Path | None = None) -> bool:
