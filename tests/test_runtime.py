@@ -132,6 +132,7 @@ def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(pape
                          piezo=Signal.constant(p.piezo_preload.force_n))
     started = []
     monkeypatch.setattr(specialise.subprocess, "Popen", lambda args, **kw: started.append((args, kw)))
+    monkeypatch.setattr(specialise, "_JACOBIANS_ASKED", set())
     monkeypatch.delenv("SWASHPLATE_NO_BACKGROUND_COMPILE", raising=False)
     assert not specialise.block_jacobians_in_background(s) and not started  # SWASHPLATE_KERNELS=runtime here
     monkeypatch.setenv("SWASHPLATE_KERNELS", "generated")
@@ -140,6 +141,8 @@ def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(pape
     assert "swashplate.systems.blocks.drive:drive_jacobian" in args[-1]
     assert "swashplate.systems.blocks.friction:lugre_jacobian" in args[-1]
     assert kw["env"]["SWASHPLATE_NO_BACKGROUND_COMPILE"] == "1"
+    assert not specialise.block_jacobians_in_background(s) and len(started) == 1  # asked once per process
+    monkeypatch.setattr(specialise, "_JACOBIANS_ASKED", set())
     monkeypatch.setenv("SWASHPLATE_NO_BACKGROUND_COMPILE", "1")
     assert not specialise.block_jacobians_in_background(s) and len(started) == 1
 

@@ -216,6 +216,9 @@ def _compile_both_keys(disp, sig) -> None:
         pass
 
 
+_JACOBIANS_ASKED: set = set()
+
+
 def block_jacobians_in_background(system) -> bool:
     """Before this process compiles ``system``'s generated module (outputs, then the right-hand side, then the
     Jacobian, which calls the blocks' Jacobian kernels last), start a child that compiles those block kernels into
@@ -233,8 +236,9 @@ def block_jacobians_in_background(system) -> bool:
         return False
     kernels = {getattr(b.spec, "jacobian_kernel", None) for b in system.blocks} - {None}
     names = sorted(":".join(n) for n in map(importable_name, kernels) if n)
-    if not names:
+    if not names or set(names) <= _JACOBIANS_ASKED:  # a process building many new shapes asks once per kernel
         return False
+    _JACOBIANS_ASKED.update(names)
     env = {**os.environ, NO_BACKGROUND_ENV: "1"}
     code = f"from swashplate.systems.specialise import compile_block_jacobians; compile_block_jacobians({names!r})"
     try:
