@@ -94,7 +94,7 @@ def test_every_case_recorded_with_the_metrics_of_a_direct_call(client, tmp_path,
 
 
 def test_worker_killed_mid_study_loses_no_case(client, tmp_path):
-    spec = make_spec(duration=0.3, static=(60.0, 80.0, 100.0))
+    spec = make_spec(duration=1.0, static=(60.0, 80.0, 100.0))  # long enough that cases finish after the kill
     killed = {}
 
     def kill_one(row):
@@ -229,8 +229,24 @@ def test_an_interrupted_close_that_times_out_kills_the_workers_instead_of_raisin
         calls.append(timeout)
         raise TimeoutError(f"timed out after {timeout} s.")
 
-    _close_quickly(close, 2, [worker.pid])
-    assert calls == [2]
+    _close_quickly(close, 0.5, [worker.pid])
+    assert calls == [0.5]
     assert worker.wait(timeout=10) == -9  # killed
     with pytest.raises(TimeoutError):  # not interrupted: a failing close is the caller's to see
         _close_quickly(close, None, [])
+
+
+def test_the_interruption_line_is_written_once_per_command(capsys):
+    """The main thread and the signal handler's watchdog can both reach the interruption line when the unwinding
+    takes about UNWIND_S (seen in a fresh-clone CI run: the line twice). The first writes it; the next command
+    writes its own."""
+    from swashplate.cli import interrupt
+
+    with interrupt.handle_signals():
+        pass
+    assert interrupt.say(2) and not interrupt.say(2)
+    with interrupt.handle_signals():
+        pass
+    assert interrupt.say(15)
+    lines = capsys.readouterr().err.splitlines()
+    assert [ln.split(":")[0] for ln in lines] == ["interrupted (SIGINT)", "interrupted (SIGTERM)"]

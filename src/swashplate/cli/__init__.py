@@ -66,9 +66,9 @@ def _interrupted(signum: int, argv: list[str] | None) -> int:
     the tests), it returns the exit code instead."""
     import os
 
-    from .interrupt import message, stop_children
+    from .interrupt import say, stop_children
 
-    typer.echo(message(signum), err=True)
+    say(signum)
     code = 128 + signum
     if argv is None:
         stop_children(0)  # normally none left (the signal handler stopped them); a bare KeyboardInterrupt did not

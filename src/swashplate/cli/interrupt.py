@@ -72,6 +72,20 @@ def message(signum: int) -> str:
     return f"interrupted ({signal.Signals(signum).name}): stopped all worker processes; {kept}"
 
 
+_SAID = threading.Lock()
+
+
+def say(signum: int, prefix: str = "") -> bool:
+    """Write :func:`message` to stderr unless it was written already in this process: the main thread and the
+    watchdog of :func:`handle_signals` may both get there when the unwinding takes about ``UNWIND_S`` (seen in a
+    fresh-clone CI run: two lines). True if this call wrote it."""
+    if not _SAID.acquire(blocking=False):
+        return False
+    sys.stderr.write(prefix + message(signum) + "\n")
+    sys.stderr.flush()
+    return True
+
+
 def _is_resource_tracker(proc) -> bool:
     """multiprocessing's resource tracker: it exits by itself with this process and cleans up after the workers
     (killing it first would leak their semaphores and print its tracebacks). Matched on the code it runs: a
@@ -137,8 +151,7 @@ def handle_signals() -> Iterator[None]:
         _remove_staging()
         stop_children(0)
         bar_open = bool(getattr(getattr(sys.modules.get("tqdm"), "tqdm", None), "_instances", ()))
-        sys.stderr.write(("\n" if bar_open else "") + message(signum) + "\n")  # not glued to an unclosed bar
-        sys.stderr.flush()
+        say(signum, "\n" if bar_open else "")  # not glued to an unclosed bar
         os._exit(128 + signum)
 
     owner = os.getpid()
@@ -155,8 +168,9 @@ def handle_signals() -> Iterator[None]:
         stop_children()
         raise Interrupted(signum)
 
-    global _OWNER
+    global _OWNER, _SAID
     _KEPT.clear()  # nothing kept unless the command says so (keeps)
+    _SAID = threading.Lock()  # this command's line not written yet
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     _OWNER = owner
     try:

@@ -114,14 +114,18 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         try:
             yield client
         except BaseException as exc:
-            if not isinstance(exc, Exception):  # interrupted: the workers are being stopped, do not wait long
-                timeout = 2
+            if not isinstance(exc, Exception):  # interrupted: the signal handler has stopped the workers; the
+                timeout = INTERRUPTED_CLOSE_S  # two closes must fit in its watchdog's UNWIND_S (2 s)
                 pids = [pid for w in list(cluster.workers.values()) if (pid := getattr(w, "pid", None))]
             raise
         finally:
             _close_quickly(client.close, timeout, pids)
     finally:
         _close_quickly(cluster.close, timeout, pids)
+
+
+#: Each of the client's and the cluster's closes after an interruption, s.
+INTERRUPTED_CLOSE_S = 0.5
 
 
 def _close_quickly(close, timeout, pids: list[int]) -> None:
