@@ -536,12 +536,12 @@ def rhs(t, x, u, p, po):
         modname = path.stem
         if modname in sys.modules:
             return sys.modules[modname]
-        from ..solve._codegen import load_generated, numba_cached
+        from ..solve._codegen import load_generated
+        from . import specialise
 
         module = load_generated(path, src)
-        if not numba_cached(path, "evaluate"):  # to be compiled here: the blocks' Jacobians on the other core
-            from . import specialise
-
+        # is_specialised: the cache's answer kernels() got (a yes is remembered), not another listing of it
+        if not specialise.is_specialised(path):  # to be compiled here: the blocks' Jacobians on the other core
             specialise.block_jacobians_in_background(self)
             if sys.stderr.isatty():  # a terminal: captured output stays as it was
                 print(f"compiling the model kernels of {self.name} (first run only: then loaded from {path.parent})",
