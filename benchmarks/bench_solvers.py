@@ -11,7 +11,7 @@ also times ``swashplate reproduce`` end to end (warm caches) in a subprocess, wi
 the LSODA path (every default ``SolverOptions`` and the sine tests on LSODA, set in each process, workers
 included, by a ``sitecustomize`` on ``PYTHONPATH``), one after the other. ``make bench`` runs this with
 ``--reproduce``; ``auto`` (the default method) resolves to Rodas4 with the composed Jacobian for the three models
-with the pump and to Rodas4 at atol / 10 for the mechanism alone (the row says which); ``Rodas4`` takes the composed Jacobian
+with the pump and to Rodas4 at atol x 0.3 for the mechanism alone (the row says which); ``Rodas4`` takes the composed Jacobian
 on every model (``OdeSystem.composed_jacobian``: the blocks' hand-derived Jacobians by the chain rule).
 Every row runs on the kernels generated for its model shape (``SWASHPLATE_KERNELS=generated``: what the default
 policy runs once its background child has compiled them), except ``auto@runtime``: the default method on the

@@ -10,6 +10,7 @@ from numba import njit
 from swashplate.errors import SolverError
 from swashplate.io import read_csv_columns
 from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
+from swashplate.systems.electromechanical import MECHANISM_AUTO_ATOL_SCALE
 
 
 # compiled kernels in the composed form (t, y, u, p, po) of every model: one shared integrator entry point
@@ -113,7 +114,7 @@ def test_auto_is_the_compiled_ros34pw2_for_a_compiled_model_and_lsoda_without_a_
 
 
 def test_default_solver_agrees_with_the_lsoda_and_radau_cross_checks_on_the_mechanism_step():
-    """The default (auto: Rodas4 at atol / 10) against LSODA and Radau at the same rtol, over a 0 -> 18 deg step's first
+    """The default (auto: Rodas4 at atol x MECHANISM_AUTO_ATOL_SCALE) against LSODA and Radau at the same rtol, over a 0 -> 18 deg step's first
     60 ms (the current-limited rise, the approach, the settling): the swash angle within 2e-6 rad everywhere and the
     metrics read off it (rise time one 10 kHz sample) as the cross-checks give them."""
     from swashplate.experiments.step import run_step
@@ -122,8 +123,28 @@ def test_default_solver_agrees_with_the_lsoda_and_radau_cross_checks_on_the_mech
     p = default_parameters()
     runs = {m: run_step(p, target_deg=18.0, duration_s=0.06, options=SolverOptions(method=m, progress=False))
             for m in ("auto", "LSODA", "Radau")}
-    assert runs["auto"].result.stats.method == "Rodas4" and runs["auto"].result.stats.atol_scale == pytest.approx(0.1)
+    assert runs["auto"].result.stats.method == "Rodas4" and runs["auto"].result.stats.atol_scale == pytest.approx(MECHANISM_AUTO_ATOL_SCALE)
     a = runs["auto"].result["swash_angle_rad"]
     for m in ("LSODA", "Radau"):
         np.testing.assert_allclose(a, runs[m].result["swash_angle_rad"], rtol=0, atol=2e-6)
         assert abs(runs["auto"].metrics["rise_time_s"] - runs[m].metrics["rise_time_s"]) <= 1.01e-4
+
+
+def test_nonfinite_output_names_the_first_bad_signal_whatever_shares_its_buffer():
+    """simulate's output check reads each underlying buffer once: a NaN in a row names that row's signal (the first
+    in order), a NaN outside every signal's view of the buffer names none, and signals of their own are checked too."""
+    from swashplate.solve.simulate import _nonfinite_output
+
+    base = np.arange(12.0).reshape(3, 4)
+    sig = {"a": base[0], "b": base[1], "own": np.ones(4)}
+    assert _nonfinite_output(sig) is None
+    base[2, 1] = np.nan  # in the buffer, in no signal
+    assert _nonfinite_output(sig) is None
+    base[1, 3] = np.inf
+    assert _nonfinite_output(sig) == "b"
+    base[1, 3] = 0.0
+    sig["own"][2] = np.nan
+    assert _nonfinite_output(sig) == "own"
+    sig["scalar_list"] = [1.0, 2.0]
+    sig["own"][2] = 0.0
+    assert _nonfinite_output(sig) is None

@@ -542,6 +542,7 @@ def runner(kernel, jac_kernel=None, args=None, inplace=None):
         else:  # placeholders for the forms that return arrays: nothing of the model compiled that the run never calls
             fns = (_shared.no_rhs, _shared.no_jac, use_jac, inplace[0],
                    _shared.no_jac_into if jac_kernel is None else inplace[1], True)
+        fns = _shared.by_address(*fns)
 
         def run(*a):
             return _shared.entry()(*fns, *a)

@@ -32,10 +32,12 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit, typeof, types
+from numba.core.types.function_type import WrapperAddressProtocol
+from numba.experimental.function_type import _get_wrapper_address
 
 from ._codegen import load_generated, lock_held, numba_cached
 
-__all__ = ["accepts", "background_started", "compile_in_background", "compiling_elsewhere", "entry", "is_cached",
+__all__ = ["accepts", "background_started", "by_address", "compile_in_background", "compiling_elsewhere", "entry", "is_cached",
            "no_evaluate", "no_jac", "no_jac_into", "no_rhs", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE",
            "EVALUATE_SIGNATURE", "JAC_INTO_SIGNATURE"]
 
@@ -73,6 +75,43 @@ def no_evaluate(t, x, u, p, po, w, dx):  # pragma: no cover - placeholder, never
 @njit(cache=True)
 def no_jac_into(t, x, u, p, po, w, have_w, J):  # pragma: no cover - placeholder, never called
     pass
+
+
+class _Address(WrapperAddressProtocol):
+    """A kernel handed to the entry point by its compiled wrapper's address, looked up once (numba's wrapper address
+    protocol). A dispatcher passed as a first-class function argument is resolved again on every call (its compile
+    result and two function addresses, ~30 us per kernel: 0.12 ms per run for the four) and this object is
+    not: measured, the same run in the same time or less without that. The address is looked up (the kernel compiled
+    if need be) at the first call, where numba would have done it for the dispatcher."""
+
+    __slots__ = ("kernel", "_signature", "_address")
+
+    def __init__(self, kernel, signature):
+        self.kernel, self._signature, self._address = kernel, signature, None
+
+    def __wrapper_address__(self) -> int:
+        if self._address is None:
+            self._address = _get_wrapper_address(self.kernel, self._signature)
+        return self._address
+
+    def signature(self):
+        return self._signature
+
+
+_ADDRESSES: dict = {}
+
+
+def by_address(kernel, jac, use_jac, ekernel, ejac, inplace) -> tuple:
+    """The entry point's first six arguments with the four kernels as :class:`_Address` objects, one per kernel and
+    signature for the process."""
+    sigs = (RHS_SIGNATURE, JAC_SIGNATURE, None, EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE, None)
+    out = []
+    for f, sig in zip((kernel, jac, use_jac, ekernel, ejac, inplace), sigs, strict=True):
+        if sig is not None:
+            key = (f, sig)
+            f = _ADDRESSES.get(key) or _ADDRESSES.setdefault(key, _Address(f, sig))
+        out.append(f)
+    return tuple(out)
 
 
 _PREFIX = "_swashplate_shared_rosenbrock_"

@@ -153,10 +153,10 @@ def simulate(
         if msg:
             raise SolverError(f"{system.name}: {msg}")
     signals = dict(system.outputs(t_out, Y))
-    for name, v in signals.items():
-        if not np.all(np.isfinite(v)):
-            k = int(np.argmin(np.isfinite(v)))
-            raise SolverError(f"{system.name}: output {name} is not finite at t = {t_out[k]:.6g} s")
+    bad = _nonfinite_output(signals)
+    if bad is not None:
+        k = int(np.argmin(np.isfinite(signals[bad])))
+        raise SolverError(f"{system.name}: output {bad} is not finite at t = {t_out[k]:.6g} s")
     stats = SolverStats(
         method=method,
         rhs_calls=nfev,
@@ -181,6 +181,27 @@ def simulate(
         stats=stats,
         metadata=metadata,
     )
+
+
+def _nonfinite_output(signals: dict) -> str | None:
+    """The first output (in order) with a non-finite value, or None.
+
+    A composed system's outputs are rows of one sampled array and of the states (:func:`~swashplate.systems.
+    ode_system.to_ode_system`), so each distinct underlying buffer is checked once (one ``isfinite`` pass instead of
+    one per signal: ~0.2 ms of a mechanism run of ~4 ms); only when a buffer holds a non-finite value are the
+    signals searched one by one."""
+    seen: dict[int, bool] = {}
+    for v in signals.values():
+        a = np.asarray(v)
+        b = a.base if isinstance(a.base, np.ndarray) else a
+        ok = seen.get(id(b))
+        if ok is None:
+            ok = seen[id(b)] = bool(np.isfinite(b).all())
+        if not ok:
+            break
+    else:
+        return None
+    return next((name for name, v in signals.items() if not np.isfinite(v).all()), None)
 
 
 def _resampled(system: OdeSystem, dense: list, times: np.ndarray) -> dict:

@@ -111,6 +111,12 @@ class Layout:
             if len(set(names)) != len(names):
                 raise ValueError(f"block {self.kind}: duplicate {what} names")
 
+    @functools.cached_property
+    def slot_index(self) -> dict[str, dict[str, int]]:
+        """``{"states" | "inputs" | "outputs" | "params": {name: index}}`` (the systems' name look-ups)."""
+        return {what: {v.name: i for i, v in enumerate(getattr(self, what))}
+                for what in ("states", "inputs", "outputs", "params")}
+
     def indices(self):
         """``(X, U, Y, P)``: namedtuples of the state, input, output and parameter indices."""
         return tuple(

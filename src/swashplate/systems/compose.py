@@ -168,11 +168,11 @@ class System:
         if blk not in self._by_name:
             raise ConfigError(f"{qname}: no block {blk!r} in system {self.name} (blocks: {', '.join(self._by_name)})")
         k = self._by_name[blk]
-        names = [v.name for v in getattr(self.blocks[k].spec, what)]
-        if var not in names:
+        index = self.blocks[k].spec.layout.slot_index[what]
+        if var not in index:
             raise ConfigError(f"{qname}: block {blk} ({self.blocks[k].spec.kind}) has no {what[:-1]} {var!r} "
-                              f"({what}: {', '.join(names) or 'none'})")
-        return k, names.index(var)
+                              f"({what}: {', '.join(index) or 'none'})")
+        return k, index[var]
 
     def block(self, name: str) -> Block:
         return self.blocks[self._by_name[name]]
@@ -325,7 +325,7 @@ class System:
                 raise ConfigError(f"{q}: no block {blk!r} in system {self.name}")
             k = self._by_name[blk]
             blocks[k] = blocks[k].with_params(**{par: v})
-        return System(blocks, list(self.connections), self.name)
+        return self._same_shape(blocks)
 
     def with_x0(self, values: Mapping[str, float]) -> System:
         blocks = list(self.blocks)
@@ -333,7 +333,19 @@ class System:
             blk, _, st = q.partition(".")
             k = self._by_name[blk]
             blocks[k] = blocks[k].with_x0(**{st: v})
-        return System(blocks, list(self.connections), self.name)
+        return self._same_shape(blocks)
+
+    def _same_shape(self, blocks: list[Block]) -> System:
+        """This system with ``blocks`` in place of its own: the same names and specs, other parameter vectors or
+        initial states. Everything that follows from the shape alone (offsets, connections, output order, names,
+        units, tolerances, the kernels) is this system's, not derived again (a mechanism build derives it once,
+        not twice: ~0.1 ms of a ~4 ms run); ``x0``, ``p``, ``po`` and ``autonomous`` are read from the new blocks."""
+        if any(a.name != b.name or a.spec is not b.spec for a, b in zip(self.blocks, blocks, strict=True)):
+            raise ValueError(f"system {self.name}: _same_shape needs the same block names and specs")
+        new = object.__new__(System)
+        new.__dict__.update(self.__dict__)
+        new.blocks = tuple(blocks)
+        return new
 
     # ---------------------------------------------------------------------------------------------- structure
     def _output_order(self) -> list[int]:

@@ -31,7 +31,7 @@ class OdeSystem:
     auto_method: the backend that ``SolverOptions(method="auto")`` resolves to for this system, chosen by the
     system's builder from the benchmarks (None: the package default, ROS34PW2 for a compiled kernel).
     auto_atol_scale: multiplies every absolute tolerance when ``auto`` resolves to ``auto_method`` (the mechanism
-    alone: Rodas4 at atol / 10, where at its own atol it is atol-limited on the nut deflection).
+    alone: Rodas4 at atol x 0.3, where at its own atol it is atol-limited on the nut deflection).
     composed_jacobian: the composition's chain-rule Jacobian kernel (the ``jac_kernel`` form; compiled on first
     use, once per model shape). A backend that needs a fresh Jacobian every step (Rodas4) uses it where
     ``jac_kernel`` is None; the others keep their in-loop differences and compile nothing more.

@@ -73,7 +73,7 @@ _RAD_TO_DEG = 180.0 / math.pi
 #: Rodas4 (order 4, a fresh Jacobian every step) at the systems' own absolute tolerances takes ~5x fewer steps than
 #: ROS34PW2, which needs atol / 100 on these models (``ROSW_ATOL_FACTOR``): ~2x faster on each, every golden number
 #: within 1e-4 of the reference (README, "Benchmarks"). It also keeps the 9-piston ripple right on very stiff oil,
-#: where ROS34PW2 overstates it (tests/test_pump_system.py). The mechanism alone takes Rodas4 at atol / 10
+#: where ROS34PW2 overstates it (tests/test_pump_system.py). The mechanism alone takes Rodas4 at atol x 0.3
 #: (``systems/electromechanical.MECHANISM_AUTO_METHOD``): at atol x 1 it misses the step's peak nut deflection by 2.2e-4.
 PUMP_AUTO_METHOD = "Rodas4"
 
