@@ -224,3 +224,26 @@ def test_a_shape_built_again_reuses_its_generated_source(paper_params, monkeypat
     other = _mechanism(paper_params).replaced(dahl_nut(paper_params))
     other._generated_path()
     assert calls == [other]
+
+
+def test_a_shape_built_again_shares_its_structure_and_keeps_its_own_values(paper_params, monkeypatch):
+    """A system of a shape composed before takes the structure and the shape's derived values from the first (no
+    connection resolved again) but its own parameters and initial states; another shape derives its own; with_x0
+    shares too; the shared tolerances cannot be written (they would change every system of the shape)."""
+    from swashplate.systems import compose as C
+
+    first = _mechanism(paper_params)
+    names, atol = first.state_names, first.atol
+    calls = []
+    derive = C.System._derive_structure
+    monkeypatch.setattr(C.System, "_derive_structure", lambda self, *a: calls.append(self) or derive(self, *a))
+    again = _mechanism(paper_params, target_deg=5.0)
+    assert not calls and again._shape is first._shape and again.state_names is names and again.atol is atol
+    assert not np.array_equal(again.p, first.p)  # its own command signal: 5 deg against 18
+    moved = again.with_x0({"plate.nut_position": 1e-3})
+    assert moved._shape is first._shape and not calls
+    assert moved.x0[moved.state_index("plate.nut_position")] == 1e-3 != first.x0[first.state_index("plate.nut_position")]
+    with pytest.raises(ValueError, match="read-only"):
+        again.atol[0] = 1.0
+    compose(list(first.blocks)[:-1], [])  # another shape (the moment sum left out)
+    assert len(calls) == 1

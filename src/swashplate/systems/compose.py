@@ -130,6 +130,40 @@ _GENERATED: dict = {}
 _GENERATED_MAX = 256
 
 
+#: ``(name, ((block, id(spec)), ...), connections) -> (specs, structure)`` of the shapes this process composed: a
+#: system of a known shape takes the structure (offsets, connections, output order) and the values derived from the
+#: shape alone (:class:`_shape_property`) from here instead of deriving them again (a study, a sweep, every mechanism
+#: run builds its shape anew; the oldest dropped beyond ``_SHAPES_MAX``; the entry holds the specs, so their ids
+#: stay theirs)
+_SHAPES: dict = {}
+_SHAPES_MAX = 256
+#: the attributes ``System.__init__`` derives from the shape
+_STRUCTURE = ("_by_name", "_xo", "_yo", "_io", "n_states", "n_outputs", "n_block_inputs", "_source",
+              "external_inputs", "_order", "_shape")
+
+
+class _shape_property:
+    """A value that follows from the system's shape alone (block names and specs, connections), computed once per
+    shape for every system of that shape (kept in the shape's shared ``_shape`` dict); treat it as read-only."""
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.__doc__ = fn.__doc__
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, cls=None):
+        if obj is None:
+            return self
+        d = obj._shape
+        try:
+            return d[self.name]
+        except KeyError:
+            v = d[self.name] = self.fn(obj)
+            return v
+
+
 class System:
     """Blocks plus connections (see the module docstring). Build with :func:`compose`."""
 
@@ -137,6 +171,18 @@ class System:
         self.name = name
         self.blocks = tuple(blocks)
         self.connections = tuple(connections)
+        key = (name, tuple((b.name, id(b.spec)) for b in self.blocks), tuple(tuple(c) for c in self.connections))
+        hit = _SHAPES.get(key)
+        if hit is not None:
+            self.__dict__.update(hit[1])
+            return
+        self._shape = {}
+        self._derive_structure(blocks, connections, name)
+        _SHAPES[key] = (tuple(b.spec for b in self.blocks), {a: self.__dict__[a] for a in _STRUCTURE})
+        while len(_SHAPES) > _SHAPES_MAX:
+            _SHAPES.pop(next(iter(_SHAPES)))
+
+    def _derive_structure(self, blocks, connections, name) -> None:
         names = [b.name for b in blocks]
         if len(set(names)) != len(names):
             raise ConfigError(f"system {name}: duplicate block names {sorted({n for n in names if names.count(n) > 1})}")
@@ -177,27 +223,29 @@ class System:
     def block(self, name: str) -> Block:
         return self.blocks[self._by_name[name]]
 
-    @cached_property
+    @_shape_property
     def state_names(self) -> tuple[str, ...]:
         return tuple(f"{b.name}.{v.name}" for b in self.blocks for v in b.spec.states)
 
-    @cached_property
+    @_shape_property
     def state_units(self) -> tuple[str, ...]:
         return tuple(v.unit for b in self.blocks for v in b.spec.states)
 
-    @cached_property
+    @_shape_property
     def atol(self) -> np.ndarray:
-        return np.array([v.atol for b in self.blocks for v in b.spec.states], dtype=float)
+        a = np.array([v.atol for b in self.blocks for v in b.spec.states], dtype=float)
+        a.flags.writeable = False  # shared by every system of the shape
+        return a
 
-    @cached_property
+    @_shape_property
     def output_names(self) -> tuple[str, ...]:
         return tuple(f"{b.name}.{v.name}" for b in self.blocks for v in b.spec.outputs)
 
-    @cached_property
+    @_shape_property
     def output_units(self) -> dict[str, str]:
         return {f"{b.name}.{v.name}": v.unit for b in self.blocks for v in b.spec.outputs}
 
-    @cached_property
+    @_shape_property
     def input_names(self) -> tuple[str, ...]:
         return tuple(f"{self.blocks[k].name}.{self.blocks[k].spec.inputs[j].name}" for k, j in self.external_inputs)
 
@@ -222,7 +270,7 @@ class System:
         the run-time composition (:func:`~swashplate.systems.runtime.structure_table`)."""
         return np.concatenate([np.cumsum([0] + [b.p.size for b in self.blocks]), self._structure]).astype(np.int64)
 
-    @cached_property
+    @_shape_property
     def input_slots(self) -> tuple[int, ...]:
         """Where each block input (blocks in order, their inputs in order) takes its value: the signal slot ``w[s]``
         of the output feeding it (``s >= 0``), or the external input ``u[-1 - s]`` (the generated modules' gathers
@@ -235,13 +283,13 @@ class System:
                 out.append(-1 - ext[(k, j)] if s is None else self._yo[s[0]] + s[1])
         return tuple(out)
 
-    @cached_property
+    @_shape_property
     def _kinds(self) -> list[int] | None:
         from .runtime import kind_ids
 
         return kind_ids(self.blocks)
 
-    @cached_property
+    @_shape_property
     def _structure(self) -> np.ndarray:
         from .runtime import structure_table
 
