@@ -83,3 +83,19 @@ def test_chain_force_solves_series_equation(u):
     h = 1e-10
     fd = (bs.chain_force(u + h, k_lin, 565.0, c)[0] - bs.chain_force(u - h, k_lin, 565.0, c)[0]) / (2 * h)
     assert fd == pytest.approx(k_t, rel=1e-4)
+
+
+@pytest.mark.parametrize("preload", [0.0, 50.0, 565.0, 5000.0])
+def test_chain_force_is_the_series_law_root_over_a_sweep_of_deflections_and_preloads(preload):
+    """The Newton iteration (started from the cubic expansion's root) lands on the root of K (u - s) = F_nut(s)
+    that a bracketing solver finds, through both nut halves loaded and one unloaded, and without preload."""
+    from scipy.optimize import brentq
+
+    c = bs.hertz_constant(420e6, 11300.0)
+    k_lin = 4.0e8
+    for u in np.concatenate([-np.geomspace(1e-9, 1e-4, 40), np.geomspace(1e-9, 1e-4, 40)]):
+        f, s, _ = bs.chain_force(u, k_lin, preload, c)
+        root = brentq(lambda x, u=u: k_lin * (u - x) - bs.double_nut_force(x, preload, c), min(0.0, u), max(0.0, u),
+                      xtol=1e-22, rtol=1e-15)
+        assert s == pytest.approx(root, rel=1e-9, abs=2e-15), u
+        assert f == pytest.approx(k_lin * (u - root), rel=1e-6, abs=1e-6), u

@@ -55,3 +55,17 @@ def test_bristle_deflection_bounded_by_fs_over_sigma0():
     )
     assert np.max(np.abs(sol.y[0])) <= FS / S0 * (1 + 1e-6)
     assert np.max(np.abs(sol.y[0])) > 0.5 * FC / S0  # it did slide
+
+
+def test_gaussian_is_math_exp_to_the_last_bit_on_both_sides_of_the_underflow():
+    """gaussian(r) skips libm's underflow path where exp(-r^2) is 0.0 anyway: the same numbers everywhere."""
+    import math
+
+    from swashplate.physics.friction import EXP_ZERO_BEYOND, gaussian
+
+    rs = np.concatenate([np.linspace(-40.0, 40.0, 20001), [math.sqrt(EXP_ZERO_BEYOND) * (1 + d) for d in (-1e-9, 0.0, 1e-9)],
+                         [27.2, 27.3, 27.29, 1e3, 1e200, 0.0, -0.0]])
+    for r in rs:
+        assert gaussian(r) == math.exp(-r * r), r
+    assert math.exp(-EXP_ZERO_BEYOND) == 0.0 and math.exp(-744.0) > 0.0
+    assert math.isnan(gaussian(float("nan")))  # a diverging state still shows as NaN

@@ -17,14 +17,28 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["stribeck", "lugre_state_rate", "lugre_force", "lugre_steady_force", "dahl_state_rate"]
+__all__ = ["gaussian", "stribeck", "lugre_state_rate", "lugre_force", "lugre_steady_force", "dahl_state_rate"]
+
+
+#: ``exp(-x)`` is exactly 0.0 in double precision for every ``x`` above this (the smallest subnormal is
+#: ``exp(-744.44)``); libm takes a slow underflow path (errno) there, ~50 ns per call, which a moving nut
+#: (``|v| >> v_s``) hits on almost every right-hand side
+EXP_ZERO_BEYOND = 746.0
+
+
+@njit(cache=True)
+def gaussian(r):
+    """``exp(-r^2)``, the same number as ``math.exp(-r * r)`` to the last bit (NaN for NaN), without libm's underflow
+    path."""
+    rr = r * r
+    return 0.0 if rr >= EXP_ZERO_BEYOND else math.exp(-rr)  # NaN: exp's NaN
 
 
 @njit(cache=True)
 def stribeck(v, coulomb_n, static_n, stribeck_velocity_m_s):
     """g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)  (Eq 16)."""
     r = v / stribeck_velocity_m_s
-    return coulomb_n + (static_n - coulomb_n) * math.exp(-r * r)
+    return coulomb_n + (static_n - coulomb_n) * gaussian(r)
 
 
 @njit(cache=True)

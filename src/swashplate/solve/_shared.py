@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, typeof, types
 from numba.core.types.function_type import WrapperAddressProtocol
+from numba.core.typing.typeof import typeof_impl
 from numba.experimental.function_type import _get_wrapper_address
 
 from ._codegen import load_generated, lock_held, numba_cached
@@ -84,10 +85,11 @@ class _Address(WrapperAddressProtocol):
     not: measured, the same run in the same time or less without that. The address is looked up (the kernel compiled
     if need be) at the first call, where numba would have done it for the dispatcher."""
 
-    __slots__ = ("kernel", "_signature", "_address")
+    __slots__ = ("kernel", "_signature", "_address", "numba_type")
 
     def __init__(self, kernel, signature):
         self.kernel, self._signature, self._address = kernel, signature, None
+        self.numba_type = types.FunctionType(signature)  # what typeof gives (below), built once
 
     def __wrapper_address__(self) -> int:
         if self._address is None:
@@ -96,6 +98,14 @@ class _Address(WrapperAddressProtocol):
 
     def signature(self):
         return self._signature
+
+
+@typeof_impl.register(_Address)
+def _typeof_address(val, c):
+    """The entry point's dispatcher types an ``_Address`` argument by calling ``typeof`` on every call (it is no
+    array or scalar): the type built once, instead of numba's ``FunctionType(val.signature())`` each time (~10 us per
+    kernel, four per call)."""
+    return val.numba_type
 
 
 _ADDRESSES: dict = {}

@@ -14,8 +14,21 @@ from ..block import Block, Layout, Param, Var, from_section
 __all__ = ["POSITION_PID", "SINGLE_PID", "SPEED_PI", "CURRENT_PI", "position_pid", "single_pid", "speed_pi", "current_pi"]
 
 
+_DESIGNED: list = [(None, None)]  # (parameter set, its gains): the last design, replaced as one tuple (threads)
+
+
+def _designed(params):
+    """``gains_from_bandwidths(params)``, designed once for the eight gains the cascade's blocks read from one (frozen,
+    so unchanging) parameter set."""
+    last, gains = _DESIGNED[0]
+    if last is not params:
+        gains = gains_from_bandwidths(params)
+        _DESIGNED[0] = (params, gains)
+    return gains
+
+
 def _gain(name):
-    return lambda params: getattr(gains_from_bandwidths(params), name)
+    return lambda params: getattr(_designed(params), name)
 
 
 def _aw(params):

@@ -11,9 +11,7 @@ Swapping one for the other is one line in a composition (same inputs, outputs an
 
 from __future__ import annotations
 
-import math
-
-from ...physics.friction import dahl_state_rate, lugre_force, lugre_state_rate
+from ...physics.friction import dahl_state_rate, gaussian, lugre_force, lugre_state_rate
 from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
@@ -69,7 +67,7 @@ def lugre_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
     z = x[X.bristle]
     s0 = p[P.sigma0]
     r = v / p[P.stribeck_velocity]
-    e = math.exp(-r * r)
+    e = gaussian(r)
     g = p[P.coulomb] + (p[P.static] - p[P.coulomb]) * e
     g_v = (p[P.static] - p[P.coulomb]) * e * (-2.0 * r / p[P.stribeck_velocity])
     sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
