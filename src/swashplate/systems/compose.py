@@ -113,9 +113,17 @@ def _package_digest() -> str:
 
 
 def _cache_dir() -> Path:
-    d = os.environ.get(CACHE_ENV)
-    base = Path(d) if d else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "swashplate"
-    return base / "systems"
+    """``$SWASHPLATE_CACHE_DIR/systems`` (default ``$XDG_CACHE_HOME`` or ``~/.cache``, then ``swashplate``), read
+    each time (tests and users change it) and built once per setting."""
+    key = (os.environ.get(CACHE_ENV), os.environ.get("XDG_CACHE_HOME"))
+    d = _CACHE_DIRS.get(key)
+    if d is None:
+        base = Path(key[0]) if key[0] else Path(key[1] or Path.home() / ".cache") / "swashplate"
+        d = _CACHE_DIRS[key] = base / "systems"
+    return d
+
+
+_CACHE_DIRS: dict = {}
 
 
 @dataclass(frozen=True)
@@ -124,10 +132,6 @@ class _Slot:
     index: int
 
 
-#: ``(name, ((block, id(spec)), ...), connections) -> (digest, source, specs)`` of the shapes this process generated
-#: (the oldest dropped beyond ``_GENERATED_MAX``: specs built anew for every system would otherwise pile up)
-_GENERATED: dict = {}
-_GENERATED_MAX = 256
 
 
 #: ``(name, ((block, id(spec)), ...), connections) -> (specs, structure)`` of the shapes this process composed: a
@@ -268,7 +272,11 @@ class System:
     def po(self) -> np.ndarray:
         """The offsets of the blocks' parameter vectors in ``p`` (``n_blocks + 1``), then the structure table of
         the run-time composition (:func:`~swashplate.systems.runtime.structure_table`)."""
-        return np.concatenate([np.cumsum([0] + [b.p.size for b in self.blocks]), self._structure]).astype(np.int64)
+        sizes = tuple(b.p.size for b in self.blocks)
+        po = self._shape.get(("po", sizes))
+        if po is None:
+            po = self._shape[("po", sizes)] = np.concatenate([np.cumsum((0,) + sizes), self._structure]).astype(np.int64)
+        return po.copy()  # the caller's own (the kernels take it writeable)
 
     @_shape_property
     def input_slots(self) -> tuple[int, ...]:
@@ -310,7 +318,15 @@ class System:
     def autonomous(self) -> bool:
         """Whether the composed right-hand side is the same at every ``t`` between the breakpoints: every block is
         (:attr:`~swashplate.systems.block.Block.autonomous`), so ``f_t = 0``."""
-        return all(b.autonomous for b in self.blocks)
+        fixed, per_instance = self._autonomy
+        return fixed and all(self.blocks[k].autonomous for k in per_instance)
+
+    @_shape_property
+    def _autonomy(self) -> tuple[bool, tuple[int, ...]]:
+        """``(every block whose autonomy its spec fixes is autonomous, the blocks that decide from their parameters)``."""
+        per_instance = tuple(k for k, b in enumerate(self.blocks) if callable(b.spec.autonomous))
+        fixed = all(b.autonomous for k, b in enumerate(self.blocks) if k not in per_instance)
+        return fixed, per_instance
 
     def state_index(self, qname: str) -> int:
         k, j = self._find(qname, "states")
@@ -570,20 +586,17 @@ def rhs(t, x, u, p, po):
                 specialise.specialise_in_background(path)
         return runtime_kernels(self)
 
+    @_shape_property
+    def _generated_source(self) -> tuple[str, str]:
+        """``(digest, source)`` of the shape's generated module: it follows from the block names, their specs and the
+        connections, so a process that builds the same shape again (a study, a sweep) writes and hashes it once."""
+        src = self._source_text()
+        return hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16], src
+
     @cached_property
     def _generated(self) -> tuple[Path, str]:
-        # the source follows from the block names, their specs and the connections, so a process that builds the
-        # same shape again (a study, a sweep) writes and hashes it once. Specs by identity (hashing the frozen
-        # dataclasses costs as much as writing the source): the entry holds them, so their ids stay theirs
-        key = (self.name, tuple((b.name, id(b.spec)) for b in self.blocks), self.connections)
-        hit = _GENERATED.get(key)
-        if hit is None:
-            src = self._source_text()
-            digest = hashlib.sha256((src + _package_digest()).encode()).hexdigest()[:16]
-            hit = _GENERATED[key] = (digest, src, tuple(b.spec for b in self.blocks))
-            while len(_GENERATED) > _GENERATED_MAX:
-                _GENERATED.pop(next(iter(_GENERATED)))
-        return _cache_dir() / f"_swashplate_system_{hit[0]}.py", hit[1]
+        digest, src = self._generated_source
+        return _cache_dir() / f"_swashplate_system_{digest}.py", src
 
     def _generated_path(self) -> Path:
         return self._generated[0]
