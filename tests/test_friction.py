@@ -65,7 +65,7 @@ def test_gaussian_is_math_exp_to_the_last_bit_on_both_sides_of_the_underflow():
 
     rs = np.concatenate([np.linspace(-40.0, 40.0, 20001), [math.sqrt(EXP_ZERO_BEYOND) * (1 + d) for d in (-1e-9, 0.0, 1e-9)],
                          [27.2, 27.3, 27.29, 1e3, 1e200, 0.0, -0.0]])
-    for r in rs:
+    for r in map(float, rs):  # Python floats: r * r = inf for 1e200 without numpy's overflow warning
         assert gaussian(r) == math.exp(-r * r), r
     assert math.exp(-EXP_ZERO_BEYOND) == 0.0 and math.exp(-744.0) > 0.0
     assert math.isnan(gaussian(float("nan")))  # a diverging state still shows as NaN
