@@ -34,7 +34,7 @@ from pathlib import Path
 
 __all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "many_shapes_run", "is_specialised", "specialise_in_background", "compile_queue",
            "compile_module", "wait_for_background", "block_jacobians_in_background", "block_jacobian_types",
-           "compile_block_jacobians"]
+           "compile_block_jacobians", "compile_shape_jacobian", "await_shape_jacobian", "jacobian_lock"]
 
 KERNELS_ENV = "SWASHPLATE_KERNELS"
 POLICIES = ("auto", "runtime", "generated")
@@ -240,7 +240,9 @@ def block_jacobians_in_background(system) -> bool:
         return False
     _JACOBIANS_ASKED.update(names)
     env = {**os.environ, NO_BACKGROUND_ENV: "1"}
-    code = f"from swashplate.systems.specialise import compile_block_jacobians; compile_block_jacobians({names!r})"
+    path = system._generated_path()
+    code = (f"from swashplate.systems.specialise import compile_shape_jacobian; "
+            f"compile_shape_jacobian({str(path)!r}, {names!r}, {os.getpid()})")
     try:
         subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL, env=env, start_new_session=True)
@@ -266,6 +268,81 @@ def compile_block_jacobians(names: list[str]) -> None:
     for name in names:
         mod, fn = name.split(":")
         getattr(importlib.import_module(mod), fn).compile(block_jacobian_types())
+
+
+#: how long the child waits for the parent's ``outputs`` in numba's cache, and the parent for the child's Jacobian
+SHAPE_JACOBIAN_WAIT_S = 180.0
+
+
+def jacobian_lock(module_path: Path) -> Path:
+    """The lock a child holds while it compiles the shape module's ``jacobian_into`` (:func:`compile_shape_jacobian`)."""
+    return Path(module_path).with_suffix(".jac.lock")
+
+
+def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) -> None:
+    """The child of :func:`block_jacobians_in_background`: under :func:`jacobian_lock`, the blocks' Jacobian kernels
+    (:func:`compile_block_jacobians`), then, once the parent's ``outputs`` of the shape's module is in numba's cache
+    (the Jacobian calls it; compiling it here too would double that work), the module's ``jacobian_into`` at the
+    integrators' signature. The parent compiles the right-hand side meanwhile and then waits for this lock
+    (:func:`await_shape_jacobian`) instead of compiling the Jacobian itself: ~3-6 s of the first ``step --pump`` on
+    the other core. Gives up on the Jacobian (the parent compiles it) if ``outputs`` does not come within
+    :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
+    import time
+
+    from ..solve._codegen import compile_lock, numba_cached
+
+    path = Path(module_path)
+    with compile_lock(jacobian_lock(path)):
+        compile_block_jacobians(names)
+        t_end = time.monotonic() + SHAPE_JACOBIAN_WAIT_S
+        while not numba_cached(path, "outputs"):
+            if time.monotonic() > t_end or not _alive(parent_pid):
+                return
+            time.sleep(0.1)
+        from ..solve._codegen import load_generated
+        from ..solve._shared import JAC_INTO_SIGNATURE
+
+        load_generated(path, path.read_text()).jacobian_into.compile(JAC_INTO_SIGNATURE.args)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+_JACOBIAN_READY: set = set()
+
+
+def await_shape_jacobian(evaluate, jacobian_into) -> None:
+    """Before this process compiles a generated module's ``jacobian_into``: if a child is compiling it
+    (:func:`compile_shape_jacobian` holds :func:`jacobian_lock`), compile ``evaluate`` here first (its ``outputs`` is
+    what the child waits for), then wait for the child, at most :data:`SHAPE_JACOBIAN_WAIT_S`; numba then loads the
+    child's work from its disk cache. Nothing to do (one set look-up) for a Jacobian compiled or loaded already, or
+    one of the run-time composition."""
+    if jacobian_into in _JACOBIAN_READY:
+        return
+    import time
+
+    from ..solve._codegen import lock_held
+    from ..solve._shared import EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE
+
+    module = sys.modules.get(getattr(getattr(jacobian_into, "py_func", None), "__module__", ""), None)
+    file = getattr(module, "__file__", None)
+    if JAC_INTO_SIGNATURE.args in getattr(jacobian_into, "overloads", {}) or not file:
+        _JACOBIAN_READY.add(jacobian_into)
+        return
+    lock = jacobian_lock(Path(file))
+    if not lock.is_file() or not lock_held(lock):
+        return
+    evaluate.compile(EVALUATE_SIGNATURE.args)
+    t_end = time.monotonic() + SHAPE_JACOBIAN_WAIT_S
+    while lock_held(lock) and time.monotonic() < t_end:
+        time.sleep(0.05)
 
 
 def wait_for_background(timeout_s: float | None = None, directory: Path | None = None) -> bool:
