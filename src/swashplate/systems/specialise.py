@@ -244,10 +244,11 @@ def block_jacobians_in_background(system) -> bool:
     code = (f"from swashplate.systems.specialise import compile_shape_jacobian; "
             f"compile_shape_jacobian({str(path)!r}, {names!r}, {os.getpid()})")
     try:
-        subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL, env=env, start_new_session=True)
+        proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, env=env, start_new_session=True)
     except OSError:
         return False
+    _JACOBIAN_CHILDREN[str(path)] = proc
     return True
 
 
@@ -316,6 +317,8 @@ def _alive(pid: int) -> bool:
 
 
 _JACOBIAN_READY: set = set()
+#: module path -> the child of :func:`block_jacobians_in_background` compiling its Jacobian (this process's)
+_JACOBIAN_CHILDREN: dict = {}
 
 
 def await_shape_jacobian(evaluate, jacobian_into) -> None:
@@ -337,9 +340,13 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
         _JACOBIAN_READY.add(jacobian_into)
         return
     lock = jacobian_lock(Path(file))
-    if not lock.is_file() or not lock_held(lock):
+    child = _JACOBIAN_CHILDREN.get(str(Path(file)))
+    if child is None and not lock_held(lock):  # no child of ours, nor another process's, on this Jacobian
         return
     evaluate.compile(EVALUATE_SIGNATURE.args)
+    t_take = time.monotonic() + 5.0  # a child of ours just started takes the lock within its first second or two
+    while child is not None and child.poll() is None and not lock_held(lock) and time.monotonic() < t_take:
+        time.sleep(0.05)
     t_end = time.monotonic() + SHAPE_JACOBIAN_WAIT_S
     while lock_held(lock) and time.monotonic() < t_end:
         time.sleep(0.05)
