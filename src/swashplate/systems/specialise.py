@@ -306,6 +306,20 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
         load_generated(path, path.read_text()).jacobian_into.compile(JAC_INTO_SIGNATURE.args)
 
 
+def _compile_while_the_child_works(module) -> None:
+    """What the run needs besides the Jacobian and does not share with it: the dense output and the module's outputs
+    sampling, at the types the solver layer calls them with (compiled here while the child works, not after it)."""
+    from numba import types
+
+    from ..solve import _engine
+
+    _engine.dense_eval_compiled()
+    sample = getattr(module, "sample", None)
+    if sample is not None and hasattr(sample, "compile"):
+        v, m = types.float64[::1], types.float64[:, ::1]
+        sample.compile((v, m, v, v, types.int64[::1]))
+
+
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -344,6 +358,7 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
     if child is None and not lock_held(lock):  # no child of ours, nor another process's, on this Jacobian
         return
     evaluate.compile(EVALUATE_SIGNATURE.args)
+    _compile_while_the_child_works(module)
     t_take = time.monotonic() + 5.0  # a child of ours just started takes the lock within its first second or two
     while child is not None and child.poll() is None and not lock_held(lock) and time.monotonic() < t_take:
         time.sleep(0.05)
