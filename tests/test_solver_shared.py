@@ -116,7 +116,7 @@ def test_background_compile_starts_one_child_only_when_the_entry_point_is_missin
 
     monkeypatch.setattr(_shared.subprocess, "Popen", popen)
     monkeypatch.setattr(_shared, "_BACKGROUND", {})
-    monkeypatch.setattr(_shared, "_ENTRY", None)
+    monkeypatch.setattr(_shared, "_ENTRY", {})
     monkeypatch.delenv(_shared.NO_BACKGROUND_ENV, raising=False)
     monkeypatch.setattr(_shared, "is_cached", lambda: True)
     assert not _shared.compile_in_background() and not started  # cached: nothing to do
@@ -264,14 +264,14 @@ def test_in_place_forms_give_the_same_steps_and_reuse_the_outputs_of_the_accepte
 
 
 def test_kernels_reach_the_entry_point_by_an_address_looked_up_once_and_give_the_same_run():
-    """The shared entry point's kernels are _Address objects, one per kernel and signature: the address is looked up at
-    the first call (the kernel compiled then, as numba does for a dispatcher) and kept; a run with them gives the
+    """The shared entry points' kernels are _Address objects, one per kernel and signature: the address is looked up
+    at the first call (the kernel compiled then, as numba does for a dispatcher) and kept; a run with them gives the
     same steps, to the last bit, as with the dispatchers themselves."""
     a1 = _args([0.0], [3.0])
-    fns = _shared.by_address(decay, _shared.no_jac, False, _shared.no_evaluate, _shared.no_jac_into, False)
-    assert fns == _shared.by_address(decay, _shared.no_jac, False, _shared.no_evaluate, _shared.no_jac_into, False)
-    assert fns[0] is _shared.by_address(decay, lin_jac, True, lin_evaluate, lin_jac_into, True)[0]
-    assert [type(f).__name__ for f in fns] == ["_Address", "_Address", "bool", "_Address", "_Address", "bool"]
+    fns = _shared.by_address(decay, _shared.no_jac, False)
+    assert fns == _shared.by_address(decay, _shared.no_jac, False)
+    assert [type(f).__name__ for f in fns] == ["_Address", "_Address"]
+    assert _shared.by_address(lin_evaluate, lin_jac_into, True)[0].signature() == _shared.EVALUATE_SIGNATURE
     run, kind = E.runner(decay, None, a1)
     assert kind == "shared"
     E.solve("Rodas4", R.TABLEAU, decay, 0.0, 1.0, np.ones(2), 1e-10, 1e-12, args=a1)
@@ -280,9 +280,9 @@ def test_kernels_reach_the_entry_point_by_an_address_looked_up_once_and_give_the
     E.solve("Rodas4", R.TABLEAU, decay, 0.0, 1.0, np.ones(2), 1e-10, 1e-12, args=a1)
     assert fns[0]._address == addr
     # the same run with the dispatchers passed as they are
-    entry = _shared.entry()
+    entry = _shared.entry(False)
     outs = []
-    for head in (fns, (decay, _shared.no_jac, False, _shared.no_evaluate, _shared.no_jac_into, False)):
+    for head in (fns, (decay, _shared.no_jac)):
         n = 2
         ist = np.zeros(E.N_IST, dtype=np.int64)
         ist[E.I_STATUS] = E.STATUS_RUNNING
@@ -290,9 +290,19 @@ def test_kernels_reach_the_entry_point_by_an_address_looked_up_once_and_give_the
         bufs = (np.ones(n), np.empty(n), np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n, np.int64),
                 np.empty(0), np.zeros(8), np.zeros((8, n)), np.empty((8, n)), np.empty((8, n)))
         bufs[8][0] = 1.0
-        ts, ys, *_ = entry(*head, a1, R.TABLEAU, 1.0, 1e-10, np.full(n, 1e-12), math.inf, 10**6, 1, False, math.inf,
-                           ist, fst, *bufs)
+        ts, ys, *_ = entry(*head, False, a1, R.TABLEAU, 1.0, 1e-10, np.full(n, 1e-12), math.inf, 10**6, 1, False,
+                           math.inf, ist, fst, *bufs)
         outs.append((ts[: ist[E.I_M] + 1].copy(), ys[: ist[E.I_M] + 1].copy()))
     np.testing.assert_array_equal(outs[0][0], outs[1][0])
     np.testing.assert_array_equal(outs[0][1], outs[1][1])
     assert abs(outs[0][1][-1, 0] - math.exp(-3.0)) < 1e-8
+
+
+def test_the_two_entry_points_are_two_modules_and_neither_removes_the_other():
+    """The in-place entry point (every composed model) and the one for kernels that return arrays live in two files
+    of the cache directory; loading one leaves the other (each removes only its own older versions)."""
+    _shared.entry(True)
+    _shared.entry(False)
+    a, b = _shared._path(True), _shared._path(False)
+    assert a != b and a.is_file() and b.is_file()
+    assert _shared.is_cached(True) and _shared.is_cached(False)

@@ -131,7 +131,10 @@ def _call(kernel, ekernel, inplace, t, y, args, w, dst):
 
 @overload(_call, inline="always")
 def _call_typed(kernel, ekernel, inplace, t, y, args, w, dst):
-    if isinstance(ekernel, types.NoneType):
+    if isinstance(kernel, types.NoneType):  # the in-place entry point (._shared)
+        def impl(kernel, ekernel, inplace, t, y, args, w, dst):
+            ekernel(t, y, args[0], args[1], args[2], w, dst)
+    elif isinstance(ekernel, types.NoneType):
         def impl(kernel, ekernel, inplace, t, y, args, w, dst):
             _copy(dst, kernel(t, y, *args))
     else:
@@ -155,7 +158,10 @@ def _jac_call(jac, ejac, inplace, t, y, args, w, have_w, J):
 
 @overload(_jac_call, inline="always")
 def _jac_call_typed(jac, ejac, inplace, t, y, args, w, have_w, J):
-    if isinstance(ejac, types.NoneType):
+    if isinstance(jac, types.NoneType):  # the in-place entry point (._shared)
+        def impl(jac, ejac, inplace, t, y, args, w, have_w, J):
+            ejac(t, y, args[0], args[1], args[2], w, have_w, J)
+    elif isinstance(ejac, types.NoneType):
         def impl(jac, ejac, inplace, t, y, args, w, have_w, J):
             _copy2(J, jac(t, y, *args))
     else:
@@ -536,16 +542,14 @@ def runner(kernel, jac_kernel=None, args=None, inplace=None):
     jac = no_jac if jac_kernel is None else jac_kernel
     use_jac = jac_kernel is not None
     if shared:
-        if inplace is None:
-            fns = (kernel, _shared.no_jac if jac_kernel is None else jac_kernel, use_jac, _shared.no_evaluate,
-                   _shared.no_jac_into, False)
-        else:  # placeholders for the forms that return arrays: nothing of the model compiled that the run never calls
-            fns = (_shared.no_rhs, _shared.no_jac, use_jac, inplace[0],
-                   _shared.no_jac_into if jac_kernel is None else inplace[1], True)
-        fns = _shared.by_address(*fns)
+        ip = inplace is not None
+        if ip:  # the in-place forms' entry point: nothing of the model compiled that the run never calls
+            fns = _shared.by_address(inplace[0], _shared.no_jac_into if jac_kernel is None else inplace[1], True)
+        else:
+            fns = _shared.by_address(kernel, _shared.no_jac if jac_kernel is None else jac_kernel, False)
 
         def run(*a):
-            return _shared.entry()(*fns, *a)
+            return _shared.entry(ip)(*fns, use_jac, *a)
 
         r = _RUNNERS[key] = (run, "shared")
         return r

@@ -39,7 +39,7 @@ from numba.experimental.function_type import _get_wrapper_address
 from ._codegen import load_generated, lock_held, numba_cached
 
 __all__ = ["accepts", "background_started", "by_address", "compile_in_background", "compiling_elsewhere", "entry", "is_cached",
-           "no_evaluate", "no_jac", "no_jac_into", "no_rhs", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE",
+           "no_jac", "no_jac_into", "signature", "RHS_SIGNATURE", "JAC_SIGNATURE",
            "EVALUATE_SIGNATURE", "JAC_INTO_SIGNATURE"]
 
 _VEC = types.float64[::1]
@@ -63,14 +63,8 @@ def no_jac(t, x, u, p, po):  # pragma: no cover - placeholder, never called
     return np.empty((0, 0))
 
 
-@njit(cache=True)
-def no_rhs(t, x, u, p, po):  # pragma: no cover - placeholder, never called
-    return np.empty(0)
 
 
-@njit(cache=True)
-def no_evaluate(t, x, u, p, po, w, dx):  # pragma: no cover - placeholder, never called
-    pass
 
 
 @njit(cache=True)
@@ -111,16 +105,14 @@ def _typeof_address(val, c):
 _ADDRESSES: dict = {}
 
 
-def by_address(kernel, jac, use_jac, ekernel, ejac, inplace) -> tuple:
-    """The entry point's first six arguments with the four kernels as :class:`_Address` objects, one per kernel and
-    signature for the process."""
-    sigs = (RHS_SIGNATURE, JAC_SIGNATURE, None, EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE, None)
+def by_address(kernel, jac, inplace: bool) -> tuple:
+    """The entry point's two kernels (right-hand side, Jacobian: the in-place forms for ``inplace``) as
+    :class:`_Address` objects, one per kernel and signature for the process."""
+    sigs = (EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE) if inplace else (RHS_SIGNATURE, JAC_SIGNATURE)
     out = []
-    for f, sig in zip((kernel, jac, use_jac, ekernel, ejac, inplace), sigs, strict=True):
-        if sig is not None:
-            key = (f, sig)
-            f = _ADDRESSES.get(key) or _ADDRESSES.setdefault(key, _Address(f, sig))
-        out.append(f)
+    for f, sig in zip((kernel, jac), sigs, strict=True):
+        key = (f, sig)
+        out.append(_ADDRESSES.get(key) or _ADDRESSES.setdefault(key, _Address(f, sig)))
     return tuple(out)
 
 
@@ -135,9 +127,9 @@ from swashplate.solve._engine import advance_inline
 from swashplate.solve._shared import signature
 
 
-@njit(signature(), cache=True)
-def run({params}):
-    return advance_inline({params})
+@njit(signature({inplace}), cache=True)
+def run(kernel, jac, use_jac, {params}):
+    return advance_inline({call}, {params})
 '''
 
 
@@ -151,14 +143,14 @@ def accepts(args) -> bool:
                and a.flags.writeable for a, k in zip(args, kinds, strict=True))  # numba types read-only apart
 
 
-def signature() -> tuple:
-    """The argument types of the entry point: ``(kernel, jac, use_jac, ekernel, ejac, inplace, args, tab, t1, rtol,
-    atol, max_step, max_steps, jac_max_age, autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, w, ts, ys, q1s,
-    q2s)``."""
+def signature(inplace: bool = True) -> tuple:
+    """The argument types of an entry point: ``(kernel, jac, use_jac, args, tab, t1, rtol, atol, max_step, max_steps,
+    jac_max_age, autonomous, t_pause, ist, fst, y, f0, J, ft, E, piv, w, ts, ys, q1s, q2s)``, the two kernels the
+    in-place forms (``inplace``) or the forms that return arrays."""
     from .rosw import ENGINE_TABLEAU
 
-    return (types.FunctionType(RHS_SIGNATURE), types.FunctionType(JAC_SIGNATURE), types.boolean,
-            types.FunctionType(EVALUATE_SIGNATURE), types.FunctionType(JAC_INTO_SIGNATURE), types.boolean,
+    sigs = (EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE) if inplace else (RHS_SIGNATURE, JAC_SIGNATURE)
+    return (types.FunctionType(sigs[0]), types.FunctionType(sigs[1]), types.boolean,
             types.Tuple((_VEC, _VEC, _IVEC)), typeof(ENGINE_TABLEAU), types.float64, types.float64, _VEC,
             types.float64, types.int64, types.int64, types.boolean, types.float64, _IVEC, _VEC, _VEC, _VEC, _MAT, _VEC, _MAT,
             _IVEC, _VEC, _VEC, _MAT, _MAT, _MAT)
@@ -167,9 +159,13 @@ def signature() -> tuple:
 _DIGEST: str | None = None
 
 
-def _path() -> Path:
-    """The entry module's file: the cache directory (read each time: it follows ``$SWASHPLATE_CACHE_DIR``) and the
-    fingerprint of the integrator's sources (hashed once per process)."""
+def _kind(inplace: bool) -> str:
+    return "inplace_" if inplace else "arrays_"
+
+
+def _path(inplace: bool = True) -> Path:
+    """An entry module's file: the cache directory (read each time: it follows ``$SWASHPLATE_CACHE_DIR``), its kind
+    and the fingerprint of the integrator's sources (hashed once per process)."""
     global _DIGEST
     from ._codegen import cache_dir
 
@@ -179,35 +175,39 @@ def _path() -> Path:
         for name in ("_engine.py", "_linalg.py", "_shared.py"):
             h.update((here / name).read_bytes())
         _DIGEST = h.hexdigest()[:16]
-    return cache_dir() / f"{_PREFIX}{_DIGEST}.py"
+    return cache_dir() / f"{_PREFIX}{_kind(inplace)}{_DIGEST}.py"
 
 
-def is_cached() -> bool:
+def is_cached(inplace: bool = True) -> bool:
     """Whether numba's disk cache holds the compiled entry point of this integrator version (True at once when this
     process has loaded it)."""
-    if _ENTRY is not None:
+    if inplace in _ENTRY:
         return True
-    p = _path()
+    p = _path(inplace)
     return p.is_file() and numba_cached(p, "run")
 
 
-_ENTRY = None
+_ENTRY: dict = {}
 
 
-def entry():
+def entry(inplace: bool = True):
     """The compiled ``run(kernel, jac, use_jac, args, tab, ...)``: written and compiled (or loaded from numba's
-    cache) on the first call in a process."""
-    global _ENTRY
-    if _ENTRY is not None:
-        return _ENTRY
+    cache) on the first call in a process. Two of them: ``inplace`` takes a composed system's in-place kernels
+    (``evaluate``, ``jacobian_into``: every model of the package), the other kernels that return arrays (a user's
+    kernel in the composed form). Each compiles only its own calls (the other form is ``None`` to the loop, its
+    branches typed away): ~30 % less compilation than one entry point taking both."""
+    run = _ENTRY.get(inplace)
+    if run is not None:
+        return run
     from ._engine import _PARAMS
 
-    path = _path()
-    src = _TEMPLATE.format(digest=path.stem[len(_PREFIX):], params="kernel, jac, use_jac, ekernel, ejac, inplace, " + _PARAMS)
+    path = _path(inplace)
+    call = "None, None, use_jac, kernel, jac, True" if inplace else "kernel, jac, use_jac, None, None, False"
+    src = _TEMPLATE.format(digest=path.stem[len(_PREFIX):], inplace=bool(inplace), call=call, params=_PARAMS)
     # under a lock: one process compiles, the others wait and load its cache; older integrator versions removed
-    module = load_generated(path, src, stale=f"{_PREFIX}*.py", lock=True)
-    _ENTRY = module.run
-    return _ENTRY
+    module = load_generated(path, src, stale=f"{_PREFIX}{_kind(inplace)}*.py", lock=True)
+    run = _ENTRY[inplace] = module.run
+    return run
 
 
 #: Set in the child of :func:`compile_in_background` (and by users who want no child process at all).
@@ -224,7 +224,7 @@ def compile_in_background() -> bool:
     controller started a child: its workers' in-process CLI calls start none), when numba's JIT is disabled, in the
     child itself, or when ``SWASHPLATE_NO_BACKGROUND_COMPILE`` is set. The child outlives a command that ends
     early (a bad input) and finishes the compilation for the next one; it writes only to the cache directory."""
-    if _BACKGROUND or _ENTRY is not None or os.environ.get(NO_BACKGROUND_ENV):
+    if _BACKGROUND or True in _ENTRY or os.environ.get(NO_BACKGROUND_ENV):
         return False
     from numba.core import config
 
@@ -244,11 +244,11 @@ def compile_in_background() -> bool:
     return True
 
 
-def compiling_elsewhere() -> bool:
+def compiling_elsewhere(inplace: bool = True) -> bool:
     """Whether another process (the background child, a parallel worker) is compiling the entry point now."""
-    if _ENTRY is not None:
+    if inplace in _ENTRY:
         return False
-    p = _path()
+    p = _path(inplace)
     return p.with_suffix(".lock").is_file() and lock_held(p.with_suffix(".lock"))
 
 
