@@ -91,9 +91,17 @@ def _compile_integrator_in_background(args: list[str]) -> None:
     cmd = next((a for a in args if not a.startswith("-")), None)
     if cmd is None or cmd in NO_INTEGRATOR_COMMANDS or "--help" in args:
         return
+    from ..solve._codegen import WHILE_WAITING
     from ..solve._shared import compile_in_background
 
-    compile_in_background()
+    if compile_in_background():  # a first run: it will wait for children, time enough to import its figures' modules
+        WHILE_WAITING.append(_import_figures)
+
+
+def _import_figures() -> None:
+    import importlib
+
+    importlib.import_module("swashplate.report.figures")
 
 
 def main(argv: list[str] | None = None) -> int:

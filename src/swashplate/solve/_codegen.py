@@ -125,13 +125,30 @@ def write_source(path: Path, src: str, stale: str | None = None) -> None:
                 old.unlink(missing_ok=True)
 
 
+#: Callables run once each when this process is about to wait for another process's compilation: work the command
+#: needs later that needs no compiled code (the CLI's, on a first run: importing its figure modules, ~1 s, which would
+#: otherwise come after the run)
+WHILE_WAITING: list = []
+
+
+def run_while_waiting() -> None:
+    """Run (and forget) the :data:`WHILE_WAITING` callables; a failing one is skipped (its work is redone later)."""
+    while WHILE_WAITING:
+        fn = WHILE_WAITING.pop(0)
+        with contextlib.suppress(Exception):
+            fn()
+
+
 def load_generated(path: Path, src: str, stale: str | None = None, lock: bool = False):
     """:func:`write_source`, then import ``path`` as the module named ``path.stem``; ``lock``: under
-    :func:`compile_lock`, for a module whose import compiles (explicit signatures)."""
+    :func:`compile_lock`, for a module whose import compiles (explicit signatures); when another process holds
+    that lock, :func:`run_while_waiting` first."""
     write_source(path, src, stale)
     spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[path.stem] = module
+    if lock and WHILE_WAITING and lock_held(path.with_suffix(".lock")):
+        run_while_waiting()
     with compile_lock(path.with_suffix(".lock")) if lock else contextlib.nullcontext():
         spec.loader.exec_module(module)
     return module

@@ -362,6 +362,10 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
     t_take = time.monotonic() + 5.0  # a child of ours just started takes the lock within its first second or two
     while child is not None and child.poll() is None and not lock_held(lock) and time.monotonic() < t_take:
         time.sleep(0.05)
+    if lock_held(lock):
+        from ..solve._codegen import run_while_waiting
+
+        run_while_waiting()
     t_end = time.monotonic() + SHAPE_JACOBIAN_WAIT_S
     while lock_held(lock) and time.monotonic() < t_end:
         time.sleep(0.05)
