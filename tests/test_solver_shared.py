@@ -147,6 +147,16 @@ def test_cli_starts_the_background_compile_for_commands_that_integrate(monkeypat
         calls.clear()
         cli._compile_integrator_in_background(args)
         assert len(calls) == want, args
+    # a first run (a child started) imports its figures' modules while it waits for the children; others do not
+    from swashplate.solve import _codegen
+
+    monkeypatch.setattr(_codegen, "WHILE_WAITING", [])
+    cli._compile_integrator_in_background(["step", "--out", "o"])
+    assert _codegen.WHILE_WAITING == [cli._import_figures]
+    _codegen.WHILE_WAITING.clear()
+    monkeypatch.setattr(_shared, "compile_in_background", lambda: False)
+    cli._compile_integrator_in_background(["step", "--out", "o"])
+    assert _codegen.WHILE_WAITING == []
 
 
 @njit(cache=False)
@@ -306,3 +316,90 @@ def test_the_two_entry_points_are_two_modules_and_neither_removes_the_other():
     a, b = _shared._path(True), _shared._path(False)
     assert a != b and a.is_file() and b.is_file()
     assert _shared.is_cached(True) and _shared.is_cached(False)
+
+
+def _hold_lock(path, seconds):
+    """A child process holding compile_lock(path) for ``seconds`` (returns once it holds it)."""
+    import subprocess
+    import sys
+    import time
+
+    from swashplate.solve._codegen import lock_held
+
+    code = ("import sys, time; from pathlib import Path; from swashplate.solve._codegen import compile_lock\n"
+            f"with compile_lock(Path({str(path)!r})):\n    print('held', flush=True); time.sleep({seconds})")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "held"
+    t0 = time.monotonic()
+    while not lock_held(path) and time.monotonic() - t0 < 5:
+        time.sleep(0.01)
+    return proc
+
+
+def test_a_waiting_process_does_its_pending_work_first(tmp_path, monkeypatch):
+    """load_generated, when another process holds the module's compile lock, runs the WHILE_WAITING callables (once
+    each; a failing one skipped) before it waits; without a holder it runs none."""
+    from swashplate.solve import _codegen
+
+    done = []
+    monkeypatch.setattr(_codegen, "WHILE_WAITING", [lambda: done.append("a"), lambda: 1 / 0, lambda: done.append("b")])
+    path = tmp_path / "_free_module.py"
+    _codegen.load_generated(path, "X = 1\n", lock=True)
+    assert done == [] and len(_codegen.WHILE_WAITING) == 3
+    path = tmp_path / "_held_module.py"
+    proc = _hold_lock(path.with_suffix(".lock"), 1.0)
+    assert _codegen.load_generated(path, "X = 2\n", lock=True).X == 2
+    proc.wait()
+    assert done == ["a", "b"] and _codegen.WHILE_WAITING == []
+
+
+def test_the_shape_jacobian_is_awaited_from_the_child_after_the_right_hand_side(tmp_path, monkeypatch):
+    """await_shape_jacobian: with a child holding the module's Jacobian lock, this process compiles evaluate first
+    (the child waits for its outputs), runs its pending work, then waits for the lock; a Jacobian compiled already,
+    or no child and no holder, costs nothing. The child gives up (lock released, nothing compiled) when its parent
+    is gone."""
+    import sys
+    import time
+    import types as pytypes
+
+    from swashplate.solve import _codegen
+    from swashplate.systems import specialise
+
+    path = tmp_path / "_shape_module.py"
+    path.write_text("")
+    module = pytypes.ModuleType("_shape_module")
+    module.__file__ = str(path)
+    monkeypatch.setitem(sys.modules, "_shape_module", module)
+    compiled = []
+
+    class Fake:
+        overloads: dict = {}
+        py_func = pytypes.SimpleNamespace(__module__="_shape_module")
+
+        def __init__(self, name):
+            self.name = name
+
+        def compile(self, sig):
+            compiled.append((self.name, time.monotonic()))
+
+    evaluate, jac = Fake("evaluate"), Fake("jacobian_into")
+    monkeypatch.setattr(specialise, "_compile_while_the_child_works", lambda m: compiled.append(("sample", 0.0)))
+    specialise.await_shape_jacobian(evaluate, jac)  # no child of ours, no holder
+    assert compiled == []
+    pending = []
+    monkeypatch.setattr(_codegen, "WHILE_WAITING", [lambda: pending.append(1)])
+    proc = _hold_lock(specialise.jacobian_lock(path), 1.0)
+    t0 = time.monotonic()
+    specialise.await_shape_jacobian(evaluate, jac)
+    proc.wait()
+    assert [c[0] for c in compiled] == ["evaluate", "sample"] and pending == [1]
+    assert time.monotonic() - t0 > 0.5  # it waited for the holder
+    Fake.overloads = {_shared.JAC_INTO_SIGNATURE.args: object()}
+    compiled.clear()
+    specialise.await_shape_jacobian(evaluate, jac)
+    assert compiled == [] and jac in specialise._JACOBIAN_READY
+    # the child, its parent gone: the lock taken and released, nothing compiled
+    dead = proc.pid  # exited above
+    t0 = time.monotonic()
+    specialise.compile_shape_jacobian(str(path), [], dead)
+    assert time.monotonic() - t0 < 5 and not _codegen.lock_held(specialise.jacobian_lock(path))

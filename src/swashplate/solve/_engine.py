@@ -121,8 +121,8 @@ def _copy2(dst, src):
 def _call(kernel, ekernel, inplace, t, y, args, w, dst):
     """``dst = f(t, y)``: ``kernel(t, y, *args)`` returning a new array, or, with ``inplace``, the composed form's
     in-place kernel ``ekernel(t, y, u, p, po, w, dst)`` (``w`` its signal scratch, which then holds every output
-    and input at ``(t, y)``). The generated and per-process entry points pass ``ekernel = None``: numba then types the
-    first form alone (:func:`_call_typed`); this body is the JIT-disabled path."""
+    and input at ``(t, y)``). The shared in-place entry point passes ``kernel = None``, the others ``ekernel = None``:
+    numba then types the one form alone (:func:`_call_typed`); this body is the JIT-disabled path."""
     if ekernel is not None and inplace:
         ekernel(t, y, *args, w, dst)
     else:
