@@ -87,8 +87,8 @@ def test_chain_force_solves_series_equation(u):
 
 @pytest.mark.parametrize("preload", [0.0, 50.0, 565.0, 5000.0])
 def test_chain_force_is_the_series_law_root_over_a_sweep_of_deflections_and_preloads(preload):
-    """The Newton iteration (started from the cubic expansion's root) lands on the root of K (u - s) = F_nut(s)
-    that a bracketing solver finds, through both nut halves loaded and one unloaded, and without preload."""
+    """The Newton iteration lands on the root of K (u - s) = F_nut(s) that a bracketing solver finds, through both
+    nut halves loaded and one unloaded, and without preload."""
     from scipy.optimize import brentq
 
     c = bs.hertz_constant(420e6, 11300.0)

@@ -108,11 +108,6 @@ def chain_force(u_m, k_lin, preload_n, hertz_c):
 
     Returns (force_n, nut_deflection_s_m, tangent_stiffness_n_per_m). r(s) = K_lin(u - s) - F(s) is strictly
     decreasing with r(0) = K_lin u and r(u) = -F(u), so the root lies between 0 and u: safeguarded Newton.
-
-    It starts from the root of the cubic ``K_lin (u - s) = k_0 s + a_3 s^3``, the odd F's Taylor expansion about
-    ``s = 0`` (``k_0 = F'(0) = 3 c delta0^0.5``, ``a_3 = F'''(0) / 6 = -c / (8 delta0^1.5)``), one Newton step on it
-    from the linear guess ``u K_lin / (K_lin + k_0)``: 2.1 iterations on average over the step's deflections
-    against 3.2 from the linear guess (89 against 113 ns per call), to the same tolerance.
     """
     if u_m == 0.0:
         kn = double_nut_stiffness(0.0, preload_n, hertz_c)
@@ -121,14 +116,6 @@ def chain_force(u_m, k_lin, preload_n, hertz_c):
     hi = max(0.0, u_m)
     kn0 = double_nut_stiffness(0.0, preload_n, hertz_c)
     s = u_m * k_lin / (k_lin + kn0)
-    d0 = (preload_n / hertz_c) ** (2.0 / 3.0)
-    if d0 > 0.0:  # the cubic's correction, kept where it stays inside the bracket (else the linear guess)
-        a3 = -hertz_c / (8.0 * d0 * math.sqrt(d0))
-        den = k_lin + kn0 + 3.0 * a3 * s * s
-        if den > 0.0:
-            s3 = s - a3 * s * s * s / den
-            if lo < s3 < hi:
-                s = s3
     for _ in range(60):
         f = double_nut_force(s, preload_n, hertz_c)
         r = k_lin * (u_m - s) - f
