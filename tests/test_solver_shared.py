@@ -403,3 +403,22 @@ def test_the_shape_jacobian_is_awaited_from_the_child_after_the_right_hand_side(
     t0 = time.monotonic()
     specialise.compile_shape_jacobian(str(path), [], dead)
     assert time.monotonic() - t0 < 5 and not _codegen.lock_held(specialise.jacobian_lock(path))
+
+
+def test_the_compile_notice_names_the_entry_point_the_run_needs(monkeypatch, capsys):
+    """A run that needs the entry point for kernels that return arrays says it compiles it even when the in-place one
+    is cached and the background child (which compiles the in-place one) is running; an in-place run then says
+    nothing."""
+    from swashplate.solve import backends
+
+    monkeypatch.setattr(backends, "_ANNOUNCED", set())
+    monkeypatch.setattr(_shared, "is_cached", lambda inplace=True: inplace)
+    monkeypatch.setattr(_shared, "background_started", lambda: 5.0)
+    monkeypatch.setattr(_shared, "compiling_elsewhere", lambda inplace=True: False)
+    backends._announce("Rodas4", None, None, "shared", True)
+    assert capsys.readouterr().err == ""
+    backends._announce("Rodas4", None, None, "shared", False)
+    err = capsys.readouterr().err
+    assert "compiling the compiled integrator" in err and "background" not in err
+    backends._announce("Rodas4", None, None, "shared", False)  # once per process
+    assert capsys.readouterr().err == ""

@@ -135,27 +135,27 @@ def _check_options(system, options: dict, allowed: set, method: str) -> None:
 _ANNOUNCED: set = set()
 
 
-def _announce(method: str, system, run, kind: str) -> None:
+def _announce(method: str, system, run, kind: str, inplace: bool = True) -> None:
     """One line on the terminal when the compiled integrator is about to be compiled (``kind`` of
     :func:`~swashplate.solve._engine.runner`: ``shared`` once per install for every model, ``generated`` once per
-    model, ``process`` once per process)."""
+    model, ``process`` once per process; ``inplace``: which of the two shared entry points)."""
     from . import _shared
     from ._codegen import is_cached
 
-    key = "shared" if kind == "shared" else run
+    key = ("shared", inplace) if kind == "shared" else run
     if key in _ANNOUNCED:  # one entry point serves both compiled methods
         return
     _ANNOUNCED.add(key)
     if kind == "shared":
-        if _shared.is_cached():
+        if _shared.is_cached(inplace):
             return
-        ago = _shared.background_started()
+        ago = _shared.background_started() if inplace else None  # the child compiles the in-place one
         if ago is not None:
             print(f"compiling the model's kernels while the compiled integrator (Rodas4, ROS34PW2) compiles in the "
                   f"background ({ago:.0f} s so far, ~{COMPILE_SECONDS[method]} s in all, once per install)",
                   file=sys.stderr, flush=True)
             return
-        if _shared.compiling_elsewhere():  # a parallel worker's or another command's compilation: no line of ours
+        if _shared.compiling_elsewhere(inplace):  # a parallel worker's or another command's compilation: no line of ours
             return
         print(f"compiling the compiled integrator (Rodas4, ROS34PW2) for every model (once per install, then loaded "
               f"from the disk cache, ~{COMPILE_SECONDS[method]} s)", file=sys.stderr, flush=True)
@@ -206,7 +206,7 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
             inplace = None  # a Jacobian of the user's own: the forms that return arrays
         entry, kind = _engine.runner(system.kernel, jac, tuple(system.kernel_args),
                                      None if inplace is None else inplace[:2])
-        _announce(method, system, entry, kind)
+        _announce(method, system, entry, kind, inplace is not None)
         if kind == "shared" and inplace is not None and jac is not None:
             from ..systems.specialise import await_shape_jacobian
 

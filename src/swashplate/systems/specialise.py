@@ -355,7 +355,7 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
         return
     lock = jacobian_lock(Path(file))
     child = _JACOBIAN_CHILDREN.get(str(Path(file)))
-    if child is None and not lock_held(lock):  # no child of ours, nor another process's, on this Jacobian
+    if child is None and not (lock.is_file() and lock_held(lock)):  # no child of ours, nor another process's
         return
     evaluate.compile(EVALUATE_SIGNATURE.args)
     _compile_while_the_child_works(module)
