@@ -250,3 +250,66 @@ def test_the_interruption_line_is_written_once_per_command(capsys):
     assert interrupt.say(15)
     lines = capsys.readouterr().err.splitlines()
     assert [ln.split(":")[0] for ln in lines] == ["interrupted (SIGINT)", "interrupted (SIGTERM)"]
+
+
+def test_a_result_lost_with_its_worker_after_it_finished_is_computed_again(monkeypatch):
+    """evaluate: a finished case whose result cannot be fetched (its worker died first) is submitted again, up to
+    ``retries`` times, then recorded as lost; a case whose task errored is lost at once."""
+    import distributed
+
+    from swashplate.study import runner
+
+    class Fut:
+        def __init__(self, key, status, value=None):
+            self.key, self.status, self.value = key, status, value
+
+        def result(self):
+            if isinstance(self.value, Exception):
+                raise self.value
+            return self.value
+
+        def exception(self):
+            return self.value
+
+        def release(self):
+            pass
+
+        def done(self):
+            return True
+
+    fates = {"a": ["gone", "ok"], "b": ["gone", "gone", "gone"], "c": ["error"]}
+    submitted = []
+
+    class Client:
+        def submit(self, fn, case, key, pure, retries):
+            submitted.append(key)
+            fate = fates[case.key].pop(0) if fates[case.key] else "gone"
+            if fate == "ok":
+                return Fut(key, "finished", {"case_index": case.index, "status": "ok"})
+            if fate == "error":
+                return Fut(key, "error", RuntimeError("boom"))
+            return Fut(key, "finished", KeyError("lost with its worker"))
+
+        def cancel(self, futs):
+            pass
+
+    class AsCompleted:
+        def __init__(self, futs):
+            self.queue = list(futs)
+
+        def add(self, f):
+            self.queue.append(f)
+
+        def __iter__(self):
+            while self.queue:
+                yield self.queue.pop(0)
+
+    monkeypatch.setattr(distributed, "as_completed", AsCompleted)
+    cases = [runner.Case(index=i, key=k, inputs={}, experiment="step", options={}, solver={}) for i, k in enumerate("abc")]
+    rows = {r["case_index"]: r for r in runner.evaluate(Client(), cases, retries=2, token="t")}
+    assert rows[0]["status"] == "ok"
+    assert rows[1]["status"] == "lost" and "lost with its worker" in rows[1]["error"]
+    assert rows[2]["status"] == "lost" and "boom" in rows[2]["error"]
+    assert sorted(k for k in submitted if "-b-" in k) == ["swashplate-case-b-1-t", "swashplate-case-b-1-t-again1",
+                                                          "swashplate-case-b-1-t-again2"]
+    assert [k for k in submitted if "-c-" in k] == ["swashplate-case-c-2-t"]

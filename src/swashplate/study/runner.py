@@ -240,7 +240,9 @@ def evaluate(client, cases: Iterable[Case], *, retries: int = 3, token: str | No
     """Submit every case and yield each row as it completes (order of completion).
 
     A future that errors (the worker died too often: ``KilledWorker``; or ``run_case`` itself failed after
-    ``retries``) yields a row with status ``"lost"``. Outstanding tasks are cancelled if the caller stops early.
+    ``retries``) yields a row with status ``"lost"``. A case whose result went with its worker after it finished (the
+    fetch fails, or the future was cancelled with it) is submitted again, up to ``retries`` times. Outstanding tasks
+    are cancelled if the caller stops early.
     """
     from distributed import as_completed
 
@@ -249,16 +251,30 @@ def evaluate(client, cases: Iterable[Case], *, retries: int = 3, token: str | No
     for c in cases:
         f = client.submit(run_case, c, key=f"swashplate-case-{c.key}-{c.index}-{token}", pure=False, retries=retries)
         futures[f] = c
+    again: dict[int, int] = {}  # case index -> times resubmitted after its result was lost with its worker
     try:
-        for fut in as_completed(futures):
+        ac = as_completed(futures)
+        for fut in ac:
             case = futures[fut]
+            exc = None
             if fut.status == "finished":
                 try:
                     row = fut.result()
-                except Exception as exc:  # noqa: BLE001 - the data was lost between completion and fetch
-                    row = _lost_row(case, exc)
+                except Exception as e:  # noqa: BLE001 - the data was lost between completion and fetch
+                    exc, row = e, None
             else:
                 exc = fut.exception() if fut.status == "error" else None
+                row = None
+            if row is None and fut.status != "error" and again.get(case.index, 0) < retries:
+                # finished on a worker that died before its result was fetched (or cancelled with it): compute again
+                n = again[case.index] = again.get(case.index, 0) + 1
+                f = client.submit(run_case, case, key=f"swashplate-case-{case.key}-{case.index}-{token}-again{n}",
+                                  pure=False, retries=retries)
+                futures[f] = case
+                ac.add(f)
+                fut.release()
+                continue
+            if row is None:
                 row = _lost_row(case, exc)
             fut.release()
             yield row
