@@ -131,18 +131,13 @@ def _call(kernel, ekernel, inplace, t, y, args, w, dst):
 
 @overload(_call, inline="always")
 def _call_typed(kernel, ekernel, inplace, t, y, args, w, dst):
-    if isinstance(kernel, types.NoneType):  # the in-place entry point (._shared)
+    # every entry point passes one form and None for the other (the in-place shared one: kernel = None)
+    if isinstance(kernel, types.NoneType):
         def impl(kernel, ekernel, inplace, t, y, args, w, dst):
             ekernel(t, y, args[0], args[1], args[2], w, dst)
-    elif isinstance(ekernel, types.NoneType):
-        def impl(kernel, ekernel, inplace, t, y, args, w, dst):
-            _copy(dst, kernel(t, y, *args))
     else:
         def impl(kernel, ekernel, inplace, t, y, args, w, dst):
-            if inplace:
-                ekernel(t, y, args[0], args[1], args[2], w, dst)
-            else:
-                _copy(dst, kernel(t, y, *args))
+            _copy(dst, kernel(t, y, *args))
     return impl
 
 
@@ -158,18 +153,12 @@ def _jac_call(jac, ejac, inplace, t, y, args, w, have_w, J):
 
 @overload(_jac_call, inline="always")
 def _jac_call_typed(jac, ejac, inplace, t, y, args, w, have_w, J):
-    if isinstance(jac, types.NoneType):  # the in-place entry point (._shared)
+    if isinstance(jac, types.NoneType):  # as _call_typed
         def impl(jac, ejac, inplace, t, y, args, w, have_w, J):
             ejac(t, y, args[0], args[1], args[2], w, have_w, J)
-    elif isinstance(ejac, types.NoneType):
-        def impl(jac, ejac, inplace, t, y, args, w, have_w, J):
-            _copy2(J, jac(t, y, *args))
     else:
         def impl(jac, ejac, inplace, t, y, args, w, have_w, J):
-            if inplace:
-                ejac(t, y, args[0], args[1], args[2], w, have_w, J)
-            else:
-                _copy2(J, jac(t, y, *args))
+            _copy2(J, jac(t, y, *args))
     return impl
 
 
