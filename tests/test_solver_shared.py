@@ -1,6 +1,7 @@
 """The one compiled integrator entry point shared by every kernel in the composed form (solve/_shared.py)."""
 
 import math
+import sys
 
 import numpy as np
 from numba import njit
@@ -147,12 +148,14 @@ def test_cli_starts_the_background_compile_for_commands_that_integrate(monkeypat
         calls.clear()
         cli._compile_integrator_in_background(args)
         assert len(calls) == want, args
-    # a first run (a child started) imports its figures' modules while it waits for the children; others do not
+    # a first run (a child started) imports the modules it needs last while it waits for the children; others do not
     from swashplate.solve import _codegen
 
     monkeypatch.setattr(_codegen, "WHILE_WAITING", [])
     cli._compile_integrator_in_background(["step", "--out", "o"])
-    assert _codegen.WHILE_WAITING == [cli._import_figures]
+    assert _codegen.WHILE_WAITING == [cli._import_late_modules]
+    cli._import_late_modules()
+    assert all(name in sys.modules for name in cli.LATE_MODULES)
     _codegen.WHILE_WAITING.clear()
     monkeypatch.setattr(_shared, "compile_in_background", lambda: False)
     cli._compile_integrator_in_background(["step", "--out", "o"])

@@ -94,14 +94,20 @@ def _compile_integrator_in_background(args: list[str]) -> None:
     from ..solve._codegen import WHILE_WAITING
     from ..solve._shared import compile_in_background
 
-    if compile_in_background():  # a first run: it will wait for children, time enough to import its figures' modules
-        WHILE_WAITING.append(_import_figures)
+    if compile_in_background():  # a first run: it will wait for children, time enough to import what it needs last
+        WHILE_WAITING.append(_import_late_modules)
 
 
-def _import_figures() -> None:
+#: Imported by a first run while it waits for its background compilations, instead of after the simulation: the
+#: figures' modules (matplotlib, ~0.4 s) and python-control (the step metrics, ~0.6 s).
+LATE_MODULES = ("swashplate.report.figures", "control")
+
+
+def _import_late_modules() -> None:
     import importlib
 
-    importlib.import_module("swashplate.report.figures")
+    for name in LATE_MODULES:
+        importlib.import_module(name)
 
 
 def main(argv: list[str] | None = None) -> int:

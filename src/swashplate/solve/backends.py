@@ -42,7 +42,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import BDF, LSODA, OdeSolution, Radau
 
 from ..errors import SolverError
 from ._constants import ROSW_ATOL_FACTOR
@@ -74,13 +73,13 @@ def _no_jac_option(system, options: dict, method: str) -> dict:
     return options
 
 
-_SCIPY = {"LSODA": LSODA, "BDF": BDF, "Radau": Radau}
-
-
 def _scipy_backend(method: str):
-    cls = _SCIPY[method]
-
     def run(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
+        # imported here: scipy.integrate takes ~0.5 s to import, and the compiled integrators (the defaults), the
+        # background compilations and the pool workers never use it
+        from scipy import integrate
+
+        cls = getattr(integrate, method)
         options = _no_jac_option(system, dict(options), method)
         if system.jac is not None:
             options["jac"] = system.jac
@@ -99,7 +98,7 @@ def _scipy_backend(method: str):
         ok = solver.status == "finished"
         t_steps = np.array(ts)
         if interpolants:
-            sol = OdeSolution(t_steps, interpolants)
+            sol = integrate.OdeSolution(t_steps, interpolants)
         else:
             y_first = np.asarray(y0, float)
 

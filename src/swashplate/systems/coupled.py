@@ -47,7 +47,9 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     moment on the plate at rest at ``angle_rad``."""
     from .blocks.pump_sources import swash_value
 
-    x_ch, circuit = start_states(pump, swash_value(t0, pump.swash_block.p)[0])
+    # the kernel's Python body: one value, and the coupled system (the plate drives the pump) never compiles the
+    # swash source (a first run: ~0.5 s of compilation less; the same number, a table's interpolation compiled)
+    x_ch, circuit = start_states(pump, float(swash_value.py_func(t0, pump.swash_block.p)[0]))
     chambers = Block(pump.chambers.name, pump.chambers.spec, pump.chambers.p, x_ch)
     shaft = block_output(pump.shaft, t0)
     line = {ab: block_output(circuit.block(node), t0)["pressure"] for ab, node in (("a", circuit.node_a),
