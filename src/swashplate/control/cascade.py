@@ -25,9 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from numba import njit
-
 from ..physics.drivetrain import screw_conversion_factor
+from ..physics.jit import compiled_only
 
 __all__ = ["CascadeGains", "gains_from_bandwidths", "clamp", "pi_loop", "pid_law", "SinglePidGains", "single_pid_gains"]
 
@@ -73,7 +72,7 @@ def gains_from_bandwidths(params) -> CascadeGains:
     )
 
 
-@njit(cache=True)
+@compiled_only
 def clamp(u, limit):
     """clamp(u, -limit, limit)."""
     if u > limit:
@@ -83,7 +82,7 @@ def clamp(u, limit):
     return u
 
 
-@njit(cache=True)
+@compiled_only
 def pi_loop(error, integral, kp, ti_s, limit, feedforward):
     """One PI loop with output clamp and back-calculation anti-windup.
 
@@ -98,7 +97,7 @@ def pi_loop(error, integral, kp, ti_s, limit, feedforward):
     return u_sat, di
 
 
-@njit(cache=True)
+@compiled_only
 def pid_law(error, integral, kp, ti_s, limit, feedforward, anti_windup):
     """:func:`pi_loop` with the anti-windup switchable: ``anti_windup = 0`` integrates the error alone, however
     deep the output is in its clamp (how many Simulink PID models run: the integrator winds up)."""
@@ -113,7 +112,7 @@ def pid_law(error, integral, kp, ti_s, limit, feedforward, anti_windup):
     return u_sat, di
 
 
-@njit(cache=True)
+@compiled_only
 def pid_law_slopes(error, integral, kp, ti_s, limit, feedforward, anti_windup):
     """``(d u_sat / dv, d di / dv)`` of :func:`pid_law` with respect to ``v = kp e + I + feedforward`` (the error's
     own ``kp / ti`` term of ``di`` is the caller's): ``s`` = 1 inside the clamp (its ends included, as

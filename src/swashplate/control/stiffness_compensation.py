@@ -33,9 +33,8 @@ torque (HIWIN preload drag) and shortens its life; holding it only during moves 
 
 from __future__ import annotations
 
-from numba import njit
-
 from ..physics.ball_screw import hertz_constant
+from ..physics.jit import compiled_only
 from ..physics.piezo import polynomial, polynomial_slope
 from ..physics.preload_loop import delivered_force, linear_share
 
@@ -69,7 +68,7 @@ def stack_force_limit(params) -> float:
     return min(y_max, params.piezo_preload.blocking_force_n)
 
 
-@njit(cache=True)
+@compiled_only
 def invert_polynomial(y, k1, k2, dp, u_min, u_max):
     """u in [u_min, u_max] with k1 u^3 + k2 u^2 + d_p u = y (monotone when 3 k1 dp > k2^2; bracketed Newton)."""
     lo = u_min
@@ -95,7 +94,7 @@ def invert_polynomial(y, k1, k2, dp, u_min, u_max):
     return u
 
 
-@njit(cache=True)
+@compiled_only
 def preload_request(load_abs_n, angle_error_rad, base_preload_n, deliverable_n, margin, move_threshold_rad,
                     move_fraction):
     """Delivered piezo force (N) the law asks for (see the module docstring), within [0, deliverable_n]."""

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import compiled_only
 
 __all__ = [
     "torsional_stiffness",
@@ -44,50 +44,50 @@ __all__ = [
 ]
 
 
-@njit(cache=True)
+@compiled_only
 def torsional_stiffness(shear_modulus_pa, nominal_diameter_m, bearing_to_nut_m):
     """K_theta = G pi d^4 / (32 B), N*m/rad  (Eq 7)."""
     return shear_modulus_pa * math.pi * nominal_diameter_m**4 / (32.0 * bearing_to_nut_m)
 
 
-@njit(cache=True)
+@compiled_only
 def axial_shaft_stiffness(youngs_modulus_pa, root_diameter_m, bearing_to_nut_m):
     """K_s = pi d_r^2 E / (4 B), N/m  (Eq 8)."""
     return math.pi * root_diameter_m**2 * youngs_modulus_pa / (4.0 * bearing_to_nut_m)
 
 
-@njit(cache=True)
+@compiled_only
 def linear_chain_stiffness(k1_m_per_rad, k_theta, k_s):
     """1/K_lin = K1^2/K_theta + 1/K_s (Eq 6 without the nut's contact compliance), N/m."""
     return 1.0 / (k1_m_per_rad * k1_m_per_rad / k_theta + 1.0 / k_s)
 
 
-@njit(cache=True)
+@compiled_only
 def catalogue_nut_stiffness(catalogue_rigidity_n_per_m, dynamic_load_rating_n, preload_n):
     """K_N = 0.8 K (F_pre / (0.1 C))^(1/3), N/m  (Eq 8, HIWIN nut rigidity law)."""
     return 0.8 * catalogue_rigidity_n_per_m * (preload_n / (0.1 * dynamic_load_rating_n)) ** (1.0 / 3.0)
 
 
-@njit(cache=True)
+@compiled_only
 def hertz_constant(catalogue_rigidity_n_per_m, dynamic_load_rating_n):
     """c of F = c delta^(3/2) per nut half, from 3 c^(2/3) F^(1/3) = 0.8 K (F / (0.1 C))^(1/3), N/m^1.5."""
     c23 = 0.8 * catalogue_rigidity_n_per_m / (3.0 * (0.1 * dynamic_load_rating_n) ** (1.0 / 3.0))
     return c23**1.5
 
 
-@njit(cache=True)
+@compiled_only
 def _pos15(x):
     return x * math.sqrt(x) if x > 0.0 else 0.0
 
 
-@njit(cache=True)
+@compiled_only
 def double_nut_force(s_m, preload_n, hertz_c):
     """F(s) = c [(delta0 + s)_+^1.5 - (delta0 - s)_+^1.5], delta0 = (F_pre / c)^(2/3)  (N)."""
     d0 = (preload_n / hertz_c) ** (2.0 / 3.0)
     return hertz_c * (_pos15(d0 + s_m) - _pos15(d0 - s_m))
 
 
-@njit(cache=True)
+@compiled_only
 def double_nut_stiffness(s_m, preload_n, hertz_c):
     """dF/ds = 1.5 c [(delta0 + s)_+^0.5 + (delta0 - s)_+^0.5]  (N/m)."""
     d0 = (preload_n / hertz_c) ** (2.0 / 3.0)
@@ -96,13 +96,13 @@ def double_nut_stiffness(s_m, preload_n, hertz_c):
     return 1.5 * hertz_c * ((math.sqrt(a) if a > 0.0 else 0.0) + (math.sqrt(b) if b > 0.0 else 0.0))
 
 
-@njit(cache=True)
+@compiled_only
 def disengagement_load(preload_n):
     """External load at which one nut half unloads: 2^(3/2) F_pre."""
     return 2.0**1.5 * preload_n
 
 
-@njit(cache=True)
+@compiled_only
 def chain_force(u_m, k_lin, preload_n, hertz_c):
     """Elastic force of the chain for total deflection u: solve K_lin (u - s) = F_nut(s).
 
@@ -136,7 +136,7 @@ def chain_force(u_m, k_lin, preload_n, hertz_c):
     return k_lin * (u_m - s), s, k_lin * kn / (k_lin + kn)
 
 
-@njit(cache=True)
+@compiled_only
 def series_stiffness(k1_m_per_rad, k_theta, k_s, k_nut):
     """1/K_T = K1^2/K_theta + 1/K_s + 1/K_N  (Eqs 6 and 8), N/m."""
     return 1.0 / (k1_m_per_rad * k1_m_per_rad / k_theta + 1.0 / k_s + 1.0 / k_nut)

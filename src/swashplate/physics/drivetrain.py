@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import compiled_only
 
 __all__ = [
     "screw_conversion_factor",
@@ -26,19 +26,19 @@ __all__ = [
 ]
 
 
-@njit(cache=True)
+@compiled_only
 def screw_conversion_factor(lead_m):
     """K1 = P_h / (2 pi), metres of nut travel per radian of screw (Eq 1)."""
     return lead_m / (2.0 * math.pi)
 
 
-@njit(cache=True)
+@compiled_only
 def coupling_torque(twist_rad, twist_rate_rad_s, stiffness_nm_per_rad, damping_nm_s_per_rad):
     """T_in = k_c (theta0 - theta1) + c_c (omega0 - omega1)."""
     return stiffness_nm_per_rad * twist_rad + damping_nm_s_per_rad * twist_rate_rad_s
 
 
-@njit(cache=True)
+@compiled_only
 def smooth_sign(x, width):
     """tanh(x / width): a smooth sgn(x) with transition width ``width`` (same unit as x)."""
     return math.tanh(x / width)
@@ -50,7 +50,7 @@ def preload_drag_coefficient(nominal_diameter_m: float, lead_m: float) -> float:
     return 0.05 / math.sqrt(tan_beta)
 
 
-@njit(cache=True)
+@compiled_only
 def screw_friction_torque(speed_rad_s, base_torque_nm, drag_coefficient, preload_n, lead_m, smoothing_rad_s):
     """T_f sgn(omega) with T_f = T_0 + K_p F_pre P_h / (2 pi) (bearing/seal drag + HIWIN preload drag)."""
     t_f = base_torque_nm + drag_coefficient * preload_n * lead_m / (2.0 * math.pi)

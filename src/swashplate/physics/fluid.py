@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import compiled_only
 
 __all__ = [
     "softplus",
@@ -32,7 +32,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True)
+@compiled_only
 def softplus(x: float, w: float) -> float:
     """Smooth ramp ``w·ln(1 + e^{x/w})`` ≈ ``max(x, 0)``, overflow-safe; width ``w`` > 0.
 
@@ -48,7 +48,7 @@ def softplus(x: float, w: float) -> float:
     return w * math.log1p(math.exp(u))
 
 
-@njit(cache=True)
+@compiled_only
 def sigmoid(x: float, w: float) -> float:
     """Logistic step ``1/(1 + e^{-x/w})``, the derivative of :func:`softplus`; overflow-safe."""
     u = x / w
@@ -58,7 +58,7 @@ def sigmoid(x: float, w: float) -> float:
     return e / (1.0 + e)
 
 
-@njit(cache=True)
+@compiled_only
 def effective_bulk_modulus(
     p: float, k_liquid: float, air_fraction: float, p_ref: float, polytropic_n: float, p_floor: float
 ) -> float:
@@ -82,7 +82,7 @@ def effective_bulk_modulus(
     return (vl + vg) / (vl / k_liquid + vg / (polytropic_n * pe))
 
 
-@njit(cache=True)
+@compiled_only
 def cavitation_factor(p: float, net_inflow: float, p_cav: float) -> float:
     """Factor on ``dp/dt`` that keeps an absolute pressure from going below zero (a gaseous-cavitation clamp).
 
@@ -99,7 +99,7 @@ def cavitation_factor(p: float, net_inflow: float, p_cav: float) -> float:
     return pp / (pp + p_cav)
 
 
-@njit(cache=True)
+@compiled_only
 def volume_pressure_rate(
     p: float, net_inflow: float, volume: float, k_liquid: float, air_fraction: float, p_ref: float,
     polytropic_n: float, p_cav: float,
@@ -116,7 +116,7 @@ def volume_pressure_rate(
     return k / volume * stored, stored
 
 
-@njit(cache=True)
+@compiled_only
 def orifice_flow(dp: float, cd_area: float, rho: float, dp_transition: float) -> float:
     """Turbulent orifice flow with a regularised square root, m³/s (positive in the direction of ``dp``).
 
@@ -128,13 +128,13 @@ def orifice_flow(dp: float, cd_area: float, rho: float, dp_transition: float) ->
     return cd_area * math.sqrt(2.0 / rho) * dp / (dp * dp + dp_transition * dp_transition) ** 0.25
 
 
-@njit(cache=True)
+@compiled_only
 def orifice_conductance_at_zero(cd_area: float, rho: float, dp_transition: float) -> float:
     """Slope ``dQ/dΔp`` of :func:`orifice_flow` at ``Δp = 0``: ``C_d A sqrt(2/ρ)/sqrt(Δp_t)``, m³/(s·Pa)."""
     return cd_area * math.sqrt(2.0 / rho) / math.sqrt(dp_transition)
 
 
-@njit(cache=True)
+@compiled_only
 def laminar_annulus_conductance(diameter: float, gap: float, length: float, viscosity: float, eccentricity: float) -> float:
     """Leakage conductance of an annular gap (piston in bore), m³/(s·Pa).
 
@@ -145,7 +145,7 @@ def laminar_annulus_conductance(diameter: float, gap: float, length: float, visc
     return math.pi * diameter * gap**3 * (1.0 + 1.5 * eccentricity * eccentricity) / (12.0 * viscosity * length)
 
 
-@njit(cache=True)
+@compiled_only
 def slipper_conductance(gap: float, r_inner: float, r_outer: float, viscosity: float) -> float:
     """Leakage conductance of a hydrostatic slipper (radial flow across a flat annular land), m³/(s·Pa).
 
@@ -154,7 +154,7 @@ def slipper_conductance(gap: float, r_inner: float, r_outer: float, viscosity: f
     return math.pi * gap**3 / (6.0 * viscosity * math.log(r_outer / r_inner))
 
 
-@njit(cache=True)
+@compiled_only
 def smooth_ramp(x: float, w: float) -> float:
     """C¹ ramp with compact support: ``0`` for ``x ≤ 0``, ``x²/(2w)`` for ``0 < x < w``, ``x - w/2`` beyond.
 
@@ -168,7 +168,7 @@ def smooth_ramp(x: float, w: float) -> float:
     return x - 0.5 * w
 
 
-@njit(cache=True)
+@compiled_only
 def smooth_valve_flow(dp: float, p_crack: float, gain: float, width: float) -> float:
     """Pressure-relief or check valve: ``Q = G · r(Δp - p_crack, w)``, m³/s (``≥ 0``), ``r`` = :func:`smooth_ramp`.
 
@@ -187,7 +187,7 @@ def smooth_valve_flow(dp: float, p_crack: float, gain: float, width: float) -> f
 # finite differences in tests/test_jacobians.py)
 
 
-@njit(cache=True)
+@compiled_only
 def smooth_ramp_slope(x: float, w: float) -> float:
     """``d/dx`` :func:`smooth_ramp`: 0 for ``x ≤ 0``, ``x/w`` on ``(0, w)``, 1 beyond."""
     if x <= 0.0:
@@ -197,7 +197,7 @@ def smooth_ramp_slope(x: float, w: float) -> float:
     return 1.0
 
 
-@njit(cache=True)
+@compiled_only
 def orifice_flow_slopes(dp: float, cd_area: float, rho: float, dp_transition: float) -> tuple[float, float]:
     """``(∂Q/∂Δp, ∂Q/∂(C_d A))`` of :func:`orifice_flow`: with ``S = Δp² + Δp_t²``,
     ``∂Q/∂Δp = C_d A sqrt(2/ρ) S^{-1/4} (1 - Δp²/(2S))`` and ``∂Q/∂(C_d A) = sqrt(2/ρ) Δp S^{-1/4}``."""
@@ -206,7 +206,7 @@ def orifice_flow_slopes(dp: float, cd_area: float, rho: float, dp_transition: fl
     return cd_area * g * (1.0 - 0.5 * dp * dp / s), g * dp
 
 
-@njit(cache=True)
+@compiled_only
 def effective_bulk_modulus_slope(
     p: float, k_liquid: float, air_fraction: float, p_ref: float, polytropic_n: float, p_floor: float
 ) -> tuple[float, float]:
@@ -226,7 +226,7 @@ def effective_bulk_modulus_slope(
     return num / den, (dnum * den - num * dden) / (den * den) * dpe
 
 
-@njit(cache=True)
+@compiled_only
 def cavitation_factor_slope(p: float, net_inflow: float, p_cav: float) -> tuple[float, float]:
     """``(c, dc/dp)`` of :func:`cavitation_factor` (``c`` does not vary with the inflow on either side of 0; the
     rate ``c · Q`` is continuous there): ``dc/dp = p_cav σ(p/p_cav)/(p⁺ + p_cav)²`` when emptying, else 0."""

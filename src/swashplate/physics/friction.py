@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .jit import compiled_only
 
 __all__ = ["gaussian", "stribeck", "lugre_state_rate", "lugre_force", "lugre_steady_force", "dahl_state_rate"]
 
@@ -26,7 +27,7 @@ __all__ = ["gaussian", "stribeck", "lugre_state_rate", "lugre_force", "lugre_ste
 EXP_ZERO_BEYOND = 746.0
 
 
-@njit(cache=True)
+@compiled_only
 def gaussian(r):
     """``exp(-r^2)``, the same number as ``math.exp(-r * r)`` to the last bit (NaN for NaN), without libm's underflow
     path."""
@@ -34,26 +35,26 @@ def gaussian(r):
     return 0.0 if rr >= EXP_ZERO_BEYOND else math.exp(-rr)  # NaN: exp's NaN
 
 
-@njit(cache=True)
+@compiled_only
 def stribeck(v, coulomb_n, static_n, stribeck_velocity_m_s):
     """g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2)  (Eq 16)."""
     r = v / stribeck_velocity_m_s
     return coulomb_n + (static_n - coulomb_n) * gaussian(r)
 
 
-@njit(cache=True)
+@compiled_only
 def lugre_state_rate(v, z, sigma0, coulomb_n, static_n, stribeck_velocity_m_s):
     """dz/dt = v - sigma0 |v| z / g(v)  (Eq 15)."""
     return v - sigma0 * abs(v) * z / stribeck(v, coulomb_n, static_n, stribeck_velocity_m_s)
 
 
-@njit(cache=True)
+@compiled_only
 def lugre_force(v, z, zdot, sigma0, sigma1, sigma2):
     """F_f = sigma0 z + sigma1 dz/dt + sigma2 v  (Eq 14)."""
     return sigma0 * z + sigma1 * zdot + sigma2 * v
 
 
-@njit(cache=True)
+@compiled_only
 def dahl_state_rate(v, z, sigma0, coulomb_n):
     """Dahl model (Dahl 1968; Olsson et al., Eur. J. Control 4, 1998, §3.2): dz/dt = v - sigma0 |v| z / F_c,
     F = sigma0 z (+ sigma2 v). Steady sliding: F = F_c sgn(v); no Stribeck effect, no stiction peak."""

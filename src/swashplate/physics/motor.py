@@ -9,18 +9,18 @@ clamp on the armature voltage (DC bus); both live in the controller (``control/c
 
 from __future__ import annotations
 
-from numba import njit
+from .jit import compiled_only
 
 __all__ = ["armature_current_rate", "motor_torque"]
 
 
-@njit(cache=True)
+@compiled_only
 def armature_current_rate(voltage_v, current_a, speed_rad_s, resistance_ohm, inductance_h, back_emf_v_s_per_rad):
     """di/dt = (V - R i - C_e omega0) / L  (Eqs 11-12)."""
     return (voltage_v - resistance_ohm * current_a - back_emf_v_s_per_rad * speed_rad_s) / inductance_h
 
 
-@njit(cache=True)
+@compiled_only
 def motor_torque(current_a, torque_constant_nm_per_a):
     """T_m = K_2 i  (Eq 13)."""
     return torque_constant_nm_per_a * current_a

@@ -39,6 +39,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .jit import compiled_only
+
 __all__ = [
     "PARAM_NAMES",
     "TABLE2",
@@ -77,7 +79,7 @@ def saturation_bound(alpha: float, beta: float, lam: float) -> float:
     return alpha / (beta + lam)
 
 
-@njit(cache=True)
+@compiled_only
 def _phi(x):
     """φ(x) = (1 − e^{−x})/x, accurate at x → 0 (φ(0) = 1) and for negative x."""
     if abs(x) < 1e-8:
@@ -85,7 +87,7 @@ def _phi(x):
     return -math.expm1(-x) / x
 
 
-@njit(cache=True)
+@compiled_only
 def _log1p_ratio(x):
     """ln(1 + x)/x, with the limit 1 at x → 0."""
     if abs(x) < 1e-8:
@@ -103,7 +105,7 @@ def _linear_piece(g, d, alpha, c):
     return g * (1.0 + em) - alpha * d * em / x
 
 
-@njit(cache=True)
+@compiled_only
 def _advance(g, d, alpha, c1, c2):
     """Exact solution of dg/dΔ = α − c₁g (g ≥ 0), α − c₂g (g < 0) after travelling Δ = d ≥ 0."""
     if g < 0.0:
@@ -120,7 +122,7 @@ def _advance(g, d, alpha, c1, c2):
     return _linear_piece(g, d, alpha, c1)
 
 
-@njit(cache=True)
+@compiled_only
 def hysteresis_step(h, du, alpha, beta, lam):
     """Exact update of ḣ = α u̇ − β|u̇|h − λu̇|h| (Eq 17) over one step on which u changes linearly by ``du``."""
     if du >= 0.0:
@@ -128,13 +130,13 @@ def hysteresis_step(h, du, alpha, beta, lam):
     return -_advance(-h, -du, alpha, beta + lam, beta - lam)
 
 
-@njit(cache=True)
+@compiled_only
 def hysteresis_rate(h, udot, alpha, beta, lam):
     """ḣ = α u̇ − β |u̇| h − λ u̇ |h| (Eq 17): the operator as a time derivative, for ODE integrators."""
     return alpha * udot - beta * abs(udot) * h - lam * udot * abs(h)
 
 
-@njit(cache=True)
+@compiled_only
 def hysteresis_slopes(h, udot, alpha, beta, lam):
     """``(dh'/dh, dh'/du')`` of :func:`hysteresis_rate`:
     ``-beta |u'| - lambda u' sgn(h)`` and ``alpha - beta sgn(u') h - lambda |h|``."""
@@ -143,7 +145,7 @@ def hysteresis_slopes(h, udot, alpha, beta, lam):
     return -beta * abs(udot) - lam * udot * sh, alpha - beta * su * h - lam * abs(h)
 
 
-@njit(cache=True)
+@compiled_only
 def _hysteresis_path(u, alpha, beta, lam, h0, out):
     h = h0
     out[0] = h
@@ -163,13 +165,13 @@ def hysteresis(u, alpha: float, beta: float, lam: float, h0: float = 0.0) -> np.
     return out
 
 
-@njit(cache=True)
+@compiled_only
 def polynomial(u, k1, k2, dp):
     """The anhysteretic part k1 u³ + k2 u² + d_p u of Eq 17 (Horner form)."""
     return ((k1 * u + k2) * u + dp) * u
 
 
-@njit(cache=True)
+@compiled_only
 def polynomial_slope(u, k1, k2, dp):
     """``d/du`` of :func:`polynomial`: ``3 k1 u^2 + 2 k2 u + d_p``."""
     return (3.0 * k1 * u + 2.0 * k2) * u + dp
@@ -194,7 +196,7 @@ def _theta(theta) -> np.ndarray:
     return th
 
 
-@njit(cache=True)
+@compiled_only
 def _swarm_forward(theta, u, out):
     n = theta.shape[0]
     m = u.shape[0]
@@ -218,7 +220,7 @@ def swarm_forward(theta, u) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------------- inverse model
-@njit(cache=True)
+@compiled_only
 def _branch_force(u, s, h_prev, u_prev, k1, k2, dp, alpha, beta, lam):
     """Force and dY/du at voltage u reached from (u_prev, h_prev) by a linear move in direction s."""
     h = hysteresis_step(h_prev, u - u_prev, alpha, beta, lam)
@@ -229,7 +231,7 @@ def _branch_force(u, s, h_prev, u_prev, k1, k2, dp, alpha, beta, lam):
     return y, dy, h
 
 
-@njit(cache=True)
+@compiled_only
 def inverse_step(y_d, h_prev, u_prev, k1, k2, dp, alpha, beta, lam, u_min, u_max):
     """The voltage u that makes Eq 17 produce force ``y_d`` at the next sample, and the state h it leaves.
 
@@ -302,12 +304,12 @@ def inverse_bouc_wen(y_d, theta, u_min: float, u_max: float, u0: float = 0.0, h0
 
 
 # ------------------------------------------------------------------------------ hysteretic oscillator (NS)
-@njit(cache=True)
+@compiled_only
 def _osc_rhs(y, v, z, u, m, c, k, alpha, beta, lam):
     return v, (u - c * v - k * y - z) / m, hysteresis_rate(z, v, alpha, beta, lam)
 
 
-@njit(cache=True)
+@compiled_only
 def _oscillator_rk4(u_half, dt, m, c, k, alpha, beta, lam, y0, v0, z0, out_y):
     """Classical RK4 with the input given at every half step: u_half[2i] at t_i, u_half[2i+1] at t_i + dt/2."""
     y, v, z = y0, v0, z0

@@ -23,12 +23,12 @@ The inverse is explicit: y(F) = F + k_p (g + d(F)).
 
 from __future__ import annotations
 
-from numba import njit
+from .jit import compiled_only
 
 __all__ = ["loop_deflection", "loop_stiffness", "stack_force_for", "delivered_force", "delivered_slope", "linear_share"]
 
 
-@njit(cache=True)
+@compiled_only
 def loop_deflection(force_n, base_preload_n, hertz_c):
     """d(F) = 2 [((F_0 + F) / c)^(2/3) - (F_0 / c)^(2/3)]: both contacts' extra approach under a preload
     increase F >= 0 (m); 0 for F <= 0."""
@@ -37,20 +37,20 @@ def loop_deflection(force_n, base_preload_n, hertz_c):
     return 2.0 * (((base_preload_n + force_n) / hertz_c) ** (2.0 / 3.0) - (base_preload_n / hertz_c) ** (2.0 / 3.0))
 
 
-@njit(cache=True)
+@compiled_only
 def loop_stiffness(force_n, base_preload_n, hertz_c):
     """dF/dd = 0.75 c^(2/3) (F_0 + F)^(1/3) = k_N(F_0 + F) / 4: the two contacts in series (N/m)."""
     return 0.75 * hertz_c ** (2.0 / 3.0) * max(base_preload_n + force_n, 0.0) ** (1.0 / 3.0)
 
 
-@njit(cache=True)
+@compiled_only
 def stack_force_for(force_n, stack_stiffness_n_per_m, base_preload_n, hertz_c, clearance_m):
     """The blocked force y the stack needs to deliver F >= 0: y = F + k_p (g + d(F)) (N)."""
     f = max(force_n, 0.0)
     return f + stack_stiffness_n_per_m * (clearance_m + loop_deflection(f, base_preload_n, hertz_c))
 
 
-@njit(cache=True)
+@compiled_only
 def delivered_force(stack_force_n, stack_stiffness_n_per_m, base_preload_n, hertz_c, clearance_m):
     """The preload increase F a stack of blocked force y delivers: the root of (y - F)/k_p - g = d(F); 0 while
     y <= k_p g (N). Newton on the cubic in s = (F_0 + F)^(1/3) (module docstring)."""
@@ -70,7 +70,7 @@ def delivered_force(stack_force_n, stack_stiffness_n_per_m, base_preload_n, hert
     return min(max(s * s * s - base_preload_n, 0.0), excess)
 
 
-@njit(cache=True)
+@compiled_only
 def delivered_slope(stack_force, delivered, stack_stiffness, base_preload, hertz, clearance):
     """``dF/dy`` of :func:`delivered_force`, implicitly from
     ``(y - F)/k_p - g = d(F)``: ``k_loop(F) / (k_loop(F) + k_p)``; 0 while the stroke has not closed the clearance."""
@@ -80,7 +80,7 @@ def delivered_slope(stack_force, delivered, stack_stiffness, base_preload, hertz
     return k_loop / (k_loop + stack_stiffness)
 
 
-@njit(cache=True)
+@compiled_only
 def linear_share(stack_stiffness_n_per_m, base_preload_n, hertz_c):
     """k_loop / (k_loop + k_p) with k_loop = loop_stiffness(0): the force balance linearised at F_0."""
     k_loop = loop_stiffness(0.0, base_preload_n, hertz_c)

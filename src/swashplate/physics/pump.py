@@ -87,10 +87,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from .fluid import smooth_ramp, smooth_ramp_slope, softplus
-from .jit import kernel
+from .jit import compiled_only, kernel
 from .search import last_at_or_before
 
 __all__ = [
@@ -125,7 +124,7 @@ def geometric_displacement(z: int, diameter_m: float, pitch_radius_m: float, max
     return z * piston_area(diameter_m) * 2.0 * pitch_radius_m * math.tan(max_angle_rad)
 
 
-@njit(cache=True)
+@compiled_only
 def piston_kinematics(
     phi_i: float, omega: float, alpha: float, gamma: float, gdot: float, gddot: float, radius: float
 ) -> tuple[float, float, float]:
@@ -146,19 +145,19 @@ def piston_kinematics(
     return x, v, a
 
 
-@njit(cache=True)
+@compiled_only
 def chamber_volume(x: float, area: float, v0: float) -> float:
     """Chamber volume ``V = V_0 + A x``, m³ (``V_0 = V_dead + A R tan γ_max``)."""
     return v0 + area * x
 
 
-@njit(cache=True)
+@compiled_only
 def _wrap_centered(psi: float) -> float:
     """Wrap an angle into ``[-π/2, 3π/2)``, i.e. around a port centred at ``π/2``."""
     return (psi + 0.5 * math.pi) % TWO_PI - 0.5 * math.pi
 
 
-@njit(cache=True)
+@compiled_only
 def port_area_geometric(
     psi: float,
     port_angle: float,
@@ -173,7 +172,7 @@ def port_area_geometric(
                                    groove_area, eps)[0]
 
 
-@njit(cache=True)
+@compiled_only
 def port_areas_geometric(
     phi_i: float,
     timing: float,
@@ -203,7 +202,7 @@ def port_areas_table(phi_i: float, ang: np.ndarray, area_a: np.ndarray, area_b: 
     return aa, ab
 
 
-@njit(cache=True)
+@compiled_only
 def slipper_friction(n_force: float, omega: float, radius: float, mu: float, viscous: float, width: float) -> float:
     """Drag of one slipper on the swash plate ``f = μ N⁺ + c_s |ω| R``, N, with ``N⁺ = softplus(N, w)``.
 
@@ -216,20 +215,20 @@ def slipper_friction(n_force: float, omega: float, radius: float, mu: float, vis
     return mu * softplus(n_force, width) + viscous * abs(omega) * radius
 
 
-@njit(cache=True)
+@compiled_only
 def piston_force(p: float, p_case: float, area: float, mass: float, accel: float) -> float:
     """Axial force of a piston on the swash plate ``N = (p - p_case) A - m ẍ``, N (outwards positive)."""
     return (p - p_case) * area - mass * accel
 
 
-@njit(cache=True)
+@compiled_only
 def moment_arm(phi_i: float, gamma: float, radius: float) -> float:
     """``∂x_i/∂γ = R cos φ_i / cos²γ``: the moment about the pivot per newton of piston force (M1), m."""
     c = math.cos(gamma)
     return radius * math.cos(phi_i) / (c * c)
 
 
-@njit(cache=True)
+@compiled_only
 def torque_arm(phi_i: float, gamma: float, radius: float) -> float:
     """``-∂x_i/∂φ = R tan γ sin φ_i``: shaft torque per newton of piston force (T1), m."""
     return radius * math.tan(gamma) * math.sin(phi_i)
@@ -264,7 +263,7 @@ def kinematic_ripple_order(z: int) -> int:
 # Slopes of the valve-plate areas (hand-derived; the chambers' analytic Jacobian uses them)
 
 
-@njit(cache=True)
+@compiled_only
 def port_area_wrapped_slope(psi: float, port_angle: float, window_angle: float, window_area: float,
                             groove_angle: float, groove_area: float, eps: float) -> tuple[float, float]:
     """``(A, dA/dψ)``: :func:`port_area_geometric` for ``ψ`` already wrapped into ``[-π/2, 3π/2)`` (the chamber

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import compiled_only
 
 __all__ = ["angle_from_nut", "nut_from_angle", "angle_derivatives"]
 
@@ -26,7 +26,7 @@ TANGENT = 0
 SMALL_ANGLE = 1
 
 
-@njit(cache=True)
+@compiled_only
 def angle_from_nut(x_m, lever_m, kinematics):
     """gamma(x): atan(x / l) (tangent) or x / l (small angle)."""
     if kinematics == TANGENT:
@@ -34,7 +34,7 @@ def angle_from_nut(x_m, lever_m, kinematics):
     return x_m / lever_m
 
 
-@njit(cache=True)
+@compiled_only
 def nut_from_angle(gamma_rad, lever_m, kinematics):
     """x(gamma): l tan(gamma) (tangent) or l gamma (small angle)."""
     if kinematics == TANGENT:
@@ -42,7 +42,7 @@ def nut_from_angle(gamma_rad, lever_m, kinematics):
     return lever_m * gamma_rad
 
 
-@njit(cache=True)
+@compiled_only
 def angle_derivatives(x_m, lever_m, kinematics):
     """(dgamma/dx, d2gamma/dx2)."""
     if kinematics == TANGENT:

@@ -35,9 +35,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .fluid import cavitation_factor, orifice_flow
+from .jit import compiled_only
 
 __all__ = [
     "flow_coefficient",
@@ -63,14 +62,14 @@ def no_load_flow(k_v: float, supply_pa: float, tank_pa: float) -> float:
     return k_v * math.sqrt(0.5 * (supply_pa - tank_pa))
 
 
-@njit(cache=True)
+@compiled_only
 def spool_acceleration(command, position, velocity, natural_frequency_rad_s, damping_ratio):
     """ẍ_v = ω_v² (u − x_v) − 2 ζ ω_v ẋ_v (second-order spool, command u already saturated to ±1)."""
     w = natural_frequency_rad_s
     return w * w * (command - position) - 2.0 * damping_ratio * w * velocity
 
 
-@njit(cache=True)
+@compiled_only
 def spool_opening(position):
     """Metering opening clamp(x_v, -1, 1): the spool cannot open beyond its stop."""
     if position > 1.0:
@@ -80,7 +79,7 @@ def spool_opening(position):
     return position
 
 
-@njit(cache=True)
+@compiled_only
 def metering_edge_flow(opening, dp, k_v, dp_transition):
     """Q = K_v · opening · sqrt(Δp) sgn(Δp), regularised below ``dp_transition`` (``opening`` ≥ 0).
 
@@ -90,7 +89,7 @@ def metering_edge_flow(opening, dp, k_v, dp_transition):
     return orifice_flow(dp, k_v * opening, 2.0, dp_transition)
 
 
-@njit(cache=True)
+@compiled_only
 def four_way_valve_flows(opening, p_a, p_b, p_s, p_t, k_v, g_null, dp_transition):
     """Flows (Q_A, Q_B) into chambers A and B of a critical-centre 4-way valve, m³/s.
 
@@ -106,26 +105,26 @@ def four_way_valve_flows(opening, p_a, p_b, p_s, p_t, k_v, g_null, dp_transition
     return q_pa - q_at, q_pb - q_bt
 
 
-@njit(cache=True)
+@compiled_only
 def chamber_volumes(x, area, half_stroke, dead_volume):
     """(V_A, V_B) = (V_0 + A (s + x), V_0 + A (s − x))."""
     return dead_volume + area * (half_stroke + x), dead_volume + area * (half_stroke - x)
 
 
-@njit(cache=True)
+@compiled_only
 def chamber_pressure_rate(pressure, net_inflow, volume, bulk_modulus, p_cav):
     """ṗ = β / V · Q_net, with the cavitation clamp of fluid.cavitation_factor (p stays ≥ 0 absolute)."""
     f = cavitation_factor(pressure, net_inflow, p_cav)
     return bulk_modulus / volume * net_inflow * f
 
 
-@njit(cache=True)
+@compiled_only
 def centering_spring_force(x, stiffness, preload, smoothing):
     """F_s = k x + F_0 tanh(x / w): a preloaded centering spring pack (restoring, opposes x)."""
     return stiffness * x + preload * math.tanh(x / smoothing)
 
 
-@njit(cache=True)
+@compiled_only
 def hydraulic_natural_frequency(bulk_modulus, area, v_a, v_b, mass):
     """ω_h = sqrt(β A² (1/V_A + 1/V_B) / m), rad/s (oil-column stiffness of both chambers on the mass m)."""
     return math.sqrt(bulk_modulus * area * area * (1.0 / v_a + 1.0 / v_b) / mass)

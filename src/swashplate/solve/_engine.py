@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+from ..physics.jit import compiled_only
 from ..physics.search import last_at_or_before
 from ._linalg import all_finite, grow, grow_rows, lu_factor, lu_pattern, lu_solve
 
@@ -83,7 +84,7 @@ def no_jac(t, y, *args):  # pragma: no cover - placeholder, never called
     return np.empty((0, 0))
 
 
-@njit(cache=True)
+@compiled_only
 def _store(a, vals):
     for k in range(len(vals)):
         a[k] = vals[k]

@@ -10,12 +10,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ..physics.jit import compiled_only
 
 __all__ = ["lu_factor", "lu_pattern", "lu_solve", "all_finite", "grow", "grow_rows"]
 
 
-@njit(cache=True)
+@compiled_only
 def lu_factor(a, perm, ptr, idx):
     """In-place LU with partial pivoting (Doolittle), rows swapped through ``perm``. False if a pivot is zero or
     not finite.
@@ -65,7 +66,7 @@ def lu_factor(a, perm, ptr, idx):
     return True
 
 
-@njit(cache=True)
+@compiled_only
 def _upper_nonzeros(a, r, k, idx, q):
     """Append to ``idx`` (from ``q``) the columns ``j > k`` where row ``r`` of ``a`` is nonzero; the new end."""
     for j in range(k + 1, a.shape[1]):
@@ -75,7 +76,7 @@ def _upper_nonzeros(a, r, k, idx, q):
     return q
 
 
-@njit(cache=True)
+@compiled_only
 def lu_pattern(a, perm, ptr, idx):
     """The pattern ``ptr``, ``idx`` of the factors in ``a``, ``perm`` of :func:`lu_factor` (to resume with them)."""
     n = a.shape[0]
@@ -92,7 +93,7 @@ def lu_pattern(a, perm, ptr, idx):
     ptr[2 * n] = q
 
 
-@njit(cache=True)
+@compiled_only
 def lu_solve(a, perm, ptr, idx, b, w):
     """Solve ``A x = b`` in place in ``b`` with the factors of :func:`lu_factor` (``w``: ``n`` floats of scratch).
 
@@ -116,7 +117,7 @@ def lu_solve(a, perm, ptr, idx, b, w):
         b[k] = s / a[rk, k]
 
 
-@njit(cache=True)
+@compiled_only
 def all_finite(x):
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
@@ -124,7 +125,7 @@ def all_finite(x):
     return True
 
 
-@njit(cache=True)
+@compiled_only
 def grow(a, m):
     """1-D ``a`` with room for at least ``m`` entries (doubled when it has fewer; the entries kept). Element loops,
     not ``b[:k] = a``: numba's slice assignment compiles a formatted shape error for every array type."""
@@ -136,7 +137,7 @@ def grow(a, m):
     return b
 
 
-@njit(cache=True)
+@compiled_only
 def grow_rows(a, m):
     """2-D ``a`` with room for at least ``m`` rows (its first axis doubled when it has fewer; the rows kept)."""
     if m <= a.shape[0]:

@@ -24,16 +24,14 @@ views instead of four zeroed arrays per block: 4.3-4.4 µs against 5.7-5.9 per J
 
 from __future__ import annotations
 
-from numba import njit
-
-from ..physics.jit import kernel
+from ..physics.jit import compiled_only, kernel
 
 __all__ = ["accumulate_product", "block_view", "accumulate_product_at", "copy_row", "copy_row_at",
            "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE",
            "JACOBIAN_FD_SOURCE"]
 
 
-@njit(cache=True)
+@compiled_only
 def block_view(m, r0, r1, c0, c1):
     """``m[r0:r1, c0:c1]``. A function, not the slice written out: the generated Jacobian of mechanism + pump
     compiles in 3.7 s instead of 4.8 with its ~80 views as calls (numba lowers every slice in full), and runs the
