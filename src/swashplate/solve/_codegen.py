@@ -139,6 +139,20 @@ def run_while_waiting() -> None:
             fn()
 
 
+def compile_both_keys(disp, sig) -> None:
+    """Compile ``disp`` for ``sig`` into numba's disk cache under both keys a run looks it up by: the full signature
+    (the integrator's function pointer: ``types.FunctionType`` compiles the full one) and the argument types alone
+    (a call from Python, ``disp.compile(args)``). numba saves a compilation under the key it was asked with only, so
+    a kernel compiled under one key was compiled again by the next process asking with the other (the second
+    ``step --pump`` after install compiled the model's right-hand side again, ~1.2 s, and its Jacobian, ~4 s); the
+    second key reuses the same compiled code (numba's cache API: should it fail, a run compiles that key once)."""
+    disp.compile(sig)
+    try:
+        disp._cache.save_overload(tuple(sig.args), disp.overloads[tuple(sig.args)])
+    except Exception:  # noqa: BLE001 - an internal API of numba: the run then compiles the other key once
+        pass
+
+
 def load_generated(path: Path, src: str, stale: str | None = None, lock: bool = False):
     """:func:`write_source`, then import ``path`` as the module named ``path.stem``; ``lock``: under
     :func:`compile_lock`, for a module whose import compiles (explicit signatures); when another process holds

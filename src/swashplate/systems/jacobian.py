@@ -219,18 +219,24 @@ ATOL_ARR = np.array(ATOL + (0.0,))
 _i = np.int64  # row and column offsets as int64, not as literals: numba compiles a helper once per literal value
 
 
-@njit(cache=True)
-def jacobian_into(t, x, u, p, po, w, have_w, J):
-    """J = d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian); w: the signal
-    scratch, holding the outputs at (t, x) already if have_w."""
-    if not have_w:
-        outputs(t, x, u, p, po, w)
+@compiled_only
+def chain_rule(t, x, u, p, po, w, J):
+    """J = d rhs / dx by the chain rule through the connections (swashplate.systems.jacobian), at the outputs in
+    the signal scratch w. Apart from jacobian_into, which calls outputs: it compiles without them."""
     D = np.zeros((NW, NX))
     S = np.zeros(({scratch[0]}, {scratch[1]}))
     for i in range(NX):
         for j in range(NX):
             J[i, j] = 0.0
 {lines}
+
+
+@njit(cache=True)
+def jacobian_into(t, x, u, p, po, w, have_w, J):
+    """J = d rhs / dx (chain_rule); w: the signal scratch, holding the outputs at (t, x) already if have_w."""
+    if not have_w:
+        outputs(t, x, u, p, po, w)
+    chain_rule(t, x, u, p, po, w, J)
 
 
 @njit(cache=True)

@@ -190,6 +190,7 @@ def compile_module(path: Path) -> None:
 
     from numba import types
 
+    from ..solve._codegen import compile_both_keys
     from ..solve._shared import EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE, JAC_SIGNATURE, RHS_SIGNATURE
 
     spec = importlib.util.spec_from_file_location(path.stem, path)
@@ -200,20 +201,8 @@ def compile_module(path: Path) -> None:
     # the integrator calls the in-place forms (evaluate, jacobian_into); rhs and jacobian serve the Python side
     for disp, sig in ((module.evaluate, EVALUATE_SIGNATURE), (module.jacobian_into, JAC_INTO_SIGNATURE),
                       (module.rhs, RHS_SIGNATURE), (module.jacobian, JAC_SIGNATURE)):
-        _compile_both_keys(disp, sig)
+        compile_both_keys(disp, sig)
     module.sample.compile((v, m, v, v, iv))
-
-
-def _compile_both_keys(disp, sig) -> None:
-    """Compile ``disp`` for ``sig`` into numba's disk cache under both keys a run looks it up by: the full signature
-    (the integrator's function pointer, ``types.FunctionType``) and the argument types alone (a call from Python).
-    numba saves a compilation under the key it was asked with only; the second key reuses the same compiled code
-    (numba's cache API: where it differs, a run compiles that key once itself)."""
-    disp.compile(sig)
-    try:
-        disp._cache.save_overload(tuple(sig.args), disp.overloads[tuple(sig.args)])
-    except Exception:  # noqa: BLE001 - an internal API of numba: the run then compiles the other key once
-        pass
 
 
 _JACOBIANS_ASKED: set = set()
@@ -282,28 +271,34 @@ def jacobian_lock(module_path: Path) -> Path:
 
 def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) -> None:
     """The child of :func:`block_jacobians_in_background`: under :func:`jacobian_lock`, the blocks' Jacobian kernels
-    (:func:`compile_block_jacobians`), then, once the parent's ``outputs`` of the shape's module is in numba's cache
-    (the Jacobian calls it; compiling it here too would double that work), the module's ``jacobian_into`` at the
-    integrators' signature. The parent compiles the right-hand side meanwhile and then waits for this lock
+    (:func:`compile_block_jacobians`) and the module's ``chain_rule`` (the Jacobian at given outputs), then, once
+    the parent's ``outputs`` of the shape's module is in numba's cache (``jacobian_into`` calls both; compiling the
+    outputs here too would double that work), the module's ``jacobian_into`` at the integrators' signature (both
+    keys: :func:`~swashplate.solve._codegen.compile_both_keys`). The parent compiles the right-hand side meanwhile and then waits for this lock
     (:func:`await_shape_jacobian`) instead of compiling the Jacobian itself: ~3-6 s of the first ``step --pump`` on
     the other core. Gives up on the Jacobian (the parent compiles it) if ``outputs`` does not come within
     :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
     import time
 
-    from ..solve._codegen import compile_lock, numba_cached
+    from numba import types
+
+    from ..solve._codegen import compile_both_keys, compile_lock, load_generated, numba_cached
+    from ..solve._shared import JAC_INTO_SIGNATURE
 
     path = Path(module_path)
     with compile_lock(jacobian_lock(path)):
         compile_block_jacobians(names)
+        module = load_generated(path, path.read_text())
+        chain = getattr(module, "chain_rule", None)  # the Jacobian apart from the outputs: no need to wait for them
+        if chain is not None:
+            v = types.float64[::1]
+            chain.compile((types.float64, v, v, v, types.int64[::1], v, types.float64[:, ::1]))
         t_end = time.monotonic() + SHAPE_JACOBIAN_WAIT_S
         while not numba_cached(path, "outputs"):
             if time.monotonic() > t_end or not _alive(parent_pid):
                 return
             time.sleep(0.1)
-        from ..solve._codegen import load_generated
-        from ..solve._shared import JAC_INTO_SIGNATURE
-
-        load_generated(path, path.read_text()).jacobian_into.compile(JAC_INTO_SIGNATURE.args)
+        compile_both_keys(module.jacobian_into, JAC_INTO_SIGNATURE)
 
 
 def _compile_while_the_child_works(module) -> None:
@@ -345,7 +340,7 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
         return
     import time
 
-    from ..solve._codegen import lock_held
+    from ..solve._codegen import compile_both_keys, lock_held
     from ..solve._shared import EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE
 
     module = sys.modules.get(getattr(getattr(jacobian_into, "py_func", None), "__module__", ""), None)
@@ -357,7 +352,7 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
     child = _JACOBIAN_CHILDREN.get(str(Path(file)))
     if child is None and not (lock.is_file() and lock_held(lock)):  # no child of ours, nor another process's
         return
-    evaluate.compile(EVALUATE_SIGNATURE.args)
+    compile_both_keys(evaluate, EVALUATE_SIGNATURE)
     _compile_while_the_child_works(module)
     t_take = time.monotonic() + 5.0  # a child of ours just started takes the lock within its first second or two
     while child is not None and child.poll() is None and not lock_held(lock) and time.monotonic() < t_take:
