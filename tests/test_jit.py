@@ -63,3 +63,22 @@ def test_the_two_versions_keep_cache_files_of_their_own(tmp_path):
     # the next process: the caller from its cache (it holds the compiled-only code it links), the twin from its own
     second = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True, check=True)
     assert second.stdout.split() == ["6.25", "0", "1"]
+
+
+def test_compile_both_keys_serves_the_next_process_whichever_key_it_asks_with(tmp_path):
+    """numba caches a compilation under the key it was asked with: the full signature (the integrators' function
+    pointers, ``get_compile_result``) or the argument types (``compile(args)``, a call from Python). A kernel
+    compiled under one only was compiled again by the next process asking with the other (the second run after
+    install compiled its model's right-hand side and Jacobian again); ``compile_both_keys`` saves both."""
+    sig = "types.float64(types.float64, types.float64[::1])"
+    first = ("from numba import types; import tests.test_jit as m; from swashplate.solve._codegen import "
+             f"compile_both_keys; compile_both_keys(m.call_scaled_out, {sig})")
+    ask = ("from numba import types; import tests.test_jit as m; m.call_scaled_out.{how}; "
+           "s = m.call_scaled_out.stats; print(sum(s.cache_hits.values()), sum(s.cache_misses.values()))")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, "-c", first], cwd=root, env=env, capture_output=True, text=True, check=True)
+    for how in (f"get_compile_result({sig})", f"compile({sig}.args)"):  # each in a process of its own
+        out = subprocess.run([sys.executable, "-c", ask.format(how=how)], cwd=root, env=env, capture_output=True,
+                             text=True, check=True)
+        assert out.stdout.split() == ["1", "0"], how  # loaded from the disk cache, not compiled

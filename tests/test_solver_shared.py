@@ -401,11 +401,15 @@ def test_the_shape_jacobian_is_awaited_from_the_child_after_the_right_hand_side(
     compiled.clear()
     specialise.await_shape_jacobian(evaluate, jac)
     assert compiled == [] and jac in specialise._JACOBIAN_READY
-    # the child, its parent gone: the lock taken and released, nothing compiled
+    # the child, its parent gone: the lock taken and released, the chain rule compiled (it needs no outputs) but
+    # not jacobian_into (it waits for the parent's outputs)
+    path.write_text("calls = []\n\n\nclass _Kernel:\n    def compile(self, sig):\n        calls.append(sig)\n\n\n"
+                    "chain_rule = _Kernel()\njacobian_into = _Kernel()\n")
     dead = proc.pid  # exited above
     t0 = time.monotonic()
     specialise.compile_shape_jacobian(str(path), [], dead)
     assert time.monotonic() - t0 < 5 and not _codegen.lock_held(specialise.jacobian_lock(path))
+    assert len(sys.modules["_shape_module"].calls) == 1  # chain_rule's, at the types jacobian_into calls it with
 
 
 def test_the_compile_notice_names_the_entry_point_the_run_needs(monkeypatch, capsys):
