@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from swashplate.physics.jit import CompiledOnly, compiled_only, kernel
 
@@ -41,8 +41,12 @@ def test_compiled_code_calls_the_compiled_only_version_and_python_a_twin_with_th
     y = np.zeros(1)
     scaled_out(1.5, np.array([0.25]), y)
     assert y[0] == 3.25
-    assert scaled_sum.python_callable.py_func is scaled_sum.py_func
     assert scaled_sum.python_callable is scaled_sum.python_callable  # made once
+    # the twin is a one-line function of a generated module that calls the compiled-only one: its compilation
+    # linked (and so compiled) the compiled-only version at the types of the call, not a second full copy
+    twin_module = scaled_sum.python_callable.py_func.__module__
+    assert twin_module.startswith("_swashplate_call_") and "test_jit_scaled_sum_" in twin_module
+    assert (types.float64, types.float64) in [tuple(s) for s in scaled_sum.signatures]
     # pickled (a pool worker): still compiled-only, its Python calls still go to a twin
     back = pickle.loads(pickle.dumps(scaled_sum))
     assert isinstance(back, CompiledOnly) and back(1.0, 1.0) == 3.0

@@ -17,9 +17,12 @@ for both. A block kernel or a physics helper is called by compiled code only, on
 composed systems' kernels link it), so the package compiles those without either wrapper (numba's
 ``no_cpython_wrapper``, ``no_cfunc_wrapper`` options; the same function, the same numbers): half the compilation of
 a small function (measured: 88 against 44 ms each, cold, disk cache on), ~2.5 s of a first ``step --pump``. A call
-from Python (the tests, a notebook, the models' start values) goes to a twin compiled with the wrappers on its first
-call (``CompiledOnly.python_callable``), under numba's usual cache files; the compiled-only one keeps its own
-(``<name>__compiled-<line>``), which no build with wrappers reads.
+from Python (the tests, a notebook, the models' start values) goes to a twin made on its first call
+(``CompiledOnly.python_callable``): a one-line function with the wrappers that calls the compiled-only one
+(:func:`swashplate.solve._codegen.python_call`, a module in the cache directory), so compiling it links the
+compiled-only compilation, which compiled callers reuse, instead of compiling the whole function again. The
+compiled-only compilations keep cache files of their own (``<name>__compiled-<line>``), which no build with the
+wrappers reads.
 
     from swashplate.physics.jit import kernel, compiled_only
 
@@ -70,8 +73,13 @@ class CompiledOnly(CPUDispatcher):
         it), made on first use."""
         twin = self.__dict__.get("_python_twin")
         if twin is None:
-            options = {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS and k != "nopython"}
-            twin = self.__dict__["_python_twin"] = njit(cache=self._cache_enabled(), **options)(self.py_func)
+            from ..solve._codegen import python_call  # the generated modules' machinery (imported on first use)
+
+            twin = python_call(self) if self._cache_enabled() else None
+            if twin is None:  # not importable by name, or uncached: the function compiled again, with the wrappers
+                options = {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS and k != "nopython"}
+                twin = njit(cache=self._cache_enabled(), **options)(self.py_func)
+            self.__dict__["_python_twin"] = twin
         return twin
 
     def _cache_enabled(self) -> bool:
