@@ -69,8 +69,9 @@ class CompiledOnly(CPUDispatcher):
 
     @property
     def python_callable(self):
-        """The same function compiled with the wrappers (``@njit`` with the same options, cached as numba caches
-        it), made on first use."""
+        """A function with the wrappers that calls this one (:func:`swashplate.solve._codegen.python_call`; for a
+        function that cannot be imported by name, or one not cached, this one compiled again with the wrappers),
+        made on first use."""
         twin = self.__dict__.get("_python_twin")
         if twin is None:
             from ..solve._codegen import python_call  # the generated modules' machinery (imported on first use)

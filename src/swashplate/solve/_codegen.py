@@ -196,7 +196,9 @@ def python_call(disp):
                                 args=", ".join(names))
     stem = f"_swashplate_call_{mod.replace('.', '_')}_{name}_"
     path = cache_dir() / "calls" / f"{stem}{digest}.py"
-    return getattr(load_generated(path, src, stale=f"{stem}*.py"), name)
+    # earlier fingerprints of this function's module: the stem and exactly a digest's length (a longer name with
+    # the same start, chain_force_slope beside chain_force, is another function's)
+    return getattr(load_generated(path, src, stale=f"{stem}{'?' * len(digest)}.py"), name)
 
 
 def compile_both_keys(disp, sig) -> None:
