@@ -17,6 +17,11 @@ def scaled_sum(a, b):  # compiled-only: called by the kernel and the caller belo
     return 2.0 * a + b
 
 
+@compiled_only
+def scaled_sum_twice(a, b):  # a name that starts with the other's: their Python calls' modules must both stay
+    return 2.0 * scaled_sum(a, b)
+
+
 @kernel
 def scaled_out(t, x, y):
     y[0] = scaled_sum(t, x[0])
@@ -86,3 +91,26 @@ def test_compile_both_keys_serves_the_next_process_whichever_key_it_asks_with(tm
         out = subprocess.run([sys.executable, "-c", ask.format(how=how)], cwd=root, env=env, capture_output=True,
                              text=True, check=True)
         assert out.stdout.split() == ["1", "0"], how  # loaded from the disk cache, not compiled
+
+
+def test_python_calls_of_two_functions_whose_names_share_a_start_keep_both_modules(tmp_path, monkeypatch):
+    """Each Python call's module replaces its own earlier fingerprints only: ``scaled_sum``'s must not delete
+    ``scaled_sum_twice``'s (a process calling both would then write and compile them again and again)."""
+    from swashplate.solve._codegen import python_call
+
+    monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(tmp_path))
+    assert python_call(scaled_sum_twice)(1.0, 0.5) == 5.0
+    assert python_call(scaled_sum)(1.0, 0.5) == 2.5
+    names = sorted(p.name for p in (tmp_path / "calls").glob("*.py"))
+    assert len(names) == 2 and any("_scaled_sum_twice_" in n for n in names), names
+
+
+def test_the_coupled_model_builds_and_runs_with_numbas_jit_disabled():
+    """``NUMBA_DISABLE_JIT=1`` (the pure-Python baseline of the benchmarks): the decorators give the functions
+    themselves, and the coupled model's start (the Python body of the swash source) works on them."""
+    code = ("from swashplate.params import default_parameters; from swashplate.experiments.step import run_step, "
+            "PumpLoad; r = run_step(default_parameters(), target_deg=18.0, duration_s=2e-5, "
+            "pump=PumpLoad(pre_roll_s=0.0)); print(r.result.stats.steps > 0)")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.split()[-1] == "True", out.stderr[-2000:]
