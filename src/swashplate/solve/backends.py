@@ -48,9 +48,11 @@ from ._constants import ROSW_ATOL_FACTOR
 
 __all__ = ["BackendResult", "BACKENDS", "COMPILE_SECONDS"]
 
-#: Rough cold compile time of a compiled integrator entry point on a 2-core machine (seconds): the shared one (every
-#: composed model, once per install) or a per-kernel one.
+#: Rough cold compile time of a compiled integrator entry point on a 2-core machine (seconds): a per-kernel one.
 COMPILE_SECONDS = {"Rodas4": 20, "ROS34PW2": 20}
+#: The same for the shared one (every composed model, once per install): 7.4-8.0 s alone, measured 2026-12-22; ~12
+#: on the wall beside a first run's other compilations.
+SHARED_COMPILE_SECONDS = 10
 
 
 @dataclass(frozen=True)
@@ -151,13 +153,13 @@ def _announce(method: str, system, run, kind: str, inplace: bool = True) -> None
         ago = _shared.background_started() if inplace else None  # the child compiles the in-place one
         if ago is not None:
             print(f"compiling the model's kernels while the compiled integrator (Rodas4, ROS34PW2) compiles in the "
-                  f"background ({ago:.0f} s so far, ~{COMPILE_SECONDS[method]} s in all, once per install)",
+                  f"background ({ago:.0f} s so far, ~{SHARED_COMPILE_SECONDS} s in all, once per install)",
                   file=sys.stderr, flush=True)
             return
         if _shared.compiling_elsewhere(inplace):  # a parallel worker's or another command's compilation: no line of ours
             return
         print(f"compiling the compiled integrator (Rodas4, ROS34PW2) for every model (once per install, then loaded "
-              f"from the disk cache, ~{COMPILE_SECONDS[method]} s)", file=sys.stderr, flush=True)
+              f"from the disk cache, ~{SHARED_COMPILE_SECONDS} s)", file=sys.stderr, flush=True)
         return
     if kind == "generated" and is_cached(run):
         return
