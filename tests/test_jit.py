@@ -114,3 +114,17 @@ def test_the_coupled_model_builds_and_runs_with_numbas_jit_disabled():
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0 and out.stdout.split()[-1] == "True", out.stderr[-2000:]
+
+
+def test_a_python_call_works_where_the_cache_directory_cannot_be_written(tmp_path, monkeypatch):
+    """No module for the Python call can be written (a read-only cache): the function is compiled again with the
+    wrappers instead, and the call still works."""
+    from swashplate.solve._codegen import python_call
+
+    blocked = tmp_path / "file"
+    blocked.write_text("not a directory")
+    monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(blocked))
+    assert python_call(scaled_sum) is None
+    monkeypatch.delitem(scaled_sum.__dict__, "_python_twin", raising=False)  # as on a first call
+    assert scaled_sum(1.0, 0.5) == 2.5
+    assert scaled_sum.python_callable.py_func is scaled_sum.py_func  # the full twin

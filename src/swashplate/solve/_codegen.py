@@ -198,7 +198,10 @@ def python_call(disp):
     path = cache_dir() / "calls" / f"{stem}{digest}.py"
     # earlier fingerprints of this function's module: the stem and exactly a digest's length (a longer name with
     # the same start, chain_force_slope beside chain_force, is another function's)
-    return getattr(load_generated(path, src, stale=f"{stem}{'?' * len(digest)}.py"), name)
+    try:
+        return getattr(load_generated(path, src, stale=f"{stem}{'?' * len(digest)}.py"), name)
+    except OSError:  # a cache directory that cannot be written: the caller compiles a full twin instead
+        return None
 
 
 def compile_both_keys(disp, sig) -> None:
