@@ -46,6 +46,8 @@ from numba.core.registry import CPUDispatcher
 __all__ = ["CompiledOnly", "compiled_only", "kernel", "exported_kernel"]
 
 _NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+#: what ``@njit`` itself sets among the target options
+_SET_HERE = {"nopython": True, "boundscheck": None}
 
 
 class _CompiledOnlyCacheImpl(CompileResultCacheImpl):
@@ -78,10 +80,15 @@ class CompiledOnly(CPUDispatcher):
 
             twin = python_call(self) if self._cache_enabled() else None
             if twin is None:  # not importable by name, or uncached: the function compiled again, with the wrappers
-                options = {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS and k != "nopython"}
-                twin = njit(cache=self._cache_enabled(), **options)(self.py_func)
+                twin = njit(cache=self._cache_enabled(), **self.twin_options)(self.py_func)
             self.__dict__["_python_twin"] = twin
         return twin
+
+    @property
+    def twin_options(self) -> dict:
+        """The options given to :func:`compiled_only` (``_nrt``, ...): those of ``@njit`` for a version with the
+        wrappers."""
+        return {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS and k not in _SET_HERE}
 
     def _cache_enabled(self) -> bool:
         return isinstance(self._cache, _CompiledOnlyCache)
@@ -98,7 +105,7 @@ def compiled_only(fn=None, *, cache: bool = True, **options):
     def wrap(f):
         if config.DISABLE_JIT:
             return f
-        disp = CompiledOnly(f, targetoptions={"nopython": True, "boundscheck": None, **options, **_NO_WRAPPERS})
+        disp = CompiledOnly(f, targetoptions={**_SET_HERE, **options, **_NO_WRAPPERS})
         if cache:
             disp.enable_caching()
         return disp

@@ -190,8 +190,7 @@ def python_call(disp):
     h = hashlib.sha1(_package_digest().encode())
     h.update(Path(inspect.getfile(f)).read_bytes())
     digest = h.hexdigest()[:12]
-    options = "".join(f", {k}={v!r}" for k, v in sorted(disp.targetoptions.items())
-                      if k not in ("nopython", "boundscheck", "no_cpython_wrapper", "no_cfunc_wrapper"))
+    options = "".join(f", {k}={v!r}" for k, v in sorted(disp.twin_options.items()))
     src = _CALL_TEMPLATE.format(mod=mod, name=name, digest=digest, options=options, params=", ".join(params),
                                 args=", ".join(names))
     stem = f"_swashplate_call_{mod.replace('.', '_')}_{name}_"

@@ -280,8 +280,6 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
     :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
     import time
 
-    from numba import types
-
     from ..solve._codegen import compile_both_keys, compile_lock, load_generated, numba_cached
     from ..solve._shared import JAC_INTO_SIGNATURE
 
@@ -290,9 +288,9 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
         compile_block_jacobians(names)
         module = load_generated(path, path.read_text())
         chain = getattr(module, "chain_rule", None)  # the Jacobian apart from the outputs: no need to wait for them
-        if chain is not None:
-            v = types.float64[::1]
-            chain.compile((types.float64, v, v, v, types.int64[::1], v, types.float64[:, ::1]))
+        if chain is not None:  # at the types jacobian_into calls it with: its own but have_w
+            args = JAC_INTO_SIGNATURE.args
+            chain.compile(args[:6] + args[7:])
         t_end = time.monotonic() + SHAPE_JACOBIAN_WAIT_S
         while not numba_cached(path, "outputs"):
             if time.monotonic() > t_end or not _alive(parent_pid):
