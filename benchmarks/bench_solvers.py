@@ -154,10 +154,10 @@ def main() -> None:
         else:
             os.environ["SWASHPLATE_KERNELS"] = users
         reproduce_wall()  # warm the caches: its children compile every shape's module (waited for)
-        from swashplate.systems.compose import _cache_dir
+        from swashplate.compile import cache_dir
         from swashplate.systems.specialise import wait_for_background
 
-        wait_for_background(timeout_s=900, directory=_cache_dir())
+        wait_for_background(timeout_s=900, directory=cache_dir("systems"))
         new, old = reproduce_wall(), reproduce_wall(lsoda=True)
         print(f"reproduce (warm caches, 2 workers): {new:.1f} s wall with the default solver, {old:.1f} s with "
               f"LSODA: {old / new:.2f}x")

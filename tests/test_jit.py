@@ -1,4 +1,4 @@
-"""The compiled-only dispatchers of the block kernels and physics helpers (physics/jit.py)."""
+"""The compiled-only dispatchers of the block kernels and physics helpers (swashplate.compile)."""
 
 import os
 import pickle
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, types
 
-from swashplate.physics.jit import CompiledOnly, compiled_only, kernel
+from swashplate.compile import CompiledOnly, compiled_only, kernel
 
 
 @compiled_only
@@ -80,7 +80,7 @@ def test_compile_both_keys_serves_the_next_process_whichever_key_it_asks_with(tm
     compiled under one only was compiled again by the next process asking with the other (the second run after
     install compiled its model's right-hand side and Jacobian again); ``compile_both_keys`` saves both."""
     sig = "types.float64(types.float64, types.float64[::1])"
-    first = ("from numba import types; import tests.test_jit as m; from swashplate.solve._codegen import "
+    first = ("from numba import types; import tests.test_jit as m; from swashplate.compile import "
              f"compile_both_keys; compile_both_keys(m.call_scaled_out, {sig})")
     ask = ("from numba import types; import tests.test_jit as m; m.call_scaled_out.{how}; "
            "s = m.call_scaled_out.stats; print(sum(s.cache_hits.values()), sum(s.cache_misses.values()))")
@@ -96,7 +96,7 @@ def test_compile_both_keys_serves_the_next_process_whichever_key_it_asks_with(tm
 def test_python_calls_of_two_functions_whose_names_share_a_start_keep_both_modules(tmp_path, monkeypatch):
     """Each Python call's module replaces its own earlier fingerprints only: ``scaled_sum``'s must not delete
     ``scaled_sum_twice``'s (a process calling both would then write and compile them again and again)."""
-    from swashplate.solve._codegen import python_call
+    from swashplate.compile.calls import python_call
 
     monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(tmp_path))
     assert python_call(scaled_sum_twice)(1.0, 0.5) == 5.0
@@ -119,7 +119,7 @@ def test_the_coupled_model_builds_and_runs_with_numbas_jit_disabled():
 def test_a_python_call_works_where_the_cache_directory_cannot_be_written(tmp_path, monkeypatch):
     """No module for the Python call can be written (a read-only cache): the function is compiled again with the
     wrappers instead, and the call still works."""
-    from swashplate.solve._codegen import python_call
+    from swashplate.compile.calls import python_call
 
     blocked = tmp_path / "file"
     blocked.write_text("not a directory")

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swashplate.compile import kernel
 from swashplate.errors import ConfigError
-from swashplate.physics.jit import kernel
 from swashplate.systems.block import Block, BlockSpec, Layout, Var
 from swashplate.systems.compose import compose
 from swashplate.systems.runtime import library_specs

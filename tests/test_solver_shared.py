@@ -84,7 +84,7 @@ def test_lock_held_sees_another_process_holding_the_compile_lock(tmp_path):
     import subprocess
     import sys
 
-    from swashplate.solve._codegen import lock_held
+    from swashplate.compile import lock_held
 
     lock = tmp_path / "entry.lock"
     code = ("import fcntl, sys, time; f = open(sys.argv[1], 'a'); fcntl.flock(f, fcntl.LOCK_EX); "
@@ -118,20 +118,20 @@ def test_background_compile_starts_one_child_only_when_the_entry_point_is_missin
     monkeypatch.setattr(_shared.subprocess, "Popen", popen)
     monkeypatch.setattr(_shared, "_BACKGROUND", {})
     monkeypatch.setattr(_shared, "_ENTRY", {})
-    monkeypatch.delenv(_shared.NO_BACKGROUND_ENV, raising=False)
+    monkeypatch.delenv(NO_BACKGROUND_ENV, raising=False)
     monkeypatch.setattr(_shared, "is_cached", lambda: True)
     assert not _shared.compile_in_background() and not started  # cached: nothing to do
     monkeypatch.setattr(_shared, "is_cached", lambda: False)
     monkeypatch.setattr(_shared, "compiling_elsewhere", lambda: True)
     assert not _shared.compile_in_background() and not started  # another process holds the lock: it compiles
     monkeypatch.setattr(_shared, "compiling_elsewhere", lambda: False)
-    monkeypatch.setenv(_shared.NO_BACKGROUND_ENV, "1")
+    monkeypatch.setenv(NO_BACKGROUND_ENV, "1")
     assert not _shared.compile_in_background() and not started  # the child itself, or the user said no
-    monkeypatch.delenv(_shared.NO_BACKGROUND_ENV)
+    monkeypatch.delenv(NO_BACKGROUND_ENV)
     assert _shared.compile_in_background()
     assert not _shared.compile_in_background()  # one child per process
     (child,) = started
-    assert child.env[_shared.NO_BACKGROUND_ENV] == "1" and "entry()" in child.args[-1]
+    assert child.env[NO_BACKGROUND_ENV] == "1" and "entry()" in child.args[-1]
     assert _shared.background_started() >= 0.0
     child.done = 0
     assert _shared.background_started() is None  # over: the command waits on the lock no more
@@ -149,7 +149,7 @@ def test_cli_starts_the_background_compile_for_commands_that_integrate(monkeypat
         cli._compile_integrator_in_background(args)
         assert len(calls) == want, args
     # a first run (a child started) imports the modules it needs last while it waits for the children; others do not
-    from swashplate.solve import _codegen
+    from swashplate.compile import background as _codegen
 
     monkeypatch.setattr(_codegen, "WHILE_WAITING", [])
     cli._compile_integrator_in_background(["step", "--out", "o"])
@@ -185,7 +185,7 @@ def test_model_kernels_compile_first_while_another_process_compiles_the_integrat
 def test_numba_cached_reads_the_index_files_of_every_name_in_one_listing(tmp_path, monkeypatch):
     """``numba_cached(path, *fns)``: every name needs its ``<module>.<fn>-<line>.pyXY.nbi`` beside the module (or
     under ``$NUMBA_CACHE_DIR``); a data file (``.nbc``), a longer name or another module's index does not count."""
-    from swashplate.solve._codegen import numba_cached
+    from swashplate.compile import numba_cached
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     module = tmp_path / "mod.py"
@@ -327,9 +327,9 @@ def _hold_lock(path, seconds):
     import sys
     import time
 
-    from swashplate.solve._codegen import lock_held
+    from swashplate.compile import lock_held
 
-    code = ("import sys, time; from pathlib import Path; from swashplate.solve._codegen import compile_lock\n"
+    code = ("import sys, time; from pathlib import Path; from swashplate.compile import compile_lock\n"
             f"with compile_lock(Path({str(path)!r})):\n    print('held', flush=True); time.sleep({seconds})")
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "held"
@@ -342,16 +342,17 @@ def _hold_lock(path, seconds):
 def test_a_waiting_process_does_its_pending_work_first(tmp_path, monkeypatch):
     """load_generated, when another process holds the module's compile lock, runs the WHILE_WAITING callables (once
     each; a failing one skipped) before it waits; without a holder it runs none."""
-    from swashplate.solve import _codegen
+    from swashplate.compile import background as _codegen
+    from swashplate.compile import cache as _cache
 
     done = []
     monkeypatch.setattr(_codegen, "WHILE_WAITING", [lambda: done.append("a"), lambda: 1 / 0, lambda: done.append("b")])
     path = tmp_path / "_free_module.py"
-    _codegen.load_generated(path, "X = 1\n", lock=True)
+    _cache.load_generated(path, "X = 1\n", lock=True)
     assert done == [] and len(_codegen.WHILE_WAITING) == 3
     path = tmp_path / "_held_module.py"
     proc = _hold_lock(path.with_suffix(".lock"), 1.0)
-    assert _codegen.load_generated(path, "X = 2\n", lock=True).X == 2
+    assert _cache.load_generated(path, "X = 2\n", lock=True).X == 2
     proc.wait()
     assert done == ["a", "b"] and _codegen.WHILE_WAITING == []
 
@@ -365,7 +366,8 @@ def test_the_shape_jacobian_is_awaited_from_the_child_after_the_right_hand_side(
     import time
     import types as pytypes
 
-    from swashplate.solve import _codegen
+    from swashplate.compile import background as _codegen
+    from swashplate.compile import cache as _cache
     from swashplate.systems import specialise
 
     path = tmp_path / "_shape_module.py"
@@ -408,7 +410,7 @@ def test_the_shape_jacobian_is_awaited_from_the_child_after_the_right_hand_side(
     dead = proc.pid  # exited above
     t0 = time.monotonic()
     specialise.compile_shape_jacobian(str(path), [], dead)
-    assert time.monotonic() - t0 < 5 and not _codegen.lock_held(specialise.jacobian_lock(path))
+    assert time.monotonic() - t0 < 5 and not _cache.lock_held(specialise.jacobian_lock(path))
     assert len(sys.modules["_shape_module"].calls) == 1  # chain_rule's, at the types jacobian_into calls it with
 
 

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from swashplate.analysis.linearize import linearize_valve_controlled
 from swashplate.errors import ConfigError
 from swashplate.physics.fluid import orifice_flow
 from swashplate.physics.valve import (
@@ -20,7 +21,6 @@ from swashplate.systems.signals import Signal
 from swashplate.systems.valve_controlled import (
     ValveInputs,
     build_valve_controlled,
-    linearize_valve_controlled,
     piston_area,
     valve_composition,
     valve_gains,

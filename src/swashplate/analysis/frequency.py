@@ -145,7 +145,8 @@ def linear_loop(params, mechanism: str, angle_rad: float) -> LinearLoop:
         where = "speed command (position-loop output, rad/s of motor)"
     else:
         from ..params import check_valve_baseline
-        from ..systems.valve_controlled import linearize_valve_controlled, valve_gains
+        from ..systems.valve_controlled import valve_gains
+        from .linearize import linearize_valve_controlled
 
         check_valve_baseline(params)
         closed, _ = linearize_valve_controlled(params, angle_rad)

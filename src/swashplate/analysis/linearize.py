@@ -15,11 +15,13 @@ action) are removed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["numerical_jacobian", "linearize", "lti_name", "operating_inputs", "linearize_mechanism", "LINEARIZATION_OFF"]
+__all__ = ["numerical_jacobian", "linearize", "lti_name", "operating_inputs", "linearize_mechanism", "linearize_valve_controlled",
+           "LINEARIZATION_OFF"]
 
 #: Coulomb terms left out of a linearisation at rest, by name: at zero speed their smoothed sign has a slope of
 #: (magnitude / smoothing width) - a stiction artefact that would read as a huge viscous damper - while in any
@@ -130,3 +132,78 @@ def linearize_mechanism(params, angle_rad: float = 0.0, friction: bool = True, s
     system = ode.metadata["system"]
     lin = linearize(system, ode.y0, inputs=["position.angle_cmd"], outputs=["plate.angle"], step_scale=step_scale)
     return lin, np.asarray(ode.y0, dtype=float)
+
+
+def linearize_valve_controlled(
+    params, angle_rad: float = 0.0, step_scale: float = 100.0, *, open_loop: bool = False, coulomb: bool = False
+):
+    """LTI model of the valve-controlled mechanism at rest near ``angle_rad`` (numerical Jacobian).
+
+    ``coulomb=False`` (default) leaves the cradle's Coulomb friction out of the Jacobian: at rest its smoothed
+    sgn has the slope M_c / w (here 1000 N*m*s/rad, a stiction artefact), while in any motion the model makes
+    (the sine tests included) the plate slides and the friction is a bounded moment +-M_c. The viscous parts stay.
+
+    ``open_loop=False``: input the angle command (rad), output the swash angle (rad): the closed loop T(s).
+    ``open_loop=True``: the loop broken at the controller output: input the spool command u (the position loop
+    removed), output the swash angle: the plant G(s) seen by the controller, so that L(s) = C(s) G(s) with
+    C(s) = K_p (1 + 1/(T_i s)). Returns ``(sys, x0)``; states that never move are removed.
+
+    The spool-position column is a secant across the valve's null (see the code): under load the spool rests at a
+    small bias opening x_v0 (it makes up the leakage), and a zero-lap valve's flow gain differs by direction.
+    """
+    import control
+
+    from ..systems.block import block_output
+    from ..systems.electromechanical import load_moment_signal
+    from ..systems.signals import Signal
+    from ..systems.valve_controlled import ValveInputs, valve_composition, valve_gains
+
+    inputs = ValveInputs(Signal.constant(angle_rad), load_moment_signal(params))
+    system = valve_composition(params, inputs, initial_angle_rad=angle_rad, closed_loop=not open_loop)
+    x0 = system.x0
+    if not coulomb:
+        system = system.with_params({"plate.coulomb_moment": 0.0})
+    if open_loop:
+        # the spool command the position loop gives at the operating point (P: K_p e; PI: the integrator's x_v0)
+        g = valve_gains(params)
+        ix = [system.state_index("plate.nut_position"), system.state_index("plate.nut_velocity")]
+        gamma0 = block_output(system.block("plate"), 0.0, x=x0[ix])["angle"]
+        integral0 = x0[system.state_index("valve.spool_position")] if g.ti_s > 0 else 0.0
+        u0 = g.kp_per_rad * (angle_rad - gamma0) + integral0
+        drive = "valve.spool_cmd"
+        sub = system
+        b_step = 1e-5
+    else:
+        u0 = angle_rad
+        drive = "position.angle_cmd"
+        sub = system.opened(["command.value -> position.angle_cmd"])
+        b_step = math.radians(1e-3)
+    i_in = sub.input_index(drive)
+    u_base = sub.u0.copy()
+    u_base[i_in] = u0
+    k_out = sub.output_index("plate.angle")
+    steps = sub.atol * step_scale
+    # the critical-centre kink: the spool column is a secant across the null, +-10 |x_v0| about the leakage
+    # make-up bias x_v0, so that it gives the mean flow gain of the two edges, K_v (sqrt(p_S - p_A) +
+    # sqrt(p_A - p_T)) / 2, that any motion larger than the bias sees (the one-sided slope at x_v0 alone
+    # would give the extending edge's gain only: 0.35 dB off the sine test at 6 Hz)
+    j = sub.state_index("valve.spool_position")
+    steps[j] = max(steps[j], 10.0 * abs(x0[j]))
+
+    def f_x(x):
+        return sub.f(0.0, x, u_base)
+
+    def f_u(du):
+        u = u_base.copy()
+        u[i_in] = u0 + du[0]
+        return sub.f(0.0, x0, u)
+
+    def h_x(x):
+        return sub.h(0.0, x, u_base)[k_out]
+
+    a = numerical_jacobian(f_x, x0, steps)
+    b = numerical_jacobian(f_u, np.zeros(1), np.array([b_step]))
+    c = numerical_jacobian(h_x, x0, steps)
+    keep = ~((np.abs(a).max(axis=1) == 0.0) & (np.abs(b).max(axis=1) == 0.0))
+    a, b, c = a[np.ix_(keep, keep)], b[keep], c[:, keep]
+    return control.ss(a, b, c, np.zeros((1, 1))), x0[keep]

@@ -91,11 +91,11 @@ def _compile_integrator_in_background(args: list[str]) -> None:
     cmd = next((a for a in args if not a.startswith("-")), None)
     if cmd is None or cmd in NO_INTEGRATOR_COMMANDS or "--help" in args:
         return
-    from ..solve._codegen import WHILE_WAITING
+    from ..compile import background
     from ..solve._shared import compile_in_background
 
     if compile_in_background():  # a first run: it will wait for children, time enough to import what it needs last
-        WHILE_WAITING.append(_import_late_modules)
+        background.WHILE_WAITING.append(_import_late_modules)
 
 
 #: Imported by a first run while it waits for its background compilations, instead of after the simulation: the

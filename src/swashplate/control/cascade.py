@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..compile import compiled_only
 from ..physics.drivetrain import screw_conversion_factor
-from ..physics.jit import compiled_only
 
 __all__ = ["CascadeGains", "gains_from_bandwidths", "clamp", "pi_loop", "pid_law", "SinglePidGains", "single_pid_gains"]
 

@@ -33,8 +33,8 @@ torque (HIWIN preload drag) and shortens its life; holding it only during moves 
 
 from __future__ import annotations
 
+from ..compile import compiled_only
 from ..physics.ball_screw import hertz_constant
-from ..physics.jit import compiled_only
 from ..physics.piezo import polynomial, polynomial_slope
 from ..physics.preload_loop import delivered_force, linear_share
 

@@ -24,8 +24,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ..compile import njit
 from ..errors import ConfigError
 from ..physics.piezo import PARAM_NAMES, hysteresis_step, swarm_forward
 

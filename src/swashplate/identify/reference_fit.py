@@ -19,9 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from scipy.optimize import minimize as sp_minimize
 
+from ..compile import njit
 from ..physics.piezo import PARAM_NAMES, hysteresis_step
 from .bouc_wen_fit import BoucWenProblem
 

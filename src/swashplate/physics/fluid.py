@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from .jit import compiled_only
+from ..compile import compiled_only
 
 __all__ = [
     "softplus",

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .jit import compiled_only
+from ..compile import compiled_only
 
 __all__ = ["gaussian", "stribeck", "lugre_state_rate", "lugre_force", "lugre_steady_force", "dahl_state_rate"]
 

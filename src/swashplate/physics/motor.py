@@ -9,7 +9,7 @@ clamp on the armature voltage (DC bus); both live in the controller (``control/c
 
 from __future__ import annotations
 
-from .jit import compiled_only
+from ..compile import compiled_only
 
 __all__ = ["armature_current_rate", "motor_torque"]
 

@@ -37,9 +37,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from .jit import compiled_only
+from ..compile import compiled_only, njit
 
 __all__ = [
     "PARAM_NAMES",

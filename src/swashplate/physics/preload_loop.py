@@ -23,7 +23,7 @@ The inverse is explicit: y(F) = F + k_p (g + d(F)).
 
 from __future__ import annotations
 
-from .jit import compiled_only
+from ..compile import compiled_only
 
 __all__ = ["loop_deflection", "loop_stiffness", "stack_force_for", "delivered_force", "delivered_slope", "linear_share"]
 

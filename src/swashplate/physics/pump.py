@@ -88,8 +88,8 @@ import math
 
 import numpy as np
 
+from ..compile import compiled_only, kernel
 from .fluid import smooth_ramp, smooth_ramp_slope, softplus
-from .jit import compiled_only, kernel
 from .search import last_at_or_before
 
 __all__ = [

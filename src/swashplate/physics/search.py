@@ -7,7 +7,7 @@ used; the answer is the same (``np.searchsorted(a[lo:hi], t, side="right") - 1 +
 
 from __future__ import annotations
 
-from .jit import kernel
+from ..compile import kernel
 
 __all__ = ["last_at_or_before"]
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from .jit import compiled_only
+from ..compile import compiled_only
 
 __all__ = ["angle_from_nut", "nut_from_angle", "angle_derivatives"]
 

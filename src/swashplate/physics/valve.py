@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import math
 
+from ..compile import compiled_only
 from .fluid import cavitation_factor, orifice_flow
-from .jit import compiled_only
 
 __all__ = [
     "flow_coefficient",

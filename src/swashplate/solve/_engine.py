@@ -34,10 +34,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 
-from ..physics.jit import compiled_only
+from ..compile import compiled_only, njit
 from ..physics.search import last_at_or_before
 from ._linalg import all_finite, grow, grow_rows, lu_factor, lu_pattern, lu_solve
 
@@ -516,8 +516,6 @@ def runner(kernel, jac_kernel=None, args=None, inplace=None):
     ``inplace``: ``(evaluate, jacobian_into)`` of a composed system (its in-place forms, :func:`_advance`), used by
     the shared entry point instead of ``kernel`` and ``jac_kernel`` (``jacobian_into`` the same Jacobian as
     ``jac_kernel``); the other entry points ignore it."""
-    from pathlib import Path
-
     from numba.core import config
 
     from . import _shared
@@ -543,8 +541,7 @@ def runner(kernel, jac_kernel=None, args=None, inplace=None):
 
         r = _RUNNERS[key] = (run, "shared")
         return r
-    own = [Path(__file__), Path(__file__).with_name("_linalg.py")]
-    run = generated_entry("_swashplate_rosenbrock_", advance_inline, _PARAMS, kernel, jac_kernel, own)
+    run = generated_entry("_swashplate_rosenbrock_", advance_inline, _PARAMS, kernel, jac_kernel)
     kind = "generated"
     if run is None:
         kind = "process"

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..physics.jit import compiled_only
+from ..compile import compiled_only
 
 __all__ = ["lu_factor", "lu_pattern", "lu_solve", "all_finite", "grow", "grow_rows"]
 

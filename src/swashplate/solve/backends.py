@@ -210,10 +210,9 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
         entry, kind = _engine.runner(system.kernel, jac, tuple(system.kernel_args),
                                      None if inplace is None else inplace[:2])
         _announce(method, system, entry, kind, inplace is not None)
-        if kind == "shared" and inplace is not None and jac is not None:
-            from ..systems.specialise import await_shape_jacobian
-
-            await_shape_jacobian(inplace[0], inplace[1])  # a child compiling the shape's Jacobian: its work, not ours
+        hook = getattr(system, "before_inplace_jacobian", None)
+        if kind == "shared" and inplace is not None and jac is not None and hook is not None:
+            hook()  # a child compiling the shape's Jacobian: its work, not ours
         if kind == "shared":
             _precompile_while_waiting(system, jac, inplace)
         t_steps, sol, nfev, njev, nrej, status, msg, *_ = importlib.import_module(f".{module}", __package__).solve(

@@ -14,9 +14,9 @@ import numpy as np
 
 from ..errors import SolverError
 from ..io import check_trace_memory
-from ..systems.ode_system import OdeSystem
 from ._constants import PROGRESS_DELAY_S
 from .backends import BACKENDS
+from .ode_system import OdeSystem
 from .options import SolverOptions
 from .result import SimulationResult, SolverStats
 

@@ -24,7 +24,7 @@ views instead of four zeroed arrays per block: 4.3-4.4 µs against 5.7-5.9 per J
 
 from __future__ import annotations
 
-from ..physics.jit import compiled_only, kernel
+from ..compile import compiled_only, kernel
 
 __all__ = ["accumulate_product", "block_view", "accumulate_product_at", "copy_row", "copy_row_at",
            "jacobian_source", "FD_TEMPLATE", "SAMPLE_TEMPLATE",

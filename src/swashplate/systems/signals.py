@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics.jit import kernel
+from ..compile import kernel
 from ..physics.search import last_at_or_before
 
 __all__ = ["HOLD", "LINEAR", "SINE", "Signal", "eval_signal", "table_segment"]

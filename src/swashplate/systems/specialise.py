@@ -32,12 +32,28 @@ import subprocess
 import sys
 from pathlib import Path
 
+from ..compile import (
+    KERNELS_ENV,
+    MANY_SHAPES_ENV,
+    POLICIES,
+    cache_dir,
+    compile_both_keys,
+    compile_lock,
+    kernel_policy,
+    load_generated,
+    lock_held,
+    many_shapes_run,
+    numba_cached,
+    run_while_waiting,
+    start_child,
+)
+from ..compile.background import enabled as background_enabled
+from ..errors import ConfigError
+
 __all__ = ["KERNELS_ENV", "POLICIES", "policy", "many_shapes", "many_shapes_run", "is_specialised", "specialise_in_background", "compile_queue",
            "compile_module", "wait_for_background", "block_jacobians_in_background", "block_jacobian_types",
            "compile_block_jacobians", "compile_shape_jacobian", "await_shape_jacobian", "jacobian_lock"]
 
-KERNELS_ENV = "SWASHPLATE_KERNELS"
-POLICIES = ("auto", "runtime", "generated")
 #: the functions of a generated module a run calls (the compiled integrators' in-place kernels, the outputs'
 #: sampling): all needed before it is used. The child compiles ``rhs`` and ``jacobian`` too (the Python side's: the
 #: scipy cross-checks, ``System.f``); a run that calls them first compiles them itself.
@@ -45,18 +61,11 @@ FUNCTIONS = ("evaluate", "jacobian_into", "sample")
 
 
 def policy() -> str:
-    """``SWASHPLATE_KERNELS`` (module docstring); anything else is refused in one line."""
-    v = os.environ.get(KERNELS_ENV, "auto").strip().lower() or "auto"
-    if v not in POLICIES:
-        from ..errors import ConfigError
-
-        raise ConfigError(f"{KERNELS_ENV}={os.environ[KERNELS_ENV]!r}: use one of {', '.join(POLICIES)}")
-    return v
-
-
-#: Set by :func:`many_shapes` (inherited by pool workers): under ``auto``, a shape whose module is not compiled runs
-#: on the run-time composition even where that must be compiled first.
-MANY_SHAPES_ENV = "SWASHPLATE_MANY_SHAPES"
+    """``SWASHPLATE_KERNELS`` (:func:`swashplate.compile.kernel_policy`); anything else is refused in one line."""
+    try:
+        return kernel_policy()
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 @contextlib.contextmanager
@@ -74,16 +83,9 @@ def many_shapes():
     finally:
         if set_here:
             os.environ.pop(MANY_SHAPES_ENV, None)
-            from ..solve._shared import NO_BACKGROUND_ENV
-            from .compose import _cache_dir
-
-            d = _cache_dir()
-            if not os.environ.get(NO_BACKGROUND_ENV) and any(d.glob(f"*{_QUEUE_SUFFIX}")):
+            d = cache_dir("systems")
+            if background_enabled() and any(d.glob(f"*{_QUEUE_SUFFIX}")):
                 _start_child(d)
-
-
-def many_shapes_run() -> bool:
-    return bool(os.environ.get(MANY_SHAPES_ENV))
 
 
 _SPECIALISED: set = set()
@@ -93,7 +95,6 @@ def is_specialised(path: Path) -> bool:
     """Whether numba's disk cache holds every function of the generated module ``path`` that a run calls (a yes is
     remembered for the process: a cache does not lose its entries under a running command; a no is asked again,
     since a child may be filling it)."""
-    from ..solve._codegen import numba_cached
 
     if path in _SPECIALISED:
         return True
@@ -117,7 +118,6 @@ def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
     disabled."""
     from numba.core import config
 
-    from ..solve._shared import NO_BACKGROUND_ENV
 
     if config.DISABLE_JIT or path.with_suffix(_FAILED_SUFFIX).exists():
         return False
@@ -125,7 +125,7 @@ def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
         path.with_suffix(_QUEUE_SUFFIX).touch()
     except OSError:
         return False
-    if os.environ.get(NO_BACKGROUND_ENV) or many_shapes_run():  # a child, a user who wants none, or a run of many
+    if not background_enabled() or many_shapes_run():  # a child, a user who wants none, or a run of many
         return False  # shapes (its end starts the child): the marker waits
     if at_exit:
         import atexit
@@ -138,22 +138,16 @@ def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
 
 
 def _start_child(directory: Path) -> bool:
-    from ..solve._codegen import lock_held
-    from ..solve._shared import NO_BACKGROUND_ENV
 
     lock = directory / "specialise.lock"
     running = _STARTED.get(directory)
     if (running is not None and running.poll() is None) or lock_held(lock):
         return False
-    env = {**os.environ, NO_BACKGROUND_ENV: "1"}
-    code = ("import os; os.nice(19); from swashplate.systems.specialise import compile_queue; "
-            f"compile_queue({str(directory)!r})")
-    try:
-        _STARTED[directory] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
-                                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
-                                                 start_new_session=True)
-    except OSError:
+    proc = start_child("from swashplate.systems.specialise import compile_queue; "
+                       f"compile_queue({str(directory)!r})", nice=19)
+    if proc is None:
         return False
+    _STARTED[directory] = proc
     return True
 
 
@@ -161,7 +155,6 @@ def compile_queue(directory: str) -> None:
     """The child's work (it runs at the lowest CPU priority): holding the directory's lock (leave at once if another
     child holds it), compile every module marked by :func:`specialise_in_background` (newest first, until none is
     left; a module that fails to compile is dropped from the queue and marked, so that no run queues it again)."""
-    from ..solve._codegen import compile_lock, lock_held
 
     d = Path(directory)
     lock = d / "specialise.lock"
@@ -190,7 +183,6 @@ def compile_module(path: Path) -> None:
 
     from numba import types
 
-    from ..solve._codegen import compile_both_keys
     from ..solve._shared import EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE, JAC_SIGNATURE, RHS_SIGNATURE
 
     spec = importlib.util.spec_from_file_location(path.stem, path)
@@ -216,26 +208,20 @@ def block_jacobians_in_background(system) -> bool:
     first ``step --pump``: ~4 s of compilation off its path. The child's work is never wasted (any later shape
     loads them too) and never needed: should it be late, this process compiles a kernel itself. True if started.
     Not under ``SWASHPLATE_KERNELS=runtime`` (the tests), in a child, or with the JIT disabled."""
-    from numba.core import config
 
     from ..solve._codegen import importable_name
-    from ..solve._shared import NO_BACKGROUND_ENV
 
-    if config.DISABLE_JIT or os.environ.get(NO_BACKGROUND_ENV) or policy() == "runtime":
+    if not background_enabled() or policy() == "runtime":
         return False
     kernels = {getattr(b.spec, "jacobian_kernel", None) for b in system.blocks} - {None}
     names = sorted(":".join(n) for n in map(importable_name, kernels) if n)
     if not names or set(names) <= _JACOBIANS_ASKED:  # a process building many new shapes asks once per kernel
         return False
     _JACOBIANS_ASKED.update(names)
-    env = {**os.environ, NO_BACKGROUND_ENV: "1"}
     path = system._generated_path()
-    code = (f"from swashplate.systems.specialise import compile_shape_jacobian; "
-            f"compile_shape_jacobian({str(path)!r}, {names!r}, {os.getpid()})")
-    try:
-        proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL, env=env, start_new_session=True)
-    except OSError:
+    proc = start_child("from swashplate.systems.specialise import compile_shape_jacobian; "
+                       f"compile_shape_jacobian({str(path)!r}, {names!r}, {os.getpid()})", nice=0)
+    if proc is None:
         return False
     _JACOBIAN_CHILDREN[str(path)] = proc
     return True
@@ -280,7 +266,6 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
     :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
     import time
 
-    from ..solve._codegen import compile_both_keys, compile_lock, load_generated, numba_cached
     from ..solve._shared import JAC_INTO_SIGNATURE
 
     path = Path(module_path)
@@ -338,7 +323,6 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
         return
     import time
 
-    from ..solve._codegen import compile_both_keys, lock_held
     from ..solve._shared import EVALUATE_SIGNATURE, JAC_INTO_SIGNATURE
 
     module = sys.modules.get(getattr(getattr(jacobian_into, "py_func", None), "__module__", ""), None)
@@ -356,7 +340,6 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
     while child is not None and child.poll() is None and not lock_held(lock) and time.monotonic() < t_take:
         time.sleep(0.05)
     if lock_held(lock):
-        from ..solve._codegen import run_while_waiting
 
         run_while_waiting()
     t_end = time.monotonic() + SHAPE_JACOBIAN_WAIT_S
@@ -370,7 +353,6 @@ def wait_for_background(timeout_s: float | None = None, directory: Path | None =
     that wants the specialised modules next."""
     import time
 
-    from ..solve._codegen import lock_held
 
     t_end = None if timeout_s is None else time.monotonic() + timeout_s
     for proc in list(_STARTED.values()):

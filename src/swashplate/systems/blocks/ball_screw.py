@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from ...compile import kernel
 from ...physics.ball_screw import (
     axial_shaft_stiffness,
     chain_force,
@@ -20,7 +21,6 @@ from ...physics.ball_screw import (
     torsional_stiffness,
 )
 from ...physics.drivetrain import screw_conversion_factor
-from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["BALL_SCREW", "ball_screw", "linear_chain"]

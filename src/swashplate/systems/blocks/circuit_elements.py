@@ -36,6 +36,7 @@ import dataclasses
 import math
 from functools import cache
 
+from ...compile import kernel
 from ...physics.fluid import (
     cavitation_factor_slope,
     effective_bulk_modulus_slope,
@@ -45,7 +46,6 @@ from ...physics.fluid import (
     smooth_valve_flow,
     volume_pressure_rate,
 )
-from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 from .pump_chambers import FLUID_PARAMS, PRESSURE_ATOL_PA
 

@@ -7,8 +7,8 @@ or given. Each loop clamps its output (speed, current, voltage limits) with back
 
 from __future__ import annotations
 
+from ...compile import kernel
 from ...control.cascade import gains_from_bandwidths, pid_law, pid_law_slopes, single_pid_gains
-from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["POSITION_PID", "SINGLE_PID", "SPEED_PI", "CURRENT_PI", "position_pid", "single_pid", "speed_pi", "current_pi"]

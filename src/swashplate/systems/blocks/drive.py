@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import math
 
+from ...compile import kernel
 from ...physics.drivetrain import preload_drag_coefficient, screw_conversion_factor, screw_friction_torque, smooth_sign
-from ...physics.jit import kernel
 from ...physics.motor import armature_current_rate
 from ..block import Block, Layout, Param, Var, from_section
 

@@ -3,7 +3,7 @@ passed through ports A and B and leaked to the case since the start, m^3."""
 
 from __future__ import annotations
 
-from ...physics.jit import kernel
+from ...compile import kernel
 from ..block import Block, Layout, Var
 
 __all__ = ["FLOW_VOLUMES", "flow_volumes", "VOLUME_ATOL_M3"]

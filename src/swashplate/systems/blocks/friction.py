@@ -11,8 +11,8 @@ Swapping one for the other is one line in a composition (same inputs, outputs an
 
 from __future__ import annotations
 
+from ...compile import kernel
 from ...physics.friction import dahl_state_rate, gaussian, lugre_force, lugre_state_rate
-from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
 __all__ = ["LUGRE_NUT", "DAHL_NUT", "lugre_nut", "dahl_nut"]

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ...physics.jit import kernel
+from ...compile import kernel
 from ..block import Block, Layout, Param, Var
 
 __all__ = ["LUMPED_PUMP", "lumped_pump", "SIGN_WIDTH_RAD"]

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...compile import kernel
 from ...control.stiffness_compensation import deliverable_force, invert_polynomial, preload_request
 from ...physics.ball_screw import hertz_constant
-from ...physics.jit import kernel
 from ...physics.piezo import hysteresis_rate, hysteresis_slopes, polynomial, polynomial_slope
 from ...physics.preload_loop import delivered_force, delivered_slope, loop_stiffness, stack_force_for
 from ..block import Block, Layout, Param, Var, from_section

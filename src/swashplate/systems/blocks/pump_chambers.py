@@ -27,6 +27,7 @@ from functools import cache
 
 import numpy as np
 
+from ...compile import kernel
 from ...physics.fluid import (
     cavitation_factor_slope,
     effective_bulk_modulus_slope,
@@ -34,7 +35,6 @@ from ...physics.fluid import (
     softplus,
     volume_pressure_rate,
 )
-from ...physics.jit import kernel
 from ...physics.pump import (
     _wrap_centered,
     port_area_wrapped_slope,

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ...physics.jit import kernel
+from ...compile import kernel
 from ..block import Block, Layout, Param, Var
 from ..pump_inputs import SWASH_KINDS
 from ..signals import table_segment

@@ -9,8 +9,8 @@
 
 from __future__ import annotations
 
+from ...compile import kernel
 from ...physics.drivetrain import screw_conversion_factor
-from ...physics.jit import kernel
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_from_nut
 from ..block import Block, Layout, Param, Var, from_section
 

@@ -10,7 +10,7 @@ from functools import cache
 
 import numpy as np
 
-from ...physics.jit import kernel
+from ...compile import kernel
 from ..block import Block, Layout, Param, Var
 from ..signals import HOLD, Signal, eval_signal
 

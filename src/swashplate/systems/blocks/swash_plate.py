@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import math
 
+from ...compile import kernel
 from ...physics.drivetrain import smooth_sign
-from ...physics.jit import kernel
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_derivatives, angle_from_nut
 from ..block import Block, Layout, Param, Var, from_section
 

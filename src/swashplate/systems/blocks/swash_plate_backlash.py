@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import math
 
+from ...compile import kernel
 from ...errors import ConfigError
 from ...physics.drivetrain import smooth_sign
-from ...physics.jit import kernel
 from ...physics.swash_plate import angle_derivatives, nut_from_angle
 from ..block import Block, Layout, Var, from_section
 from .swash_plate import LAYOUT as RIGID_LAYOUT

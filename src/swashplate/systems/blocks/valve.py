@@ -14,8 +14,8 @@
 
 from __future__ import annotations
 
+from ...compile import kernel
 from ...control.cascade import pi_loop
-from ...physics.jit import kernel
 from ...physics.valve import (
     centering_spring_force,
     chamber_pressure_rate,

@@ -1,0 +1,232 @@
+"""Where compiled code lives on disk, and when it is stale.
+
+**One setting.** ``$SWASHPLATE_CACHE_DIR`` (default ``$XDG_CACHE_HOME/swashplate`` or ``~/.cache/swashplate``) is
+the root of every file the package generates: ``systems/`` (the composed models' modules), ``rosenbrock/`` (the
+integrators' entry points), ``calls/`` (the Python-call modules). numba caches the functions of those modules beside
+them, and the package's own functions beside their sources (``__pycache__``), as usual.
+
+**Stale means a dependency changed.** numba keys a function's disk cache on its own source file's time stamp only,
+so a cached kernel outlives an edit of a function it calls in another module. The package's cached functions
+(:func:`swashplate.compile.njit`, ``@kernel``, ``@compiled_only``) replace that stamp by :func:`dependency_stamp`:
+a hash of the contents of the function's file and of every file of the package it imports, transitively (found
+from the files' import statements). An edit recompiles the functions whose files depend on the edited one, and only
+those: a block's kernels and the models that use the block, not the library. Generated modules import what they
+call by name, so the same holds for them, and their file names hash their own source text.
+"""
+
+from __future__ import annotations
+
+import ast
+import contextlib
+import hashlib
+import importlib.util
+import os
+import pickle
+import sys
+from pathlib import Path
+
+__all__ = ["CACHE_ENV", "cache_dir", "dependency_stamp", "text_digest", "write_source", "load_generated",
+           "numba_cached", "compile_lock", "lock_held", "compile_both_keys"]
+
+#: The environment variable naming the cache root.
+CACHE_ENV = "SWASHPLATE_CACHE_DIR"
+
+_PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # .../swashplate
+
+
+def cache_dir(sub: str | None = None) -> Path:
+    """The cache root (read each call: tests and users change the environment), or its subdirectory ``sub``."""
+    d = os.environ.get(CACHE_ENV)
+    root = Path(d) if d else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "swashplate"
+    return root / sub if sub else root
+
+
+def text_digest(text: str, n: int = 16) -> str:
+    """A short content hash, for the file names of generated modules."""
+    return hashlib.sha1(text.encode()).hexdigest()[:n]
+
+
+# ---------------------------------------------------------------------------------------------- dependencies
+_IMPORTS: dict = {}  # (path, mtime_ns, size) -> (content hash, package files it imports)
+
+
+_INSTALLED = tuple({sys.prefix, sys.base_prefix, sys.exec_prefix})
+
+
+def _package_file(module: str) -> Path | None:
+    """The source file of ``swashplate.<...>`` (a module or a package's ``__init__``), or of a user's module that
+    is loaded and not installed (a kernel of one's own); None for anything else (numpy, the standard library)."""
+    parts = module.split(".")
+    if parts[0] != _PACKAGE_ROOT.name:
+        f = getattr(sys.modules.get(module), "__file__", None)
+        return Path(f) if f and f.endswith(".py") and not f.startswith(_INSTALLED) else None
+    base = _PACKAGE_ROOT.joinpath(*parts[1:])
+    for f in (base.with_suffix(".py"), base / "__init__.py"):
+        if f.is_file():
+            return f
+    return None
+
+
+def _resolve(path: Path, node: ast.ImportFrom) -> str:
+    if not node.level:
+        return node.module or ""
+    try:
+        rel = path.resolve().relative_to(_PACKAGE_ROOT.parent)
+    except ValueError:
+        return ""
+    pkg = list(rel.with_suffix("").parts)
+    pkg = pkg if path.name == "__init__.py" else pkg[:-1]
+    pkg = pkg[:len(pkg) - (node.level - 1)] if node.level > 1 else pkg
+    return ".".join(pkg + ([node.module] if node.module else []))
+
+
+def _scan(path: Path) -> tuple[bytes, tuple[Path, ...]]:
+    """The content hash of ``path`` and the package files its import statements name (a ``from m import x`` also
+    names ``m.x`` where that is a module), memoised on the file's stat."""
+    st = path.stat()
+    key = (str(path), st.st_mtime_ns, st.st_size)
+    hit = _IMPORTS.get(key)
+    if hit is not None:
+        return hit
+    data = path.read_bytes()
+    deps: set[Path] = set()
+    for node in ast.walk(ast.parse(data)):
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            mod = _resolve(path, node)
+            names = [mod] + [f"{mod}.{a.name}" for a in node.names]
+        for name in names:
+            f = _package_file(name)
+            if f is not None:
+                deps.add(f)
+    hit = _IMPORTS[key] = (hashlib.sha1(data).digest(), tuple(sorted(deps)))
+    return hit
+
+
+def dependency_stamp(source_file: str | os.PathLike) -> str:
+    """A hash of ``source_file`` and of every package file it imports, transitively (module docstring)."""
+    start = Path(source_file)
+    seen: dict[Path, bytes] = {}
+    todo = [start]
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        digest, deps = _scan(f)
+        seen[f] = digest
+        todo.extend(d for d in deps if d not in seen)
+    h = hashlib.sha1()
+    for f in sorted(seen, key=str):
+        name = f.relative_to(_PACKAGE_ROOT).as_posix() if f.is_relative_to(_PACKAGE_ROOT) else f.name
+        h.update(name.encode())
+        h.update(seen[f])
+    return h.hexdigest()
+
+
+# ------------------------------------------------------------------------------------------------ files
+def write_source(path: Path, src: str) -> None:
+    """Write ``src`` to ``path`` atomically, unless the file holds it already."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.is_file() or path.read_text() != src:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(src)
+        os.replace(tmp, path)
+
+
+def load_generated(path: Path, src: str, lock: bool = False, before_waiting=None):
+    """:func:`write_source`, then import ``path`` as the module named ``path.stem``. ``lock``: under
+    :func:`compile_lock`, for a module whose import compiles (explicit signatures); ``before_waiting()`` runs first
+    when another process holds that lock."""
+    write_source(path, src)
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = module
+    if lock and before_waiting is not None and lock_held(path.with_suffix(".lock")):
+        before_waiting()
+    with compile_lock(path.with_suffix(".lock")) if lock else contextlib.nullcontext():
+        spec.loader.exec_module(module)
+    return module
+
+
+def numba_cached(path: Path, *fns: str) -> bool:
+    """Whether numba's disk cache holds a compilation, not stale, of every function ``fns`` of the module file
+    ``path``: an index ``<module>.<fn>-<line>.pyXY.nbi`` beside it (or under ``$NUMBA_CACHE_DIR``) whose stamp is
+    the file's :func:`dependency_stamp` and which lists at least one compilation."""
+    import numba
+
+    wanted = {f"{path.stem}.{fn}-" for fn in fns}
+    roots = [path.parent / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        roots.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    stamp = None
+    for root in roots:
+        for dirpath, _, files in os.walk(root):
+            for name in files:
+                hit = next((w for w in wanted if name.startswith(w)), None)
+                if hit is None or not name.endswith(".nbi"):
+                    continue
+                try:
+                    with open(Path(dirpath) / name, "rb") as f:
+                        version = pickle.load(f)
+                        saved, overloads = pickle.loads(f.read())
+                except Exception:  # noqa: BLE001 - an unreadable index is a miss
+                    continue
+                stamp = stamp or dependency_stamp(path)
+                if version == numba.__version__ and saved == stamp and overloads:
+                    wanted.discard(hit)
+                    if not wanted:
+                        return True
+    return not wanted
+
+
+def compile_both_keys(disp, sig) -> None:
+    """Compile ``disp`` for ``sig`` into numba's disk cache under both keys a run looks it up by: the full signature
+    (an integrator's function pointer) and the argument types alone (a call from Python). numba saves a compilation
+    under the key it was asked with only; the second key reuses the same compiled code (numba's cache API: should it
+    fail, a run compiles that key once)."""
+    disp.compile(sig)
+    try:
+        disp._cache.save_overload(tuple(sig.args), disp.overloads[tuple(sig.args)])
+    except Exception:  # noqa: BLE001 - an internal API of numba: the run then compiles the other key once
+        pass
+
+
+# ------------------------------------------------------------------------------------------------ locks
+@contextlib.contextmanager
+def compile_lock(path: Path):
+    """An exclusive ``flock`` on ``path`` for the block (nothing where the platform or file system has none):
+    parallel processes that need the same generated code wait for one to compile it, then load numba's cache."""
+    try:
+        import fcntl
+
+        f = open(path, "a")  # noqa: SIM115 - held for the block
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        with contextlib.suppress(OSError):
+            fcntl.flock(f, fcntl.LOCK_EX)
+        yield
+    finally:
+        f.close()  # releases the lock
+
+
+def lock_held(path: Path) -> bool:
+    """Whether another process holds :func:`compile_lock` on ``path`` now (False where it cannot be known)."""
+    try:
+        import fcntl
+
+        f = open(path, "a")  # noqa: SIM115 - closed below
+    except (ImportError, OSError):
+        return False
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
+    finally:
+        f.close()  # releases it if taken
+    return False
