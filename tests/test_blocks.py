@@ -213,12 +213,12 @@ def test_autonomy_is_read_from_the_kernels_and_the_sources_hold(paper_params):
 def test_a_shape_built_again_reuses_its_generated_source(paper_params, monkeypatch):
     """The second system of a shape takes its source and hash from the process's memo (the same file), a changed
     shape (Dahl friction for LuGre) gets its own."""
-    from swashplate.systems import compose as C
+    from swashplate.systems import codegen
 
     first = _mechanism(paper_params)
     path = first._generated_path()
     calls = []
-    monkeypatch.setattr(C.System, "_source_text", lambda self: calls.append(self) or "")
+    monkeypatch.setattr(codegen, "shape_source", lambda system: calls.append(system) or "")
     again = _mechanism(paper_params, target_deg=5.0)
     assert again._generated_path() == path and not calls
     other = _mechanism(paper_params).replaced(dahl_nut(paper_params))

@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 from swashplate.errors import SolverError
 from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
-from swashplate.solve import _engine as E
+from swashplate.solve import _driver as D
 from swashplate.solve import rosenbrock as R
 
 
@@ -189,10 +189,10 @@ def test_step_cap_and_bad_options_and_missing_kernel():
 
 def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
     # the composed form (u, p, po) gets the one shared entry point, with or without a Jacobian kernel
-    assert E.runner(vdp, None, _args(1e3))[1] == "shared"
-    assert E.runner(linear, linear_jac, _linear_args(np.eye(2), np.zeros(2), 0.0))[1] == "shared"
+    assert D.runner(vdp, None, _args(1e3))[1] == "shared"
+    assert D.runner(linear, linear_jac, _linear_args(np.eye(2), np.zeros(2), 0.0))[1] == "shared"
     # any other form: a generated entry module per importable kernel (compiled on its first call, not here)
-    run, kind = E.runner(decay, None, ())
+    run, kind = D.runner(decay, None, ())
     assert kind == "generated" and run.__module__.startswith("_swashplate_rosenbrock_")  # generated, cache=True
 
     def not_importable():
@@ -203,7 +203,7 @@ def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
         return k
 
     k = not_importable()
-    run2, kind2 = E.runner(k)
+    run2, kind2 = D.runner(k)
     assert kind2 == "process" and not run2.__module__.startswith("_swashplate_rosenbrock_")
     ts, sol, *_ = R.solve(k, 0.0, 1.0, np.ones(1), 1e-8, 1e-12)
     assert abs(sol(1.0)[0] - math.exp(-1.0)) < 1e-7

@@ -6,6 +6,8 @@ import sys
 import numpy as np
 from numba import njit
 
+from swashplate.compile import NO_BACKGROUND_ENV
+from swashplate.solve import _driver as D
 from swashplate.solve import _engine as E
 from swashplate.solve import _shared
 from swashplate.solve import rosenbrock as R
@@ -43,7 +45,7 @@ def test_composed_form_is_recognised_and_anything_else_is_not():
 
 def test_two_kernels_and_both_methods_run_on_one_compiled_entry_point():
     a1, a2 = _args([0.0], [3.0]), _args([2.0], [4.0])
-    assert E.runner(decay, None, a1)[1] == E.runner(forced, None, a2)[1] == "shared"
+    assert D.runner(decay, None, a1)[1] == D.runner(forced, None, a2)[1] == "shared"
     _, sol, *_ = R.solve(decay, 0.0, 1.0, np.ones(2), 1e-10, 1e-12, args=a1)
     assert abs(sol(1.0)[0] - math.exp(-3.0)) < 1e-8
     # x'' + 4 x = 2 from rest: x = (1 - cos 2t) / 2
@@ -61,7 +63,7 @@ def test_read_only_arguments_take_a_per_kernel_entry_point():
     u, p, po = _args([0.0], [3.0])
     p.flags.writeable = False
     # (integrating on that path is covered by test_solver_rosenbrock's fallback test; it compiles a full copy)
-    assert E.runner(relax, None, (u, p, po))[1] == "generated"
+    assert D.runner(relax, None, (u, p, po))[1] == "generated"
 
 
 def test_dense_output_bisection_matches_the_searchsorted_formula():
@@ -70,14 +72,14 @@ def test_dense_output_bisection_matches_the_searchsorted_formula():
     ts = np.cumsum(rng.uniform(0.1, 1.0, m + 1))
     ys, q1s, q2s = rng.normal(size=(m + 1, n)), rng.normal(size=(m, n)), rng.normal(size=(m, n))
     tq = np.concatenate([[ts[0] - 1.0, ts[-1] + 1.0], ts, rng.uniform(ts[0], ts[-1], 40)])
-    got = E.dense_eval(ts, ys, q1s, q2s, m, tq)
+    got = D.dense_eval(ts, ys, q1s, q2s, m, tq)
     i = np.clip(np.searchsorted(ts, tq, side="right") - 1, 0, m - 1)
     s = np.clip((tq - ts[i]) / (ts[i + 1] - ts[i]), 0.0, 1.0)[:, None]
     want = ys[i] * (1 - s) + s * (ys[i + 1] + (1 - s) * (q1s[i] + s * q2s[i]))
     np.testing.assert_allclose(got, want.T, rtol=0, atol=1e-14)
     # the step ends are met exactly, and a run of no step gives its one state everywhere
-    np.testing.assert_array_equal(E.dense_eval(ts, ys, q1s, q2s, m, ts)[:, -1], ys[-1])
-    np.testing.assert_array_equal(E.dense_eval(ts, ys, q1s, q2s, 0, tq), np.repeat(ys[0][:, None], tq.size, 1))
+    np.testing.assert_array_equal(D.dense_eval(ts, ys, q1s, q2s, m, ts)[:, -1], ys[-1])
+    np.testing.assert_array_equal(D.dense_eval(ts, ys, q1s, q2s, 0, tq), np.repeat(ys[0][:, None], tq.size, 1))
 
 
 def test_lock_held_sees_another_process_holding_the_compile_lock(tmp_path):
@@ -249,13 +251,13 @@ def test_in_place_forms_give_the_same_steps_and_reuse_the_outputs_of_the_accepte
     p = _A.ravel().copy()
     plain = _args([0.0, 0.0, 0.0, 0.0], p)
     inplace = _args([0.0, 0.0, 0.0, 0.0], p)
-    assert E.runner(lin_rhs, lin_jac, plain)[1] == "shared"
+    assert D.runner(lin_rhs, lin_jac, plain)[1] == "shared"
     y0 = np.array([1.0, 1.0])
     for progress in (None, lambda t: None):  # a paused run resumes with w unknown: an outputs pass there
         inplace[0][:] = 0.0
-        ts_a, sol_a, nfev_a, njev_a, *_ = E.solve("Rodas4", R.TABLEAU, lin_rhs, 0.0, 2.0, y0, 1e-8, 1e-10,
+        ts_a, sol_a, nfev_a, njev_a, *_ = D.solve("Rodas4", R.TABLEAU, lin_rhs, 0.0, 2.0, y0, 1e-8, 1e-10,
                                                   args=plain, jac_kernel=lin_jac, progress=progress, pauses=5)
-        ts_b, sol_b, nfev_b, njev_b, *_ = E.solve("Rodas4", R.TABLEAU, lin_rhs, 0.0, 2.0, y0, 1e-8, 1e-10,
+        ts_b, sol_b, nfev_b, njev_b, *_ = D.solve("Rodas4", R.TABLEAU, lin_rhs, 0.0, 2.0, y0, 1e-8, 1e-10,
                                                   args=inplace, jac_kernel=lin_jac, autonomous=False,
                                                   inplace=(lin_evaluate, lin_jac_into, 3), progress=progress,
                                                   pauses=5)
@@ -285,12 +287,12 @@ def test_kernels_reach_the_entry_point_by_an_address_looked_up_once_and_give_the
     assert fns == _shared.by_address(decay, _shared.no_jac, False)
     assert [type(f).__name__ for f in fns] == ["_Address", "_Address"]
     assert _shared.by_address(lin_evaluate, lin_jac_into, True)[0].signature() == _shared.EVALUATE_SIGNATURE
-    run, kind = E.runner(decay, None, a1)
+    run, kind = D.runner(decay, None, a1)
     assert kind == "shared"
-    E.solve("Rodas4", R.TABLEAU, decay, 0.0, 1.0, np.ones(2), 1e-10, 1e-12, args=a1)
+    D.solve("Rodas4", R.TABLEAU, decay, 0.0, 1.0, np.ones(2), 1e-10, 1e-12, args=a1)
     addr = fns[0]._address
     assert isinstance(addr, int) and addr > 0
-    E.solve("Rodas4", R.TABLEAU, decay, 0.0, 1.0, np.ones(2), 1e-10, 1e-12, args=a1)
+    D.solve("Rodas4", R.TABLEAU, decay, 0.0, 1.0, np.ones(2), 1e-10, 1e-12, args=a1)
     assert fns[0]._address == addr
     # the same run with the dispatchers passed as they are
     entry = _shared.entry(False)

@@ -52,7 +52,7 @@ def importable_name(fn) -> tuple[str, str] | None:
 
 def generated_entry(prefix: str, integrator, params: str, kernel, jac_kernel):
     """Write (once) and import the entry module calling ``integrator(kernel, jac, use_jac, None, None, False,
-    <params>)`` (no in-place forms: :func:`swashplate.solve._engine.runner`).
+    <params>)`` (no in-place forms: :func:`swashplate.solve._driver.runner`).
 
     ``integrator``: an importable ``njit(inline="always")`` function; ``params``: its remaining parameters, as
     source text. Returns the compiled ``run(<params>)``, or None for a kernel that cannot be imported by name.

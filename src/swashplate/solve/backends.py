@@ -138,7 +138,7 @@ _ANNOUNCED: set = set()
 
 def _announce(method: str, system, run, kind: str, inplace: bool = True) -> None:
     """One line on the terminal when the compiled integrator is about to be compiled (``kind`` of
-    :func:`~swashplate.solve._engine.runner`: ``shared`` once per install for every model, ``generated`` once per
+    :func:`~swashplate.solve._driver.runner`: ``shared`` once per install for every model, ``generated`` once per
     model, ``process`` once per process; ``inplace``: which of the two shared entry points)."""
     from . import _shared
     from ._codegen import is_cached
@@ -172,11 +172,11 @@ def _precompile_while_waiting(system, jac_kernel, inplace=None) -> None:
     """While another process compiles the integrator (the background child of
     :func:`~swashplate.solve._shared.compile_in_background`, or a parallel worker), compile the model's own kernels
     at the signatures the integrator calls them with, instead of after it."""
-    from . import _engine, _shared
+    from . import _driver, _shared
 
     if _shared.is_cached() or not (_shared.background_started() is not None or _shared.compiling_elsewhere()):
         return
-    _engine.dense_eval_compiled()
+    _driver.dense_eval_compiled()
     if inplace is not None:
         pairs = ((inplace[0], _shared.EVALUATE_SIGNATURE), (inplace[1] if jac_kernel is not None else None,
                                                            _shared.JAC_INTO_SIGNATURE))
@@ -197,7 +197,7 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
     def run(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
         import importlib
 
-        from . import _engine
+        from . import _driver
 
         _need_kernel(system, method)
         _check_options(system, options, allowed, method)
@@ -207,7 +207,7 @@ def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float
         inplace = getattr(system, "inplace_kernels", None)
         if inplace is not None and jac is not None and jac is not getattr(system, "composed_jacobian", None):
             inplace = None  # a Jacobian of the user's own: the forms that return arrays
-        entry, kind = _engine.runner(system.kernel, jac, tuple(system.kernel_args),
+        entry, kind = _driver.runner(system.kernel, jac, tuple(system.kernel_args),
                                      None if inplace is None else inplace[:2])
         _announce(method, system, entry, kind, inplace is not None)
         hook = getattr(system, "before_inplace_jacobian", None)

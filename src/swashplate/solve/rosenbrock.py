@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from . import _engine
+from . import _driver, _engine
 from ._engine import STATUS_MAX_STEPS, STATUS_MESSAGES, STATUS_NONFINITE, STATUS_OK  # noqa: F401 (re-exported)
 
 __all__ = ["solve", "TABLEAU", "STATUS_MESSAGES", "STATUS_NONFINITE", "STATUS_MAX_STEPS", "STATUS_OK"]
@@ -108,6 +108,6 @@ def solve(kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=
 
     ``sol(t)`` evaluates the continuous extension: shape ``(n,)`` for a scalar ``t``, else ``(n, len(t))``.
     """
-    return _engine.solve("Rodas4", TABLEAU, kernel, t0, t1, y0, rtol, atol, args=args, jac_kernel=jac_kernel,
+    return _driver.solve("Rodas4", TABLEAU, kernel, t0, t1, y0, rtol, atol, args=args, jac_kernel=jac_kernel,
                          max_step=max_step, first_step=first_step, max_steps=max_steps, jac_max_age=jac_every,
                          autonomous=autonomous, inplace=inplace, progress=progress)[:7]

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from . import _engine
+from . import _driver, _engine
 from ._engine import STATUS_NONFINITE, STATUS_OK  # noqa: F401 (re-exported)
 
 __all__ = ["solve", "TABLEAU", "GAMMA", "STATUS_NONFINITE"]
@@ -82,7 +82,7 @@ def solve(kernel, t0, t1, y0, rtol, atol, *, args=(), jac_kernel=None, max_step=
     """
     from ._constants import ROSW_JAC_MAX_AGE
 
-    return _engine.solve("ROS34PW2", ENGINE_TABLEAU, kernel, t0, t1, y0, rtol, atol, args=args,
+    return _driver.solve("ROS34PW2", ENGINE_TABLEAU, kernel, t0, t1, y0, rtol, atol, args=args,
                          jac_kernel=jac_kernel, max_step=max_step, first_step=first_step, max_steps=max_steps,
                          jac_max_age=ROSW_JAC_MAX_AGE if jac_max_age is None else jac_max_age, autonomous=autonomous,
                          inplace=inplace, progress=progress, pauses=pauses)

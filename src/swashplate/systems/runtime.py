@@ -295,7 +295,7 @@ def jacobian(t, x, u, p, po):
 
 
 def _source() -> str:
-    from .compose import kernel_imports
+    from .codegen import kernel_imports
     from .jacobian import FD_TEMPLATE, JACOBIAN_FD_SOURCE, SAMPLE_TEMPLATE
 
     ref, imports = kernel_imports()

@@ -289,9 +289,9 @@ def _compile_while_the_child_works(module) -> None:
     sampling, at the types the solver layer calls them with (compiled here while the child works, not after it)."""
     from numba import types
 
-    from ..solve import _engine
+    from ..solve import _driver
 
-    _engine.dense_eval_compiled()
+    _driver.dense_eval_compiled()
     sample = getattr(module, "sample", None)
     if sample is not None and hasattr(sample, "compile"):
         v, m = types.float64[::1], types.float64[:, ::1]
