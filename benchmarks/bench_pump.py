@@ -24,7 +24,7 @@ def measure(duration_s: float, with_jac: bool, method: str = "LSODA") -> dict:
     from swashplate.experiments.pump import pump_system_with_jacobian
     from swashplate.params import default_parameters
     from swashplate.solve import SolverOptions, simulate
-    from swashplate.systems.pump import SwashInput, pump_model, pump_system
+    from swashplate.systems.models.pump import SwashInput, pump_model, pump_system
 
     p = default_parameters()
     model = pump_model(p, swash=SwashInput.constant(math.radians(18)), speed_rad_s=1500 * math.pi / 30, delivery_pressure_pa=35e6)

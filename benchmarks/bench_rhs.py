@@ -48,10 +48,10 @@ from swashplate.systems.blocks.pump_chambers import NP0, NX0, NY0, SLIPPER_FORCE
 def build_systems():
     """``{name: System}``: pump alone, mechanism alone, mechanism + pump (the step to 18 deg at 35 MPa)."""
     from swashplate.params import default_parameters
-    from swashplate.systems.coupled import coupled_system
-    from swashplate.systems.electromechanical import MechanismInputs, load_moment_signal
-    from swashplate.systems.mechanism import mechanism_system
-    from swashplate.systems.pump import SwashInput, pump_composition, pump_model
+    from swashplate.systems.models.coupled import coupled_system
+    from swashplate.systems.models.electromechanical import MechanismInputs, load_moment_signal
+    from swashplate.systems.models.mechanism import mechanism_system
+    from swashplate.systems.models.pump import SwashInput, pump_composition, pump_model
     from swashplate.systems.signals import Signal
 
     p = default_parameters()

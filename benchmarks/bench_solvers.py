@@ -44,7 +44,7 @@ def run_case(case: str, method: str, scale: float = 1.0):
     from swashplate.experiments.switching import run_switching
     from swashplate.params import default_parameters
     from swashplate.solve import SolverOptions, simulate
-    from swashplate.systems.pump import SwashInput, pump_model
+    from swashplate.systems.models.pump import SwashInput, pump_model
 
     p = default_parameters()
     o = SolverOptions(progress=False, method=method)

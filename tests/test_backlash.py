@@ -11,7 +11,7 @@ from swashplate.systems.blocks.sources import signal_source
 from swashplate.systems.blocks.swash_plate import SWASH_PLATE, swash_plate
 from swashplate.systems.blocks.swash_plate_backlash import SWASH_PLATE_BACKLASH, joint_force, swash_plate_backlash
 from swashplate.systems.compose import compose, to_ode_system
-from swashplate.systems.electromechanical import MechanismInputs, build_electromechanical
+from swashplate.systems.models.electromechanical import MechanismInputs, build_electromechanical
 from swashplate.systems.signals import Signal
 
 B = 20e-6

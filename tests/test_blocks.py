@@ -13,7 +13,7 @@ from swashplate.solve import SolverOptions, simulate
 from swashplate.systems.block import Block, Layout, Param, Var, from_section
 from swashplate.systems.blocks.friction import dahl_nut
 from swashplate.systems.compose import compose, to_ode_system
-from swashplate.systems.mechanism import LEGACY_OUTPUTS, equilibrium_state, mechanism_system
+from swashplate.systems.models.mechanism import LEGACY_OUTPUTS, equilibrium_state, mechanism_system
 from swashplate.systems.signals import Signal
 
 GOLDEN = json.loads((Path(__file__).parent / "data" / "golden.json").read_text())
@@ -150,7 +150,7 @@ def test_loop_transfer_by_opening_the_measurement_gives_todays_margins(paper_par
     """L(s) from the controller's measurement input to the plate angle, loop opened at the sensor by name."""
     import control
 
-    from swashplate.systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+    from swashplate.systems.models.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
 
     ode = build_electromechanical(
         paper_params,

@@ -11,8 +11,8 @@ from swashplate.params import default_parameters
 from swashplate.params.circuit import network, preset_elements
 from swashplate.systems.block import block_output
 from swashplate.systems.blocks.circuit_elements import ELEMENT_SPECS, smooth_step, volume_spec
-from swashplate.systems.circuit import build_circuit, steady_state
 from swashplate.systems.compose import compose
+from swashplate.systems.models.circuit import build_circuit, steady_state
 
 PAPER = default_parameters()
 
@@ -138,7 +138,7 @@ def test_a_line_volume_integrates_its_inflows_with_the_bulk_modulus():
 def test_presets_are_their_element_lists(kind):
     """kind = "closed"/"open" and the same circuit written as kind = "elements" make identical blocks."""
     from swashplate.params import load_parameters
-    from swashplate.systems.pump import pump_model
+    from swashplate.systems.models.pump import pump_model
 
     base = PAPER if kind == "closed" else load_parameters("examples/hopsan_inline.toml")
     m = pump_model(base)
@@ -187,7 +187,7 @@ def test_charged_circuit_starts_at_its_steady_state_at_any_angle(angle_deg):
     from pathlib import Path
 
     from swashplate.params import load_parameters
-    from swashplate.systems.pump import pump_model, start_states
+    from swashplate.systems.models.pump import pump_model, start_states
 
     p = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
     x_ch, cm = start_states(pump_model(p), math.radians(angle_deg))

@@ -14,7 +14,7 @@ from swashplate.physics.swash_plate import TANGENT, angle_derivatives, nut_from_
 from swashplate.solve import SolverOptions
 from swashplate.systems.blocks.ball_screw import linear_chain
 from swashplate.systems.blocks.swash_plate import stop_penetration_bound
-from swashplate.systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+from swashplate.systems.models.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
 from swashplate.systems.signals import Signal
 
 QUIET = SolverOptions(progress=False)
@@ -56,7 +56,7 @@ def test_encoder_feedback_leaves_the_chains_static_deflection_as_steady_error(pa
 
     from swashplate.solve import simulate
     from swashplate.systems.compose import to_ode_system
-    from swashplate.systems.mechanism import legacy_aliases
+    from swashplate.systems.models.mechanism import legacy_aliases
 
     m_load = -300.0
     p = paper_params.replaced(**{"controller.position_feedback": "motor_encoder", "load.moment_nm": m_load})
@@ -89,7 +89,7 @@ def test_encoder_feedback_leaves_the_chains_static_deflection_as_steady_error(pa
 def test_with_swash_feedback_the_same_load_leaves_no_steady_error(paper_params):
     from swashplate.solve import simulate
     from swashplate.systems.compose import to_ode_system
-    from swashplate.systems.mechanism import legacy_aliases
+    from swashplate.systems.models.mechanism import legacy_aliases
 
     p = paper_params.replaced(**{"load.moment_nm": -300.0})
     ode = build_electromechanical(

@@ -84,7 +84,7 @@ def test_fmu_holds_changed_inputs_like_the_library(built):
     """A load-moment and piezo-force step at t = 0.05 s: the FMU (inputs held between communication points, the
     system re-assembled on a change) follows the library's simulation of the same step inputs."""
     from swashplate.solve import simulate
-    from swashplate.systems.electromechanical import MechanismInputs, build_electromechanical
+    from swashplate.systems.models.electromechanical import MechanismInputs, build_electromechanical
     from swashplate.systems.signals import Signal
 
     cfg, fmu = built

@@ -9,7 +9,7 @@ import pytest
 
 from swashplate.params.tables import read_valve_plate_table
 from swashplate.systems.blocks.pump_chambers import Y as CY
-from swashplate.systems.pump import pump_composition, pump_model
+from swashplate.systems.models.pump import pump_composition, pump_model
 
 
 def _block_fd(block, x, u):

@@ -15,7 +15,7 @@ from swashplate.cli import main
 from swashplate.errors import DataError
 from swashplate.params import default_parameters, load_parameters, template_text
 from swashplate.solve import SolverOptions
-from swashplate.systems.electromechanical import MECHANISM_AUTO_ATOL_SCALE
+from swashplate.systems.models.electromechanical import MECHANISM_AUTO_ATOL_SCALE
 
 RUN_KEYS = {"package", "version", "command_line", "config", "seed", "solver", "solver_stats"}
 
@@ -42,7 +42,7 @@ def test_step_json_carries_the_full_run_record(step_out):
     assert rec["config"]["sha256"] == hashlib.sha256(cfg.read_bytes()).hexdigest()
     assert rec["config"]["parameters"] == json.loads(json.dumps(load_parameters(cfg).as_dict()))
     assert rec["solver"]["method"] == "auto" and rec["solver"]["sample_rate_hz"] == 2000
-    # auto: the mechanism's own choice, Rodas4 at atol x MECHANISM_AUTO_ATOL_SCALE (systems/electromechanical.py)
+    # auto: the mechanism's own choice, Rodas4 at atol x MECHANISM_AUTO_ATOL_SCALE (systems/models/electromechanical.py)
     assert rec["solver_stats"]["method"] == "Rodas4" and rec["solver_stats"]["atol_scale"] == pytest.approx(MECHANISM_AUTO_ATOL_SCALE)
     assert rec["solver_stats"]["steps"] > 0
 

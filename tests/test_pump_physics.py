@@ -17,7 +17,7 @@ from swashplate.physics.pump import (
     port_areas_table,
 )
 from swashplate.systems.block import block_output
-from swashplate.systems.pump import pump_model
+from swashplate.systems.models.pump import pump_model
 
 R, D = 0.04925, 0.0222
 

@@ -10,7 +10,7 @@ from swashplate.experiments.pump import run_pump
 from swashplate.params import default_parameters
 from swashplate.physics.pump import kinematic_ripple, kinematic_ripple_order, piston_kinematics
 from swashplate.solve import SolverOptions, simulate
-from swashplate.systems.pump import SwashInput, lumped_moment_from_result, pump_model, pump_system
+from swashplate.systems.models.pump import SwashInput, lumped_moment_from_result, pump_model, pump_system
 
 FAST = SolverOptions(progress=False, sample_rate_hz=100_000)
 #: The rigid-oil checks against the kinematic closed forms integrate with Rodas4 (a Jacobian every step; the pump's

@@ -22,13 +22,13 @@ from swashplate.systems.runtime import library_specs
 def _systems(p):
     from swashplate.params import load_parameters
     from swashplate.systems.blocks.friction import dahl_nut
-    from swashplate.systems.compensated import build_compensated
-    from swashplate.systems.electromechanical import MechanismInputs, load_moment_signal
-    from swashplate.systems.mechanism import mechanism_system
-    from swashplate.systems.pump import SwashInput, pump_composition, pump_model
-    from swashplate.systems.pump_fit import LumpedMoment
+    from swashplate.systems.models.compensated import build_compensated
+    from swashplate.systems.models.electromechanical import MechanismInputs, load_moment_signal
+    from swashplate.systems.models.mechanism import mechanism_system
+    from swashplate.systems.models.pump import SwashInput, pump_composition, pump_model
+    from swashplate.systems.models.pump_fit import LumpedMoment
+    from swashplate.systems.models.valve_controlled import ValveInputs, valve_composition
     from swashplate.systems.signals import Signal
-    from swashplate.systems.valve_controlled import ValveInputs, valve_composition
 
     counted = pump_model(p, swash=SwashInput.constant(math.radians(18)), speed_rad_s=1500 * math.pi / 30,
                          delivery_pressure_pa=35e6, accumulate=True)  # with the volume counters (differenced)
@@ -101,9 +101,9 @@ def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(pape
 
     from swashplate.systems import specialise
     from swashplate.systems.blocks.drive import drive_jacobian
-    from swashplate.systems.electromechanical import load_moment_signal
     from swashplate.systems.jacobian import block_view
-    from swashplate.systems.mechanism import mechanism_system
+    from swashplate.systems.models.electromechanical import load_moment_signal
+    from swashplate.systems.models.mechanism import mechanism_system
     from swashplate.systems.signals import Signal
 
     i, v, m = types.int64, types.float64[::1], types.float64[:, ::1]
@@ -151,7 +151,7 @@ def test_the_structure_travels_in_po_and_a_new_shape_compiles_nothing(paper_para
     """Two pumps of different sizes (9 and 7 pistons) share one set of compiled kernels; their tables differ."""
     import dataclasses
 
-    from swashplate.systems.pump import SwashInput, pump_composition, pump_model
+    from swashplate.systems.models.pump import SwashInput, pump_composition, pump_model
 
     p7 = dataclasses.replace(paper_params, pump=dataclasses.replace(paper_params.pump, piston_count=7))
     a, b = (pump_composition(pump_model(p, swash=SwashInput.constant(0.2), speed_rad_s=150.0,

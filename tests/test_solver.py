@@ -10,7 +10,7 @@ from numba import njit
 from swashplate.errors import SolverError
 from swashplate.io import read_csv_columns
 from swashplate.solve import BACKENDS, OdeSystem, SolverOptions, simulate
-from swashplate.systems.electromechanical import MECHANISM_AUTO_ATOL_SCALE
+from swashplate.systems.models.electromechanical import MECHANISM_AUTO_ATOL_SCALE
 
 
 # compiled kernels in the composed form (t, y, u, p, po) of every model: one shared integrator entry point

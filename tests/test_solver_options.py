@@ -103,7 +103,7 @@ def test_auto_resolves_to_the_system_s_own_choice_and_an_explicit_method_wins():
 
 
 def test_the_pump_alone_runs_rodas4_with_the_composed_jacobian(paper_params):
-    from swashplate.systems.pump import PUMP_AUTO_METHOD, SwashInput, pump_model, pump_system
+    from swashplate.systems.models.pump import PUMP_AUTO_METHOD, SwashInput, pump_model, pump_system
 
     model = pump_model(paper_params, swash=SwashInput.constant(math.radians(18)), speed_rad_s=150.0,
                        delivery_pressure_pa=20e6)

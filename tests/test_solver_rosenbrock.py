@@ -212,7 +212,7 @@ def test_importable_kernels_get_a_cached_entry_point_and_closures_fall_back():
 def test_pump_agrees_with_lsoda():
     from swashplate.experiments.pump import pump_system_with_jacobian, summarise_pump
     from swashplate.params import default_parameters
-    from swashplate.systems.pump import SwashInput, pump_model, pump_system
+    from swashplate.systems.models.pump import SwashInput, pump_model, pump_system
 
     model = pump_model(default_parameters(), swash=SwashInput.constant(math.radians(18)),
                        speed_rad_s=1500 * math.pi / 30, delivery_pressure_pa=35e6)

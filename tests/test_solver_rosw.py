@@ -132,7 +132,7 @@ def test_non_finite_right_hand_side_raises_solver_error_with_the_time():
 def test_pump_against_radau_at_tight_tolerance():
     from swashplate.experiments.pump import pump_system_with_jacobian
     from swashplate.params import default_parameters
-    from swashplate.systems.pump import SwashInput, pump_model
+    from swashplate.systems.models.pump import SwashInput, pump_model
 
     model = pump_model(default_parameters(), swash=SwashInput.constant(math.radians(18)),
                        speed_rad_s=1500 * math.pi / 30, delivery_pressure_pa=35e6)

@@ -17,14 +17,14 @@ from swashplate.physics.valve import (
     metering_edge_flow,
     no_load_flow,
 )
-from swashplate.systems.signals import Signal
-from swashplate.systems.valve_controlled import (
+from swashplate.systems.models.valve_controlled import (
     ValveInputs,
     build_valve_controlled,
     piston_area,
     valve_composition,
     valve_gains,
 )
+from swashplate.systems.signals import Signal
 
 
 def test_rated_flow_closed_form():

@@ -82,7 +82,7 @@ def test_valve_step_slower_than_electronic(paper_params):
     assert vm["peak_spool_opening"] <= 1.1
     assert vm["min_pressure_pa"] > 0.0 and vm["peak_pressure_pa"] < paper_params.valve.supply_pressure_pa
     # the plate's rate stays below the valve's no-load flow limit Q0 / (A l)
-    from swashplate.systems.valve_controlled import valve_gains
+    from swashplate.systems.models.valve_controlled import valve_gains
 
     assert vm["peak_rate_deg_s"] < math.degrees(valve_gains(paper_params).max_plate_rate_rad_s)
 

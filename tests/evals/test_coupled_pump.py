@@ -7,7 +7,7 @@ import pytest
 
 from swashplate.experiments.step import PumpLoad, run_step
 from swashplate.solve import SolverOptions, simulate
-from swashplate.systems.pump import SwashInput, pump_model, pump_system
+from swashplate.systems.models.pump import SwashInput, pump_model, pump_system
 
 
 @pytest.fixture(scope="module")

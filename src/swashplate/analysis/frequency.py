@@ -118,7 +118,7 @@ def _controller_tf(kp: float, ti: float, td: float = 0.0, tf: float = 1.0):
 
 def _linearize_em(params, angle_rad: float, step_scale: float = 100.0):
     """Closed loop and plant (loop opened at the speed command) of the electromechanical mechanism, by name."""
-    from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+    from ..systems.models.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
     from .linearize import LINEARIZATION_OFF, linearize
 
     ode = build_electromechanical(
@@ -145,7 +145,7 @@ def linear_loop(params, mechanism: str, angle_rad: float) -> LinearLoop:
         where = "speed command (position-loop output, rad/s of motor)"
     else:
         from ..params import check_valve_baseline
-        from ..systems.valve_controlled import valve_gains
+        from ..systems.models.valve_controlled import valve_gains
         from .linearize import linearize_valve_controlled
 
         check_valve_baseline(params)
@@ -338,7 +338,7 @@ def plate_rate_limit(params, mechanism: str, angle_rad: float) -> float:
     if mechanism == "electromechanical":
         return params.motor.max_speed_rad_s * params.ball_screw.lead_m / (2 * math.pi) * g1
     from ..physics.valve import centering_spring_force
-    from ..systems.valve_controlled import piston_area, valve_gains
+    from ..systems.models.valve_controlled import piston_area, valve_gains
 
     cy, va = params.valve_cylinder, params.valve
     area = piston_area(params)

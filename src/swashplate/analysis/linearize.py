@@ -120,7 +120,7 @@ def lti_name(qname: str) -> str:
 def linearize_mechanism(params, angle_rad: float = 0.0, friction: bool = True, step_scale: float = 100.0):
     """LTI model of the electromechanical mechanism at rest at ``angle_rad``: input the angle command (rad),
     output the swash angle (rad). Returns ``(sys, x0)``."""
-    from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+    from ..systems.models.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
     from ..systems.signals import Signal
 
     ode = build_electromechanical(
@@ -154,9 +154,9 @@ def linearize_valve_controlled(
     import control
 
     from ..systems.block import block_output
-    from ..systems.electromechanical import load_moment_signal
+    from ..systems.models.electromechanical import load_moment_signal
+    from ..systems.models.valve_controlled import ValveInputs, valve_composition, valve_gains
     from ..systems.signals import Signal
-    from ..systems.valve_controlled import ValveInputs, valve_composition, valve_gains
 
     inputs = ValveInputs(Signal.constant(angle_rad), load_moment_signal(params))
     system = valve_composition(params, inputs, initial_angle_rad=angle_rad, closed_loop=not open_loop)

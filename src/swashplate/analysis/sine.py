@@ -59,14 +59,14 @@ class SinePoint:
 
 
 def _build(params, mechanism: str, command: Signal, initial_angle_rad: float):
-    from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+    from ..systems.models.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
 
     load = load_moment_signal(params)
     if mechanism == "electromechanical":
         inputs = MechanismInputs(command, load, Signal.constant(params.piezo_preload.force_n))
         return build_electromechanical(params, inputs, initial_angle_rad=initial_angle_rad)
     from ..params import check_valve_baseline
-    from ..systems.valve_controlled import ValveInputs, build_valve_controlled
+    from ..systems.models.valve_controlled import ValveInputs, build_valve_controlled
 
     check_valve_baseline(params)
     return build_valve_controlled(params, ValveInputs(command, load), initial_angle_rad=initial_angle_rad)

@@ -35,7 +35,7 @@ import numpy as np
 from ..analysis.ripple import fundamental, revolution_window, ripple, spectrum
 from ..errors import ConfigError
 from ..solve import SimulationResult, SolverOptions, simulate
-from ..systems.pump import PumpModel, SwashInput, pump_model, pump_system
+from ..systems.models.pump import PumpModel, SwashInput, pump_model, pump_system
 
 __all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_system_with_jacobian", "revolution_resampling", "SETTLE_REVS",
            "RIPPLE_POINTS_PER_REV"]
@@ -76,7 +76,7 @@ class PumpRun:
 
 def pump_system_with_jacobian(model: PumpModel, options: SolverOptions | None = None, atol: np.ndarray | None = None):
     """The pump's :class:`OdeSystem` with its compiled finite-difference Jacobian on ``OdeSystem.jac`` (what
-    :func:`~swashplate.systems.pump.pump_system` gives: the composition generates it, steps from the states'
+    :func:`~swashplate.systems.models.pump.pump_system` gives: the composition generates it, steps from the states'
     absolute tolerances). Used by the scipy backends (LSODA, BDF, Radau): cuts the right-hand side calls by ~60 %
     and the wall time by ~25 % with LSODA (same answer). ``options`` and ``atol`` are accepted for callers and
     not needed."""

@@ -13,7 +13,7 @@ import numpy as np
 from ..analysis.step_metrics import step_metrics
 from ..errors import ConfigError
 from ..solve import SimulationResult, SolverOptions, simulate
-from ..systems.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
+from ..systems.models.electromechanical import MechanismInputs, build_electromechanical, load_moment_signal
 from ..systems.signals import Signal
 
 __all__ = ["PumpLoad", "StepRun", "fit_lumped_pump", "check_angle", "check_step_request", "run_step", "friction_comparison", "excess_variation", "TRACE_COLUMNS"]
@@ -66,7 +66,7 @@ class PumpLoad:
     pressure_mpa: float | None = None
     pre_roll_s: float = 0.04
     #: "chambers": the per-chamber model in the same simulation; "lumped": its mean moment + ripple harmonics,
-    #: fitted to a short per-chamber run at the target angle (systems/pump.py LumpedMoment: adequate while the
+    #: fitted to a short per-chamber run at the target angle (systems/models/pump.py LumpedMoment: adequate while the
     #: control bandwidth is far below z n and no drive mode sits near z n or 2 z n)
     model: str = "chambers"
 
@@ -108,7 +108,7 @@ def run_step(
         system = build_electromechanical(params, inputs, initial_angle_rad=math.radians(from_deg), friction=friction,
                                          t0=-pre, lumped_pump=lumped, pump_speed_rad_s=omega)
     else:
-        from ..systems.coupled import build_coupled
+        from ..systems.models.coupled import build_coupled
 
         model = pump_held_at(params, from_deg, pump.speed_rpm, pump.pressure_mpa)
         system = build_coupled(params, inputs, model, initial_angle_rad=math.radians(from_deg), friction=friction,
@@ -123,7 +123,7 @@ def run_step(
 def pump_held_at(params, angle_deg: float, speed_rpm: float | None, pressure_mpa: float | None):
     """The per-chamber pump model with its swash input held at ``angle_deg`` (the coupled system drives it), at
     ``speed_rpm`` and ``pressure_mpa`` (None: from [circuit])."""
-    from ..systems.pump import SwashInput, pump_model
+    from ..systems.models.pump import SwashInput, pump_model
 
     return pump_model(
         params,
@@ -147,7 +147,7 @@ def drive_metrics(res: SimulationResult, from_deg: float, target_deg: float) -> 
 
 def fit_lumped_pump(params, pump: PumpLoad, angle_deg: float):
     """LumpedMoment fitted to a 0.2 s per-chamber run at ``angle_deg`` (whole revolutions after start-up)."""
-    from ..systems.pump import lumped_moment_from_result
+    from ..systems.models.pump import lumped_moment_from_result
     from .pump import run_pump
 
     ci = params.circuit

@@ -8,8 +8,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..solve import SolverOptions, simulate
-from ..systems.compensated import build_compensated
-from ..systems.electromechanical import MechanismInputs, load_moment_signal
+from ..systems.models.compensated import build_compensated
+from ..systems.models.electromechanical import MechanismInputs, load_moment_signal
 from ..systems.signals import Signal
 from .step import StepRun, check_angle, drive_metrics, pump_held_at
 

@@ -10,9 +10,9 @@ from ..analysis.step_metrics import step_metrics
 from ..errors import ConfigError
 from ..params import check_valve_baseline
 from ..solve import SolverOptions, simulate
-from ..systems.electromechanical import load_moment_signal
+from ..systems.models.electromechanical import load_moment_signal
+from ..systems.models.valve_controlled import ValveInputs, build_valve_controlled
 from ..systems.signals import Signal
-from ..systems.valve_controlled import ValveInputs, build_valve_controlled
 from .step import PumpLoad, StepRun, check_step_request, fit_lumped_pump
 
 __all__ = ["run_valve_step", "VALVE_TRACE_COLUMNS"]

@@ -6,7 +6,7 @@ environment). The parameters are the config's, resolved when the FMU was built, 
 
 Between communication points the slave holds its inputs (zero-order hold, as FMI co-simulation does without
 input interpolation) and integrates the library's own model, the :class:`~swashplate.solve.OdeSystem` of
-:func:`swashplate.systems.electromechanical.build_electromechanical`, with scipy's LSODA from the state it
+:func:`swashplate.systems.models.electromechanical.build_electromechanical`, with scipy's LSODA from the state it
 reached; when an input changes the system is re-assembled with the new constant inputs and the state carried
 over. The first step starts from the static equilibrium at ``initial_angle_deg`` under the inputs then applied
 (as ``swashplate step`` starts at rest at ``--from-deg``).
@@ -90,7 +90,7 @@ class SwashplateMechanism(Fmi2Slave):
         return (float(self.angle_command_deg), float(self.load_moment_nm), float(self.piezo_force_n))
 
     def _assemble(self, held):
-        from swashplate.systems.electromechanical import MechanismInputs, build_electromechanical
+        from swashplate.systems.models.electromechanical import MechanismInputs, build_electromechanical
         from swashplate.systems.signals import Signal
 
         command_deg, moment, force = held

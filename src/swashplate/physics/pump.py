@@ -1,6 +1,6 @@
 """Axial piston pump with z pistons on a swash plate: kinematics, chambers, valve plate, forces, moment.
 
-Conventions (used by every function here and by :mod:`swashplate.systems.pump`)
+Conventions (used by every function here and by :mod:`swashplate.systems.models.pump`)
 ---------------------------------------------------------------------------------
 * Shaft angle ``φ`` (rad) increases with rotation; piston ``i = 0..z-1`` sits at ``φ_i = φ + 2π i / z``.
 * ``φ_i = 0`` is the outer dead centre (ODC, largest chamber volume for ``γ > 0``), ``φ_i = π`` the inner dead

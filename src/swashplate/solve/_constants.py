@@ -11,8 +11,8 @@ DEFAULT_METHOD = "auto"
 #: The compiled Rosenbrock-W method: 2.2-10x faster than LSODA on the pump, the mechanism and both coupled, and
 #: within 1e-4 of the tight-tolerance golden reference (README "Benchmarks", tests/evals/test_golden.py). A system
 #: may name its own (``OdeSystem.auto_method``): every model with the per-chamber pump takes Rodas4 with its
-#: composed Jacobian, ~2x faster there (``swashplate.systems.pump.PUMP_AUTO_METHOD``), the mechanism alone Rodas4 at
-#: atol x 0.3 (``OdeSystem.auto_atol_scale``; ``swashplate.systems.electromechanical.MECHANISM_AUTO_METHOD``); the
+#: composed Jacobian, ~2x faster there (``swashplate.systems.models.pump.PUMP_AUTO_METHOD``), the mechanism alone Rodas4 at
+#: atol x 0.3 (``OdeSystem.auto_atol_scale``; ``swashplate.systems.models.electromechanical.MECHANISM_AUTO_METHOD``); the
 #: valve baseline keeps this one.
 AUTO_METHOD = "ROS34PW2"
 #: LSODA switches between Adams (non-stiff) and BDF (stiff) automatically; kept as the cross-check.

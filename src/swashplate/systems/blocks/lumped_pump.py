@@ -2,7 +2,7 @@
 
     M = tanh(gamma / w) (M_mean + sum_k a_k cos(k omega t) + b_k sin(k omega t)) s cos^2(gamma_ref) / cos^2(gamma)
 
-with ``w`` = :data:`SIGN_WIDTH_RAD` and ``s = dp / dp_ref`` (``systems/pump.py::LumpedMoment`` fits it to a
+with ``w`` = :data:`SIGN_WIDTH_RAD` and ``s = dp / dp_ref`` (``systems/models/pump.py::LumpedMoment`` fits it to a
 per-chamber run). Parameter tail: the orders, then the cosine and sine amplitudes (``n`` each).
 """
 

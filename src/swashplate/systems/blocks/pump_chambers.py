@@ -406,7 +406,7 @@ def chambers_spec(z: int):
 
 def pump_chambers(params, *, area, v0, leakage, table=None, name: str = "pump", x0=None, **values) -> Block:
     """The chamber set of ``params.pump``; ``area``, ``v0`` and ``leakage`` are derived by the caller
-    (:func:`swashplate.systems.pump.pump_model`); ``table``: ``(angles_rad, area_a, area_b)`` of a valve plate."""
+    (:func:`swashplate.systems.models.pump.pump_model`); ``table``: ``(angles_rad, area_a, area_b)`` of a valve plate."""
     z = int(params.pump.piston_count)
     spec = chambers_spec(z)
     tail = [np.zeros(0)] if table is None else [np.asarray(a, float) for a in table]

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params.circuit import NODE_KINDS, Network
-from .block import Block, block_output
-from .blocks.circuit_elements import ELEMENT_SPECS, TANK, volume_spec
+from ...params.circuit import NODE_KINDS, Network
+from ..block import Block, block_output
+from ..blocks.circuit_elements import ELEMENT_SPECS, TANK, volume_spec
 
 __all__ = ["CircuitModel", "build_circuit", "PREFIX", "steady_state"]
 

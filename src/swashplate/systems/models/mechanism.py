@@ -16,22 +16,22 @@ import math
 
 from scipy.optimize import brentq
 
-from ..errors import ConfigError
-from ..physics.ball_screw import chain_force
-from ..physics.swash_plate import angle_derivatives, angle_from_nut, nut_from_angle
-from .block import Block, aliases
-from .blocks.ball_screw import ball_screw, linear_chain
-from .blocks.controllers import current_pi, position_pid, single_pid, speed_pi
-from .blocks.drive import motor_drive
-from .blocks.friction import lugre_nut
-from .blocks.lumped_pump import lumped_pump
-from .blocks.sensors import motor_encoder
-from .blocks.sources import signal_source
-from .blocks.swash_plate import moment_sum, swash_plate
-from .blocks.swash_plate_backlash import SWASH_PLATE_BACKLASH, swash_plate_backlash
-from .blocks.swash_plate_backlash import initial_state as backlash_initial_state
-from .compose import System, compose
-from .signals import Signal
+from ...errors import ConfigError
+from ...physics.ball_screw import chain_force
+from ...physics.swash_plate import angle_derivatives, angle_from_nut, nut_from_angle
+from ..block import Block, aliases
+from ..blocks.ball_screw import ball_screw, linear_chain
+from ..blocks.controllers import current_pi, position_pid, single_pid, speed_pi
+from ..blocks.drive import motor_drive
+from ..blocks.friction import lugre_nut
+from ..blocks.lumped_pump import lumped_pump
+from ..blocks.sensors import motor_encoder
+from ..blocks.sources import signal_source
+from ..blocks.swash_plate import moment_sum, swash_plate
+from ..blocks.swash_plate_backlash import SWASH_PLATE_BACKLASH, swash_plate_backlash
+from ..blocks.swash_plate_backlash import initial_state as backlash_initial_state
+from ..compose import System, compose
+from ..signals import Signal
 
 __all__ = ["CONNECTIONS", "CONTROLLER_CONNECTIONS", "FEEDBACK_CONNECTIONS", "PLANT_CONNECTIONS", "mechanism_blocks", "mechanism_system", "equilibrium_state", "LEGACY_OUTPUTS",
            "SWASH_OUTPUTS", "LUMPED_CONNECTIONS",

@@ -25,14 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..physics.swash_plate import angle_derivatives, nut_from_angle
-from ..physics.valve import centering_spring_force, flow_coefficient, four_way_valve_flows, no_load_flow, spool_opening
-from .block import Block, aliases, block_output
-from .blocks.lumped_pump import lumped_pump
-from .blocks.sources import signal_source
-from .blocks.swash_plate import moment_sum, swash_plate
-from .blocks.valve import (
+from ...errors import ConfigError
+from ...physics.swash_plate import angle_derivatives, nut_from_angle
+from ...physics.valve import centering_spring_force, flow_coefficient, four_way_valve_flows, no_load_flow, spool_opening
+from ..block import Block, aliases, block_output
+from ..blocks.lumped_pump import lumped_pump
+from ..blocks.sources import signal_source
+from ..blocks.swash_plate import moment_sum, swash_plate
+from ..blocks.valve import (
     CYLINDER,
     CYLINDER_LAYOUT,
     LOOP_LAYOUT,
@@ -42,11 +42,11 @@ from .blocks.valve import (
     VALVE_LAYOUT,
     VALVE_POSITION_LOOP,
 )
-from .compose import System, compose, to_ode_system
+from ..compose import System, compose, to_ode_system
+from ..ode_system import OdeSystem
+from ..signals import Signal
 from .electromechanical import check_initial_angle, input_breakpoints
 from .mechanism import LUMPED_CONNECTIONS, SWASH_OUTPUTS
-from .ode_system import OdeSystem
-from .signals import Signal
 
 __all__ = [
     "ValveInputs",

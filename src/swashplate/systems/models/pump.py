@@ -22,20 +22,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError, SwashplateWarning
-from ..params.circuit import network, preset_elements
-from ..physics.fluid import effective_bulk_modulus, laminar_annulus_conductance, slipper_conductance
-from ..physics.pump import geometric_displacement, piston_area
-from .block import Block, aliases
-from .blocks.flow_volumes import CONNECTIONS as VOLUME_CONNECTIONS
-from .blocks.flow_volumes import flow_volumes
-from .blocks.pump_chambers import pump_chambers
-from .blocks.pump_sources import shaft_speed, swash_source, swash_value
+from ...errors import ConfigError, SwashplateWarning
+from ...params.circuit import network, preset_elements
+from ...physics.fluid import effective_bulk_modulus, laminar_annulus_conductance, slipper_conductance
+from ...physics.pump import geometric_displacement, piston_area
+from ..block import Block, aliases
+from ..blocks.flow_volumes import CONNECTIONS as VOLUME_CONNECTIONS
+from ..blocks.flow_volumes import flow_volumes
+from ..blocks.pump_chambers import pump_chambers
+from ..blocks.pump_sources import shaft_speed, swash_source, swash_value
+from ..compose import System, compose, to_ode_system
+from ..ode_system import OdeSystem
+from ..pump_inputs import SwashInput
 from .circuit import CircuitModel, build_circuit, steady_state
-from .compose import System, compose, to_ode_system
-from .ode_system import OdeSystem
 from .pump_fit import LumpedMoment, lumped_moment_from_result
-from .pump_inputs import SwashInput
 
 __all__ = [
     "SwashInput",
@@ -149,8 +149,8 @@ def pump_model(
     volumetric losses, and so is the pressure: about 32 MPa for 35 at 18 deg); the loading valve (``load_kind =
     "relief"``) holds the line at ``delivery_pressure`` (its setting is lowered by the override at that flow).
     """
-    from ..params.files import referenced_files
-    from ..params.tables import read_speed_table, read_valve_plate_table
+    from ...params.files import referenced_files
+    from ...params.tables import read_speed_table, read_valve_plate_table
 
     pu, vp, fl, ci = params.pump, params.valve_plate, params.fluid, params.circuit
     gmax = params.swash_plate.max_angle_rad

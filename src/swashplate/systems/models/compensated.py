@@ -10,12 +10,12 @@ voltage command is zero: the same plant, without the law.
 
 from __future__ import annotations
 
-from .block import aliases
-from .blocks.piezo import PIEZO_CONNECTIONS, piezo_blocks
-from .compose import to_ode_system
+from ..block import aliases
+from ..blocks.piezo import PIEZO_CONNECTIONS, piezo_blocks
+from ..compose import to_ode_system
+from ..ode_system import OdeSystem
 from .coupled import coupled_aliases, coupled_system
 from .electromechanical import MechanismInputs, divergence_check, input_breakpoints
-from .ode_system import OdeSystem
 from .pump import PUMP_AUTO_METHOD, PumpModel
 
 __all__ = ["build_compensated", "PIEZO_OUTPUTS", "PIEZO_ALIASES"]

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
-from .blocks.lumped_pump import SIGN_WIDTH_RAD
+from ...errors import ConfigError
+from ..blocks.lumped_pump import SIGN_WIDTH_RAD
 
 __all__ = ["LumpedMoment", "lumped_moment_from_result"]
 

@@ -11,11 +11,11 @@ added to the plate's inertia, with the chambers' swash-acceleration input left a
 
 from __future__ import annotations
 
-from .block import Block, block_output
-from .compose import System, to_ode_system
+from ..block import Block, block_output
+from ..compose import System, to_ode_system
+from ..ode_system import OdeSystem
 from .electromechanical import MechanismInputs, check_initial_angle, divergence_check, input_breakpoints
 from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
-from .ode_system import OdeSystem
 from .pump import PUMP_AUTO_METHOD, PumpModel, pump_aliases, start_states
 
 __all__ = ["build_coupled", "coupled_system", "coupled_aliases", "PUMP_OUTPUTS", "PLATE_CONNECTIONS", "pump_start"]
@@ -45,7 +45,7 @@ PUMP_OUTPUTS = (
 def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block], float]:
     """The pump's blocks at their near-periodic start (at the pump model's own swash angle at ``t0``) and their
     moment on the plate at rest at ``angle_rad``."""
-    from .blocks.pump_sources import swash_value
+    from ..blocks.pump_sources import swash_value
 
     # the kernel's Python body: one value, and the coupled system (the plate drives the pump) never compiles the
     # swash source (a first run: ~0.5 s of compilation less; the same number, a table's interpolation compiled)

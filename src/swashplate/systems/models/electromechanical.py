@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..io import read_csv_columns
-from .block import block_output
-from .compose import System, to_ode_system
+from ...errors import ConfigError
+from ...io import read_csv_columns
+from ..block import block_output
+from ..compose import System, to_ode_system
+from ..ode_system import OdeSystem
+from ..signals import Signal
 from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
-from .ode_system import OdeSystem
-from .signals import Signal
 
 __all__ = ["MechanismInputs", "build_electromechanical", "load_moment_signal", "divergence_check", "check_initial_angle",
            "input_breakpoints"]
