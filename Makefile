@@ -37,11 +37,11 @@ bench: install
 	$(BIN)/python benchmarks/bench_solvers.py --reproduce
 	$(BIN)/python benchmarks/bench_pso.py
 
-# numba's on-disk cache does not notice a change in a *called* function of another module (e.g. editing
-# control/cascade.py leaves systems/electromechanical.py's compiled kernel stale): clear it after editing kernels.
+# Every cache file: numba's beside the sources and the generated modules under $SWASHPLATE_CACHE_DIR. Never needed
+# for correctness (an edit recompiles what depends on it: swashplate/compile/cache.py), only to reclaim the space.
 clean-cache:
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
-	rm -rf $${SWASHPLATE_CACHE_DIR:-$$HOME/.cache/swashplate}/rosenbrock
+	rm -rf $${SWASHPLATE_CACHE_DIR:-$${XDG_CACHE_HOME:-$$HOME/.cache}/swashplate}
 
 clean: clean-cache
 	rm -rf $(OUT) .pytest_cache

@@ -99,7 +99,7 @@ def _compile_integrator_in_background(args: list[str]) -> None:
 
 
 #: Imported by a first run while it waits for its background compilations, instead of after the simulation: the
-#: figures' modules (matplotlib, ~0.4 s) and python-control (the step metrics, ~0.6 s).
+#: figures' modules (matplotlib) and python-control (the step metrics).
 LATE_MODULES = ("swashplate.report.figures", "control")
 
 

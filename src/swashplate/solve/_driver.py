@@ -39,7 +39,7 @@ def dense_eval(ts, ys, q1s, q2s, m, tq):
     """The dense output (module docstring) at times ``tq`` (clamped to the steps' range): array ``(n, len(tq))``.
 
     The step holding each time is found by bisection (:func:`~swashplate.physics.search.last_at_or_before`), the
-    rest in element loops: numba's ``np.searchsorted`` and slice assignment compiled ~4 s of generic code here."""
+    rest in element loops: numba's ``np.searchsorted`` and slice assignment would compile much generic code here."""
     n = ys.shape[1]
     nt = tq.shape[0]
     out = np.empty((n, nt))

@@ -46,7 +46,7 @@ SAFE = 0.9
 FAC_MIN = 0.2  # smallest h_new / h
 FAC_MAX = 6.0  # largest h_new / h
 FAC_NONFINITE = 0.25  # h_new / h after a non-finite stage
-EPS = float(np.finfo(np.float64).eps)  # a constant: numba's np.finfo compiles ~0.3 s of code
+EPS = float(np.finfo(np.float64).eps)  # a constant: numba would compile np.finfo's code
 SQRT_EPS = math.sqrt(EPS)
 
 STATUS_RUNNING = -1
@@ -90,9 +90,9 @@ def _store(a, vals):
 
 
 # Element loops instead of slice assignment (``a[:] = b``): the same copies, but numba's slice assignment compiles
-# a shape-mismatch error path with string formatting for every array type, ~10 s of the entry point's compilation.
-# Plain functions, not inlined at numba IR level: LLVM inlines them all the same, and the entry point compiles
-# ~1.2 s faster (5.8 s against 7.0 s cold, measured) than with an IR copy per call site.
+# a shape-mismatch error path with string formatting for every array type, a large part of the entry point's
+# compilation. Plain functions, not inlined at numba IR level: LLVM inlines them all the same, and the entry point
+# compiles faster than with an IR copy per call site.
 @njit
 def _copy(dst, src):
     if src.shape[0] != dst.shape[0]:

@@ -50,8 +50,7 @@ __all__ = ["BackendResult", "BACKENDS", "COMPILE_SECONDS"]
 
 #: Rough cold compile time of a compiled integrator entry point on a 2-core machine (seconds): a per-kernel one.
 COMPILE_SECONDS = {"Rodas4": 20, "ROS34PW2": 20}
-#: The same for the shared one (every composed model, once per install): 7.4-8.0 s alone, measured 2026-12-22; ~12
-#: on the wall beside a first run's other compilations.
+#: The same for the shared one (every composed model, once per install), beside a first run's other compilations.
 SHARED_COMPILE_SECONDS = 10
 
 

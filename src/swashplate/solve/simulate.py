@@ -188,7 +188,7 @@ def _nonfinite_output(signals: dict) -> str | None:
 
     A composed system's outputs are rows of one sampled array and of the states (:func:`~swashplate.systems.
     ode_system.to_ode_system`), so each distinct underlying buffer is checked once (one ``isfinite`` pass instead of
-    one per signal: ~0.2 ms of a mechanism run of ~4 ms); only when a buffer holds a non-finite value are the
+    one per signal); only when a buffer holds a non-finite value are the
     signals searched one by one."""
     seen: dict[int, bool] = {}
     for v in signals.values():

@@ -339,8 +339,7 @@ class System:
     def _same_shape(self, blocks: list[Block]) -> System:
         """This system with ``blocks`` in place of its own: the same names and specs, other parameter vectors or
         initial states. Everything that follows from the shape alone (offsets, connections, output order, names,
-        units, tolerances, the kernels) is this system's, not derived again (a mechanism build derives it once,
-        not twice: ~0.1 ms of a ~4 ms run); ``x0``, ``p``, ``po`` and ``autonomous`` are read from the new blocks."""
+        units, tolerances, the kernels) is this system's, not derived again; ``x0``, ``p``, ``po`` and ``autonomous`` are read from the new blocks."""
         if any(a.name != b.name or a.spec is not b.spec for a, b in zip(self.blocks, blocks, strict=True)):
             raise ValueError(f"system {self.name}: _same_shape needs the same block names and specs")
         new = object.__new__(System)

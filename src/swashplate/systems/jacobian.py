@@ -17,9 +17,9 @@ dense with the structural zeros of :meth:`~swashplate.systems.compose.System.jac
 an arrow: chambers couple only through the lines, the shaft angle and the swash angle).
 
 :func:`jacobian_source` writes that as straight-line code into the composition's generated module (function
-``jacobian(t, x, u, p, po) -> J``, the ``jac_kernel`` form of :class:`~swashplate.systems.ode_system.OdeSystem`,
-and ``jacobian_into``, the same in place, which the compiled integrators call). Measured on mechanism + pump, the
-views instead of four zeroed arrays per block: 4.3-4.4 µs against 5.7-5.9 per Jacobian.
+``jacobian(t, x, u, p, po) -> J``, the ``jac_kernel`` form of :class:`~swashplate.solve.ode_system.OdeSystem`,
+and ``jacobian_into``, the same in place, which the compiled integrators call). The blocks write into views of the
+system's matrices, not into four zeroed arrays each.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def block_view(m, r0, r1, c0, c1):
 @kernel
 def copy_row(d, dst, src):
     """``d[dst, :] = d[src, :]``, as an element loop: numba's slice assignment compiles a formatted shape-error path
-    at every use (~1 s each in a generated Jacobian, ~10 s for the pump's)."""
+    at every use."""
     for c in range(d.shape[1]):
         d[dst, c] = d[src, c]
 
@@ -63,7 +63,7 @@ def accumulate_product(dst, r0, m, d, i0):
 def copy_row_at(d, dst, src, cols):
     """``d[dst, cols] = d[src, cols]``: :func:`copy_row` on the columns that can be nonzero (the generated modules,
     whose column lists are constants; the run-time composition keeps the dense twins, whose plain loops vectorise:
-    its Jacobian through these with every column measured ~1.5x slower on the pump)."""
+    its Jacobian through these with every column is slower on the pump)."""
     for q in range(cols.shape[0]):
         c = cols[q]
         d[dst, c] = d[src, c]
