@@ -80,6 +80,16 @@ def test_an_edit_of_one_blocks_physics_changes_the_stamps_of_its_dependants_only
     assert "systems/models/mechanism.py" in changed
 
 
+def test_a_package_init_resolves_its_relative_imports(package_copy):
+    """``params/__init__.py``'s ``from .mechanism import ...`` is params/mechanism.py: an edit there reaches a block
+    through systems/block.py, which imports ``..params``."""
+    block = package_copy / "systems" / "blocks" / "drive.py"
+    stamp = cache.dependency_stamp(block)
+    f = package_copy / "params" / "mechanism.py"
+    f.write_text(f.read_text() + "\n# an edit\n")
+    assert cache.dependency_stamp(block) != stamp
+
+
 def test_the_stamp_follows_content_not_time(package_copy):
     f = package_copy / "physics" / "fluid.py"
     stamp = cache.dependency_stamp(f)

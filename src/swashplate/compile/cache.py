@@ -74,8 +74,7 @@ def _resolve(path: Path, node: ast.ImportFrom) -> str:
         rel = path.resolve().relative_to(_PACKAGE_ROOT.parent)
     except ValueError:
         return ""
-    pkg = list(rel.with_suffix("").parts)
-    pkg = pkg if path.name == "__init__.py" else pkg[:-1]
+    pkg = list(rel.parts[:-1])  # the package of a module and of a package's __init__ alike
     pkg = pkg[:len(pkg) - (node.level - 1)] if node.level > 1 else pkg
     return ".".join(pkg + ([node.module] if node.module else []))
 
