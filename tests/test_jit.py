@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from numba import njit, types
+from numba import njit
 
 from swashplate.compile import CompiledOnly, compiled_only, kernel
 
@@ -15,11 +15,6 @@ from swashplate.compile import CompiledOnly, compiled_only, kernel
 @compiled_only
 def scaled_sum(a, b):  # compiled-only: called by the kernel and the caller below, and from Python by the tests
     return 2.0 * a + b
-
-
-@compiled_only
-def scaled_sum_twice(a, b):  # a name that starts with the other's: their Python calls' modules must both stay
-    return 2.0 * scaled_sum(a, b)
 
 
 @kernel
@@ -47,11 +42,7 @@ def test_compiled_code_calls_the_compiled_only_version_and_python_a_twin_with_th
     scaled_out(1.5, np.array([0.25]), y)
     assert y[0] == 3.25
     assert scaled_sum.python_callable is scaled_sum.python_callable  # made once
-    # the twin is a one-line function of a generated module that calls the compiled-only one: its compilation
-    # linked (and so compiled) the compiled-only version at the types of the call, not a second full copy
-    twin_module = scaled_sum.python_callable.py_func.__module__
-    assert twin_module.startswith("_swashplate_call_") and "test_jit_scaled_sum_" in twin_module
-    assert (types.float64, types.float64) in [tuple(s) for s in scaled_sum.signatures]
+    assert scaled_sum.python_callable.py_func is scaled_sum.py_func  # the same function, with the wrappers
     # pickled (a pool worker): still compiled-only, its Python calls still go to a twin
     back = pickle.loads(pickle.dumps(scaled_sum))
     assert isinstance(back, CompiledOnly) and back(1.0, 1.0) == 3.0
@@ -74,37 +65,6 @@ def test_the_two_versions_keep_cache_files_of_their_own(tmp_path):
     assert second.stdout.split() == ["6.25", "0", "1"]
 
 
-def test_compile_both_keys_serves_the_next_process_whichever_key_it_asks_with(tmp_path):
-    """numba caches a compilation under the key it was asked with: the full signature (the integrators' function
-    pointers, ``get_compile_result``) or the argument types (``compile(args)``, a call from Python). A kernel
-    compiled under one only was compiled again by the next process asking with the other (the second run after
-    install compiled its model's right-hand side and Jacobian again); ``compile_both_keys`` saves both."""
-    sig = "types.float64(types.float64, types.float64[::1])"
-    first = ("from numba import types; import tests.test_jit as m; from swashplate.compile import "
-             f"compile_both_keys; compile_both_keys(m.call_scaled_out, {sig})")
-    ask = ("from numba import types; import tests.test_jit as m; m.call_scaled_out.{how}; "
-           "s = m.call_scaled_out.stats; print(sum(s.cache_hits.values()), sum(s.cache_misses.values()))")
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    root = Path(__file__).resolve().parents[1]
-    subprocess.run([sys.executable, "-c", first], cwd=root, env=env, capture_output=True, text=True, check=True)
-    for how in (f"get_compile_result({sig})", f"compile({sig}.args)"):  # each in a process of its own
-        out = subprocess.run([sys.executable, "-c", ask.format(how=how)], cwd=root, env=env, capture_output=True,
-                             text=True, check=True)
-        assert out.stdout.split() == ["1", "0"], how  # loaded from the disk cache, not compiled
-
-
-def test_python_calls_of_two_functions_whose_names_share_a_start_keep_both_modules(tmp_path, monkeypatch):
-    """Each Python call's module replaces its own earlier fingerprints only: ``scaled_sum``'s must not delete
-    ``scaled_sum_twice``'s (a process calling both would then write and compile them again and again)."""
-    from swashplate.compile.calls import python_call
-
-    monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(tmp_path))
-    assert python_call(scaled_sum_twice)(1.0, 0.5) == 5.0
-    assert python_call(scaled_sum)(1.0, 0.5) == 2.5
-    names = sorted(p.name for p in (tmp_path / "calls").glob("*.py"))
-    assert len(names) == 2 and any("_scaled_sum_twice_" in n for n in names), names
-
-
 def test_the_coupled_model_builds_and_runs_with_numbas_jit_disabled():
     """``NUMBA_DISABLE_JIT=1`` (the pure-Python baseline of the benchmarks): the decorators give the functions
     themselves, and the coupled model's start (the Python body of the swash source) works on them."""
@@ -114,17 +74,3 @@ def test_the_coupled_model_builds_and_runs_with_numbas_jit_disabled():
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0 and out.stdout.split()[-1] == "True", out.stderr[-2000:]
-
-
-def test_a_python_call_works_where_the_cache_directory_cannot_be_written(tmp_path, monkeypatch):
-    """No module for the Python call can be written (a read-only cache): the function is compiled again with the
-    wrappers instead, and the call still works."""
-    from swashplate.compile.calls import python_call
-
-    blocked = tmp_path / "file"
-    blocked.write_text("not a directory")
-    monkeypatch.setenv("SWASHPLATE_CACHE_DIR", str(blocked))
-    assert python_call(scaled_sum) is None
-    monkeypatch.delitem(scaled_sum.__dict__, "_python_twin", raising=False)  # as on a first call
-    assert scaled_sum(1.0, 0.5) == 2.5
-    assert scaled_sum.python_callable.py_func is scaled_sum.py_func  # the full twin

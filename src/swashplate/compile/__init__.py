@@ -6,8 +6,7 @@ calls none of them.
 * :mod:`.decorators` -- ``njit``, ``kernel``, ``compiled_only``, ``exported_kernel``: numba, disk-cached under a
   dependency stamp;
 * :mod:`.cache` -- the cache directory (``$SWASHPLATE_CACHE_DIR``), the dependency stamp, generated modules'
-  writing and loading, the check that numba's cache holds a function, the both-keys compile, file locks;
-* :mod:`.calls` -- the Python-call modules of compiled-only functions;
+  writing and loading, the check that numba's cache holds a function, file locks;
 * :mod:`.background` -- the one launcher of background compilations, and the work done while waiting for one;
 * :mod:`.policy` -- ``SWASHPLATE_KERNELS``, which kernels a composed model runs on.
 """
@@ -16,7 +15,6 @@ from .background import NO_BACKGROUND_ENV, WHILE_WAITING, run_while_waiting, sta
 from .cache import (
     CACHE_ENV,
     cache_dir,
-    compile_both_keys,
     compile_lock,
     dependency_stamp,
     load_generated,
@@ -29,6 +27,6 @@ from .decorators import CompiledOnly, compiled_only, exported_kernel, kernel, nj
 from .policy import KERNELS_ENV, MANY_SHAPES_ENV, POLICIES, kernel_policy, many_shapes_run
 
 __all__ = ["CACHE_ENV", "KERNELS_ENV", "MANY_SHAPES_ENV", "NO_BACKGROUND_ENV", "POLICIES", "WHILE_WAITING", "CompiledOnly",
-           "cache_dir", "compile_both_keys", "compile_lock", "compiled_only", "dependency_stamp", "exported_kernel",
+           "cache_dir", "compile_lock", "compiled_only", "dependency_stamp", "exported_kernel",
            "kernel", "kernel_policy", "load_generated", "lock_held", "many_shapes_run", "njit", "numba_cached",
            "run_while_waiting", "start_child", "text_digest", "write_source"]

@@ -2,7 +2,7 @@
 
 **One setting.** ``$SWASHPLATE_CACHE_DIR`` (default ``$XDG_CACHE_HOME/swashplate`` or ``~/.cache/swashplate``) is
 the root of every file the package generates: ``systems/`` (the composed models' modules), ``rosenbrock/`` (the
-integrators' entry points), ``calls/`` (the Python-call modules). numba caches the functions of those modules beside
+integrators' entry points). numba caches the functions of those modules beside
 them, and the package's own functions beside their sources (``__pycache__``), as usual.
 
 **Stale means a dependency changed.** numba keys a function's disk cache on its own source file's time stamp only,
@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 __all__ = ["CACHE_ENV", "cache_dir", "dependency_stamp", "text_digest", "write_source", "load_generated",
-           "numba_cached", "compile_lock", "lock_held", "compile_both_keys"]
+           "numba_cached", "compile_lock", "lock_held"]
 
 #: The environment variable naming the cache root.
 CACHE_ENV = "SWASHPLATE_CACHE_DIR"
@@ -178,18 +178,6 @@ def numba_cached(path: Path, *fns: str) -> bool:
                     if not wanted:
                         return True
     return not wanted
-
-
-def compile_both_keys(disp, sig) -> None:
-    """Compile ``disp`` for ``sig`` into numba's disk cache under both keys a run looks it up by: the full signature
-    (an integrator's function pointer) and the argument types alone (a call from Python). numba saves a compilation
-    under the key it was asked with only; the second key reuses the same compiled code (numba's cache API: should it
-    fail, a run compiles that key once)."""
-    disp.compile(sig)
-    try:
-        disp._cache.save_overload(tuple(sig.args), disp.overloads[tuple(sig.args)])
-    except Exception:  # noqa: BLE001 - an internal API of numba: the run then compiles the other key once
-        pass
 
 
 # ------------------------------------------------------------------------------------------------ locks

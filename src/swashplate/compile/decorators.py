@@ -3,11 +3,11 @@
 * :func:`njit` -- ``numba.njit``; with ``cache=True`` the cache is invalidated by an edit of any package file the
   function's module imports (:func:`~swashplate.compile.cache.dependency_stamp`), not only of its own.
 * :func:`compiled_only` -- the same for a function that only compiled code calls: compiled without the wrappers a
-  call from Python (numba's ``no_cpython_wrapper``) or through a C pointer (``no_cfunc_wrapper``) needs, about half
-  the compilation of a small function. A call from Python goes to :attr:`CompiledOnly.python_callable`, a
-  one-line function with the wrappers that calls it (:func:`~swashplate.compile.calls.python_call`), so compiling
-  that links the compiled-only code, which compiled callers reuse. The compiled-only compilations keep cache files
-  of their own (``<name>__compiled-<line>``), which no build with the wrappers reads.
+  call from Python (numba's ``no_cpython_wrapper``) or through a C pointer (``no_cfunc_wrapper``) needs, which
+  are a large part of the compilation of a small function. A call from Python (a test, a notebook, a model's start
+  values) goes to :attr:`CompiledOnly.python_callable`, the function compiled again with the wrappers on its first
+  call. The compiled-only compilations keep cache files of their own (``<name>__compiled-<line>``), which no build
+  with the wrappers reads.
 * :data:`kernel` -- ``compiled_only`` without NRT reference counting (numba's ``_nrt=False``): block kernels and
   their helpers never allocate (they read and write slices of the composed system's vectors), so the atomic
   increments and decrements of each array argument's reference count are pure cost. A kernel compiled this way
@@ -81,17 +81,10 @@ class CompiledOnly(CPUDispatcher):
 
     @property
     def python_callable(self):
-        """A function with the wrappers that calls this one (:func:`~swashplate.compile.calls.python_call`; for a
-        function that cannot be imported by name, or one not cached, this one compiled again with the wrappers),
-        made on first use."""
+        """This function compiled with the wrappers, for calls from Python (made on first use)."""
         twin = self.__dict__.get("_python_twin")
         if twin is None:
-            from .calls import python_call
-
-            twin = python_call(self) if self._cache_enabled() else None
-            if twin is None:
-                twin = njit(cache=self._cache_enabled(), **self.twin_options)(self.py_func)
-            self.__dict__["_python_twin"] = twin
+            twin = self.__dict__["_python_twin"] = njit(cache=self._cache_enabled(), **self.twin_options)(self.py_func)
         return twin
 
     @property

@@ -181,11 +181,9 @@ def _precompile_while_waiting(system, jac_kernel, inplace=None) -> None:
                                                            _shared.JAC_INTO_SIGNATURE))
     else:
         pairs = ((system.kernel, _shared.RHS_SIGNATURE), (jac_kernel, _shared.JAC_SIGNATURE))
-    from ._codegen import compile_both_keys
-
     for k, sig in pairs:
         if k is not None and hasattr(k, "compile"):
-            compile_both_keys(k, sig)
+            k.compile(sig)
 
 
 def _compiled_backend(method: str, module: str, allowed: set, atol_factor: float = 1.0, composed: bool = False):

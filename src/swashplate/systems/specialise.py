@@ -37,7 +37,6 @@ from ..compile import (
     MANY_SHAPES_ENV,
     POLICIES,
     cache_dir,
-    compile_both_keys,
     compile_lock,
     kernel_policy,
     load_generated,
@@ -193,7 +192,7 @@ def compile_module(path: Path) -> None:
     # the integrator calls the in-place forms (evaluate, jacobian_into); rhs and jacobian serve the Python side
     for disp, sig in ((module.evaluate, EVALUATE_SIGNATURE), (module.jacobian_into, JAC_INTO_SIGNATURE),
                       (module.rhs, RHS_SIGNATURE), (module.jacobian, JAC_SIGNATURE)):
-        compile_both_keys(disp, sig)
+        disp.compile(sig)
     module.sample.compile((v, m, v, v, iv))
 
 
@@ -259,8 +258,7 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
     """The child of :func:`block_jacobians_in_background`: under :func:`jacobian_lock`, the blocks' Jacobian kernels
     (:func:`compile_block_jacobians`) and the module's ``chain_rule`` (the Jacobian at given outputs), then, once
     the parent's ``outputs`` of the shape's module is in numba's cache (``jacobian_into`` calls both; compiling the
-    outputs here too would double that work), the module's ``jacobian_into`` at the integrators' signature (both
-    keys: :func:`~swashplate.solve._codegen.compile_both_keys`). The parent compiles the right-hand side meanwhile and then waits for this lock
+    outputs here too would double that work), the module's ``jacobian_into`` at the integrators' signature. The parent compiles the right-hand side meanwhile and then waits for this lock
     (:func:`await_shape_jacobian`) instead of compiling the Jacobian itself: ~3-6 s of the first ``step --pump`` on
     the other core. Gives up on the Jacobian (the parent compiles it) if ``outputs`` does not come within
     :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
@@ -281,7 +279,7 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
             if time.monotonic() > t_end or not _alive(parent_pid):
                 return
             time.sleep(0.1)
-        compile_both_keys(module.jacobian_into, JAC_INTO_SIGNATURE)
+        module.jacobian_into.compile(JAC_INTO_SIGNATURE)
 
 
 def _compile_while_the_child_works(module) -> None:
@@ -334,7 +332,7 @@ def await_shape_jacobian(evaluate, jacobian_into) -> None:
     child = _JACOBIAN_CHILDREN.get(str(Path(file)))
     if child is None and not (lock.is_file() and lock_held(lock)):  # no child of ours, nor another process's
         return
-    compile_both_keys(evaluate, EVALUATE_SIGNATURE)
+    evaluate.compile(EVALUATE_SIGNATURE)
     _compile_while_the_child_works(module)
     t_take = time.monotonic() + 5.0  # a child of ours just started takes the lock within its first second or two
     while child is not None and child.poll() is None and not lock_held(lock) and time.monotonic() < t_take:
