@@ -131,7 +131,9 @@ def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(pape
     s = mechanism_system(p, command=Signal.constant(0.1), load=load_moment_signal(p),
                          piezo=Signal.constant(p.piezo_preload.force_n))
     started = []
-    monkeypatch.setattr(specialise.subprocess, "Popen", lambda args, **kw: started.append((args, kw)))
+    from swashplate.compile import background
+
+    monkeypatch.setattr(background.subprocess, "Popen", lambda args, **kw: started.append((args, kw)) or object())
     monkeypatch.setattr(specialise, "_JACOBIANS_ASKED", set())
     monkeypatch.delenv("SWASHPLATE_NO_BACKGROUND_COMPILE", raising=False)
     assert not specialise.block_jacobians_in_background(s) and not started  # SWASHPLATE_KERNELS=runtime here

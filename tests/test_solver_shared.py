@@ -117,7 +117,9 @@ def test_background_compile_starts_one_child_only_when_the_entry_point_is_missin
         started.append(_FakeProcess(args, **kw))
         return started[-1]
 
-    monkeypatch.setattr(_shared.subprocess, "Popen", popen)
+    from swashplate.compile import background
+
+    monkeypatch.setattr(background.subprocess, "Popen", popen)
     monkeypatch.setattr(_shared, "_BACKGROUND", {})
     monkeypatch.setattr(_shared, "_ENTRY", {})
     monkeypatch.delenv(NO_BACKGROUND_ENV, raising=False)
@@ -186,28 +188,46 @@ def test_model_kernels_compile_first_while_another_process_compiles_the_integrat
 
 def test_numba_cached_reads_the_index_files_of_every_name_in_one_listing(tmp_path, monkeypatch):
     """``numba_cached(path, *fns)``: every name needs its ``<module>.<fn>-<line>.pyXY.nbi`` beside the module (or
-    under ``$NUMBA_CACHE_DIR``); a data file (``.nbc``), a longer name or another module's index does not count."""
-    from swashplate.compile import numba_cached
+    under ``$NUMBA_CACHE_DIR``) with the module's dependency stamp and a compilation in it; a data file (``.nbc``), a
+    longer name, another module's index, a stale stamp or an empty index does not count."""
+    import pickle
+
+    import numba
+
+    from swashplate.compile import dependency_stamp, numba_cached
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     module = tmp_path / "mod.py"
     module.write_text("")
+    stamp = dependency_stamp(module)
+
+    def index(path, stamp=stamp, overloads=None):
+        with open(path, "wb") as f:
+            pickle.dump(numba.__version__, f, protocol=-1)
+            f.write(pickle.dumps((stamp, {"key": "mod.rhs-12.py311.1.nbc"} if overloads is None else overloads),
+                                 protocol=-1))
+
     cache = tmp_path / "__pycache__"
     cache.mkdir()
-    for name in ("mod.rhs-12.py311.nbi", "mod.rhs-12.py311.1.nbc", "mod.sample-40.py311.1.nbc",
-                 "mod.jacobian_fd-60.py311.nbi", "other.sample-3.py311.nbi"):
+    for name in ("mod.rhs-12.py311.nbi", "mod.jacobian_fd-60.py311.nbi", "other.sample-3.py311.nbi"):
+        index(cache / name)
+    for name in ("mod.rhs-12.py311.1.nbc", "mod.sample-40.py311.1.nbc"):
         (cache / name).write_text("")
     assert numba_cached(module, "rhs")
     assert not numba_cached(module, "sample") and not numba_cached(module, "jacobian")
     assert not numba_cached(module, "rhs", "sample")
-    (cache / "mod.sample-40.py311.nbi").write_text("")
+    index(cache / "mod.sample-40.py311.nbi")
     assert numba_cached(module, "rhs", "sample")
     elsewhere = tmp_path / "numba" / "deep"
     elsewhere.mkdir(parents=True)
-    (elsewhere / "mod.evaluate-80.py311.nbi").write_text("")
+    index(elsewhere / "mod.evaluate-80.py311.nbi")
     assert not numba_cached(module, "evaluate")
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
     assert numba_cached(module, "rhs", "sample", "evaluate")
+    index(cache / "mod.sample-40.py311.nbi", stamp="an edit ago")  # stale: numba would compile it again
+    assert not numba_cached(module, "sample")
+    index(cache / "mod.sample-40.py311.nbi", overloads={})  # no compilation in it
+    assert not numba_cached(module, "sample")
 
 
 # ---- the in-place forms (evaluate, jacobian_into) of a composed system -----------------------------------------
@@ -350,11 +370,11 @@ def test_a_waiting_process_does_its_pending_work_first(tmp_path, monkeypatch):
     done = []
     monkeypatch.setattr(_codegen, "WHILE_WAITING", [lambda: done.append("a"), lambda: 1 / 0, lambda: done.append("b")])
     path = tmp_path / "_free_module.py"
-    _cache.load_generated(path, "X = 1\n", lock=True)
+    _cache.load_generated(path, "X = 1\n", lock=True, before_waiting=_codegen.run_while_waiting)
     assert done == [] and len(_codegen.WHILE_WAITING) == 3
     path = tmp_path / "_held_module.py"
     proc = _hold_lock(path.with_suffix(".lock"), 1.0)
-    assert _cache.load_generated(path, "X = 2\n", lock=True).X == 2
+    assert _cache.load_generated(path, "X = 2\n", lock=True, before_waiting=_codegen.run_while_waiting).X == 2
     proc.wait()
     assert done == ["a", "b"] and _codegen.WHILE_WAITING == []
 
