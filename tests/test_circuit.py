@@ -190,7 +190,7 @@ def test_charged_circuit_starts_at_its_steady_state_at_any_angle(angle_deg):
     from swashplate.systems.pump import pump_model, start_states
 
     p = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
-    x_ch, cm = start_states(pump_model(p), math.radians(angle_deg))
+    _, cm = start_states(pump_model(p), math.radians(angle_deg))
     pa, pb, gallery = (cm.block(n).x0[0] for n in ("line_a", "line_b", "gallery"))
     load = next(e for e in p.circuit.elements if e["name"] == "load")["setting_pa"]
     assert 2.0e6 < gallery < 2.1e6  # charge relief setting + override

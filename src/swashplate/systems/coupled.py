@@ -50,8 +50,7 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     # the kernel's Python body: one value, and the coupled system (the plate drives the pump) never compiles the
     # swash source (a first run: ~0.5 s of compilation less; the same number, a table's interpolation compiled)
     python_body = getattr(swash_value, "py_func", swash_value)  # the function itself under NUMBA_DISABLE_JIT
-    x_ch, circuit = start_states(pump, float(python_body(t0, pump.swash_block.p)[0]))
-    chambers = Block(pump.chambers.name, pump.chambers.spec, pump.chambers.p, x_ch)
+    chambers, circuit = start_states(pump, float(python_body(t0, pump.swash_block.p)[0]))
     shaft = block_output(pump.shaft, t0)
     line = {ab: block_output(circuit.block(node), t0)["pressure"] for ab, node in (("a", circuit.node_a),
                                                                                     ("b", circuit.node_b))}

@@ -256,7 +256,7 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
     mean port flows (:func:`port_flow_estimate`, the delivering line at the load's pressure; the presets with a
     loading valve or the open circuit keep their documented start: the valve's setting, ``delivery_pressure_pa``),
     each chamber at the pressure of the port it faces (nearest port inside a bridge). Returns the chamber
-    block's initial states and the circuit with its start pressures."""
+    block with its start states and the circuit with its start pressures."""
     cm = model.circuit
     p_lo = model.metadata["charge_pressure_pa"]
     omega = model.metadata["shaft_speed_rad_s"]
@@ -280,13 +280,13 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
                                                   pressures[node_of[suction]], omega)
             pressures = steady_state(cm, {deliver: q_del, suction: -q_suc}, omega, pressures)
     timing = model.chambers.param("timing")
-    x_ch = np.zeros(1 + model.z)
-    x_ch[0] = shaft_angle_rad
     p_a, p_b = pressures[cm.node_a], pressures[cm.node_b]
+    start = {"shaft_angle": shaft_angle_rad}
     for i in range(model.z):
         phii = (shaft_angle_rad + 2 * math.pi * i / model.z - timing) % (2 * math.pi)
-        x_ch[1 + i] = p_a if phii < math.pi else p_b
-    return x_ch, cm.with_pressures({n: pressures[n] for n in cm.volume_nodes() if n in pressures})
+        start[f"pressure_{i + 1}"] = p_a if phii < math.pi else p_b
+    return model.chambers.with_x0(**start), cm.with_pressures({n: pressures[n] for n in cm.volume_nodes()
+                                                                if n in pressures})
 
 
 def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
@@ -332,9 +332,8 @@ def pump_composition(model: PumpModel, t0: float = 0.0, name: str = "pump") -> S
     """The pump alone as a :class:`System` (swash source, shaft speed, chambers, circuit[, volumes]), starting
     near its periodic regime (:func:`start_states`) at the swash angle at ``t0``."""
     gamma = swash_value(t0, model.swash_block.p)[0]
-    x_ch, circuit = start_states(model, gamma)
-    blocks = [model.swash_block, model.shaft, Block(model.chambers.name, model.chambers.spec, model.chambers.p, x_ch),
-              *circuit.blocks]
+    chambers, circuit = start_states(model, gamma)
+    blocks = [model.swash_block, model.shaft, chambers, *circuit.blocks]
     conns = list(PUMP_CONNECTIONS) + list(SHAFT_CONNECTIONS) + list(circuit.connections)
     if model.accumulate:
         blocks.append(flow_volumes())
