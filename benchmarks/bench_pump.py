@@ -42,7 +42,7 @@ def measure(duration_s: float, with_jac: bool, method: str = "LSODA") -> dict:
         "sim_s_per_wall_s": duration_s / wall,
         "steps": res.stats.steps,
         "rhs_calls": res.stats.rhs_calls,
-        "mean_delivery_pressure_mpa": float(res["delivery_pressure_pa"][len(res.time_s) // 2 :].mean() / 1e6),
+        "mean_delivery_pressure_mpa": float(res["line_a_pressure_pa"][len(res.time_s) // 2 :].mean() / 1e6),
     }
 
 

@@ -13,7 +13,7 @@ from swashplate.solve import SolverOptions, simulate
 from swashplate.systems.block import Block, Layout, Param, Var, from_section
 from swashplate.systems.blocks.friction import dahl_nut
 from swashplate.systems.compose import compose, to_ode_system
-from swashplate.systems.mechanism import LEGACY_OUTPUTS, equilibrium_state, mechanism_system
+from swashplate.systems.mechanism import MECHANISM_SIGNALS, equilibrium_state, mechanism_system
 from swashplate.systems.signals import Signal
 
 GOLDEN = json.loads((Path(__file__).parent / "data" / "golden.json").read_text())
@@ -132,7 +132,7 @@ def test_a_second_friction_law_is_one_line(paper_params):
     runs = {}
     for label, s in (("lugre", lugre), ("dahl", dahl)):
         s = s.with_x0(equilibrium_state(s, 0.0, 0.0, paper_params.piezo_preload.force_n))
-        res = simulate(to_ode_system(s, aliases=LEGACY_OUTPUTS), 0.15, SolverOptions(progress=False))
+        res = simulate(to_ode_system(s, aliases=MECHANISM_SIGNALS), 0.15, SolverOptions(progress=False))
         runs[label] = res
     for label, res in runs.items():
         assert res["swash_angle_deg"][-1] == pytest.approx(18.0, abs=0.05), label

@@ -56,7 +56,7 @@ def test_encoder_feedback_leaves_the_chains_static_deflection_as_steady_error(pa
 
     from swashplate.solve import simulate
     from swashplate.systems.compose import to_ode_system
-    from swashplate.systems.mechanism import legacy_aliases
+    from swashplate.systems.mechanism import mechanism_signals
 
     m_load = -300.0
     p = paper_params.replaced(**{"controller.position_feedback": "motor_encoder", "load.moment_nm": m_load})
@@ -64,7 +64,7 @@ def test_encoder_feedback_leaves_the_chains_static_deflection_as_steady_error(pa
         p, MechanismInputs(Signal.constant(math.radians(18.0)), load_moment_signal(p), Signal.constant(0.0)),
         initial_angle_rad=0.0)
     system = ode.metadata["system"].with_params(LINEARIZATION_OFF)
-    res = simulate(to_ode_system(system, y0=ode.y0, aliases=legacy_aliases(system)), 0.5, QUIET)
+    res = simulate(to_ode_system(system, y0=ode.y0, aliases=mechanism_signals(system)), 0.5, QUIET)
     gamma = res["swash_angle_rad"][-1]
     sw, bs = p.swash_plate, p.ball_screw
     x = nut_from_angle(gamma, sw.lever_m, TANGENT)
@@ -89,14 +89,14 @@ def test_encoder_feedback_leaves_the_chains_static_deflection_as_steady_error(pa
 def test_with_swash_feedback_the_same_load_leaves_no_steady_error(paper_params):
     from swashplate.solve import simulate
     from swashplate.systems.compose import to_ode_system
-    from swashplate.systems.mechanism import legacy_aliases
+    from swashplate.systems.mechanism import mechanism_signals
 
     p = paper_params.replaced(**{"load.moment_nm": -300.0})
     ode = build_electromechanical(
         p, MechanismInputs(Signal.constant(math.radians(18.0)), load_moment_signal(p), Signal.constant(0.0)),
         initial_angle_rad=0.0)
     system = ode.metadata["system"].with_params(LINEARIZATION_OFF)
-    res = simulate(to_ode_system(system, y0=ode.y0, aliases=legacy_aliases(system)), 0.5, QUIET)
+    res = simulate(to_ode_system(system, y0=ode.y0, aliases=mechanism_signals(system)), 0.5, QUIET)
     assert res["swash_angle_deg"][-1] == pytest.approx(18.0, abs=1e-5)
 
 

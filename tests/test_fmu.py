@@ -34,7 +34,7 @@ def _simulate(fmu, command_deg=18.0):
     inp = np.array([(0.0, command_deg, 0.0, 0.0), (1.0, command_deg, 0.0, 0.0)],
                    dtype=[("time", float)] + [(n, float) for n in names])
     return fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=DURATION, step_size=STEP, output_interval=STEP,
-                             input=inp, output=["swash_angle_deg", "motor_current_a", "nut_force_n",
+                             input=inp, output=["swash_angle_deg", "motor_current_a", "drive_force_n",
                                                 "stiffness_n_per_m"])
 
 
@@ -45,7 +45,7 @@ def test_fmu_model_description(built):
     causality = {v.name: v.causality for v in md.modelVariables}
     for name in ("angle_command_deg", "load_moment_nm", "piezo_force_n"):
         assert causality[name] == "input"
-    for name in ("swash_angle_deg", "motor_current_a", "nut_force_n", "stiffness_n_per_m"):
+    for name in ("swash_angle_deg", "motor_current_a", "drive_force_n", "stiffness_n_per_m"):
         assert causality[name] == "output"
 
 
@@ -93,17 +93,16 @@ def test_fmu_holds_changed_inputs_like_the_library(built):
     inp = np.array([(0.0, 5.0, 0.0, 0.0), (0.05, 5.0, 0.0, 0.0), (0.05, 5.0, -200.0, 1000.0),
                     (1.0, 5.0, -200.0, 1000.0)], dtype=dtype)
     r = fmpy.simulate_fmu(str(fmu), start_time=0.0, stop_time=DURATION, step_size=STEP, output_interval=STEP,
-                          input=inp, output=["swash_angle_deg", "nut_force_n", "stiffness_n_per_m"])
+                          input=inp, output=["swash_angle_deg", "drive_force_n", "stiffness_n_per_m"])
     system = build_electromechanical(params, MechanismInputs(
         Signal.constant(np.radians(5.0)), Signal.steps([0.0, 0.05], [0.0, -200.0]),
         Signal.steps([0.0, 0.05], [0.0, 1000.0])))
     res = simulate(system, DURATION, SolverOptions(progress=False, sample_rate_hz=1 / STEP))
     t = r["time"]
     at_event = np.isclose(t, 0.05)  # fmpy samples the output before it applies the input of that instant
-    for fmu_name, name in (("swash_angle_deg", "swash_angle_deg"), ("nut_force_n", "drive_force_n"),
-                           ("stiffness_n_per_m", "stiffness_n_per_m")):
+    for name in ("swash_angle_deg", "drive_force_n", "stiffness_n_per_m"):  # the FMU's names are the library's
         ref = np.interp(t, res.time_s, res[name])
-        err = np.abs(r[fmu_name] - ref)[~at_event]
-        assert np.max(err) <= 1e-3 * np.max(np.abs(ref)), fmu_name
+        err = np.abs(r[name] - ref)[~at_event]
+        assert np.max(err) <= 1e-3 * np.max(np.abs(ref)), name
     k = np.interp(t, res.time_s, res["stiffness_n_per_m"])
     assert k[-1] > 1.05 * k[t < 0.05][-1]  # the piezo force raised the preload and so the stiffness

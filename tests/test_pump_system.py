@@ -134,7 +134,7 @@ def test_swash_ramp_through_zero_is_smooth():
     p = default_parameters()
     model = pump_model(p, swash=SwashInput.ramp(math.radians(18), math.radians(-18), 0.04, 0.14))
     res = simulate(pump_system(model), 0.2, SolverOptions(progress=False))
-    q = res["delivery_flow_m3_s"]
+    q = res["port_a_flow_m3_s"]
     t = res.time_s
     assert np.mean(q[t < 0.04]) > 0 > np.mean(q[t > 0.16])
     assert np.all(np.isfinite(res["swash_moment_nm"]))
@@ -171,7 +171,7 @@ def test_cli_pump_writes_outputs_and_reports_errors(tmp_path, capsys):
     ):
         assert key in summary
     header = (out / "trace.csv").read_text().split("\n", 1)[0].split(",")
-    for col in ("time_s", "shaft_angle_rad", "swash_angle_deg", "delivery_flow_m3_s", "delivery_pressure_pa",
+    for col in ("time_s", "shaft_angle_rad", "swash_angle_deg", "port_a_flow_m3_s", "line_a_pressure_pa",
                 "swash_moment_nm", "shaft_torque_nm", "chamber_pressure_1_pa", "chamber_pressure_9_pa"):
         assert col in header
     for png in ("flow.png", "pressure.png", "moment.png", "spectra.png"):

@@ -145,6 +145,6 @@ def test_pump_against_radau_at_tight_tolerance():
     assert dp < 2e-4 * 35e6, dp
     # the port flows are steep functions of small pressure differences across the valve-plate transitions:
     # pointwise within 1 % of the peak flow, the mean (what the pump delivers) within 0.1 %
-    q, q_ref = res["delivery_flow_m3_s"], ref["delivery_flow_m3_s"]
+    q, q_ref = res["port_a_flow_m3_s"], ref["port_a_flow_m3_s"]
     assert np.max(np.abs(q - q_ref)) < 1e-2 * np.max(np.abs(q_ref))
     assert abs(np.mean(q) / np.mean(q_ref) - 1) < 1e-3

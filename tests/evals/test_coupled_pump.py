@@ -31,8 +31,8 @@ def test_coupled_mean_moment_matches_pump_alone(paper_params, coupled_hold):
     m_coupled = _tail(coupled_hold.result, "swash_moment_nm").mean()
     assert m_alone < -100  # destroking: pushes the plate toward zero angle
     assert m_coupled == pytest.approx(m_alone, rel=0.05)
-    q_alone = _tail(alone, "delivery_flow_m3_s").mean()
-    assert _tail(coupled_hold.result, "delivery_flow_m3_s").mean() == pytest.approx(q_alone, rel=0.02)
+    q_alone = _tail(alone, "port_a_flow_m3_s").mean()
+    assert _tail(coupled_hold.result, "port_a_flow_m3_s").mean() == pytest.approx(q_alone, rel=0.02)
 
 
 def test_drive_force_balances_the_pump_moment(paper_params, coupled_hold):

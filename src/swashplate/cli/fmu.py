@@ -18,7 +18,7 @@ def fmu_cmd(
     """Build an FMI 2.0 co-simulation FMU of the mechanism (pythonfmu), parameters from the config.
 
     Inputs: angle_command_deg, load_moment_nm, piezo_force_n; outputs: swash_angle_deg, motor_current_a,
-    nut_force_n, stiffness_n_per_m; parameters: initial_angle_deg, relative_tolerance, friction. The importer's
+    drive_force_n, stiffness_n_per_m; parameters: initial_angle_deg, relative_tolerance, friction. The importer's
     Python needs swashplate installed.
     """
     from ..fmu import build_mechanism_fmu, slave_signals

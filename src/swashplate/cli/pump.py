@@ -14,8 +14,8 @@ from .output import staged_out
 TRACE_HEAD = [
     "shaft_angle_rad",
     "swash_angle_deg",
-    "delivery_flow_m3_s",
-    "delivery_pressure_pa",
+    "port_a_flow_m3_s",
+    "line_a_pressure_pa",
     "swash_moment_nm",
     "shaft_torque_nm",
 ]

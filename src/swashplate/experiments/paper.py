@@ -221,7 +221,7 @@ def exp_pump(params, settings: ReproSettings) -> ExperimentOutput:
     out = ExperimentOutput("pump", PAPER["pump"].title)
     out.data = run
     r = run.result
-    out.tables["pump"] = {k: r[k] for k in ("time_s", "shaft_angle_rad", "delivery_flow_m3_s", "delivery_pressure_pa",
+    out.tables["pump"] = {k: r[k] for k in ("time_s", "shaft_angle_rad", "port_a_flow_m3_s", "line_a_pressure_pa",
                                             "swash_moment_nm", "shaft_torque_nm")}
     s = run.summary
     out.numbers["pump"] = {k: v for k, v in s.items() if k != "solver"}

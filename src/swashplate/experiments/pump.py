@@ -84,7 +84,8 @@ def pump_system_with_jacobian(model: PumpModel, options: SolverOptions | None = 
 
 
 def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: float = SETTLE_REVS) -> tuple[dict, dict]:
-    """Summary dict (the CLI's summary.json keys) and spectra of flow, pressure and moment."""
+    """Summary dict (the CLI's summary.json keys) and the spectra of the delivering line's flow and pressure and of
+    the swash moment (``delivery_flow``, ``delivery_pressure``, ``swash_moment``: ``(f_hz, amplitude)`` each)."""
     gamma = float(model.swash.angle_rad) if model.swash.kind == "constant" else float(np.median(result["swash_angle_rad"]))
     z = model.z
     omega = float(np.mean(result["shaft_speed_rad_s"]))
@@ -93,7 +94,7 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     t = result.time_s[mask]
     deliver_b = gamma < 0
     q_out = result["port_b_flow_m3_s"] if deliver_b else result["port_a_flow_m3_s"]
-    p_del = result["line_b_pressure_pa"] if deliver_b else result["delivery_pressure_pa"]
+    p_del = result["line_b_pressure_pa"] if deliver_b else result["line_a_pressure_pa"]
     dense = result.metadata.get("resampled")
     if dense is not None and len(dense["time_s"]):
         sig, smask = dense["signals"], None
@@ -102,10 +103,10 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     else:
         sig, smask = result.signals, mask
         sampling = f"sampled trace, {1 / (result.time_s[1] - result.time_s[0]):.6g} Hz"
-    qa = ripple(sig["delivery_flow_m3_s"], smask)
+    qa = ripple(sig["port_a_flow_m3_s"], smask)
     qd = ripple(sig["port_b_flow_m3_s"] if deliver_b else sig["port_a_flow_m3_s"], smask)
-    pr = ripple(sig["line_b_pressure_pa"] if deliver_b else sig["delivery_pressure_pa"], smask)
-    ps = ripple(sig["delivery_pressure_pa"] if deliver_b else sig["line_b_pressure_pa"], smask)
+    pr = ripple(sig["line_b_pressure_pa"] if deliver_b else sig["line_a_pressure_pa"], smask)
+    ps = ripple(sig["line_a_pressure_pa"] if deliver_b else sig["line_b_pressure_pa"], smask)
     qs = ripple(sig["port_a_flow_m3_s"] if deliver_b else sig["port_b_flow_m3_s"], smask)
     chamber = [ripple(sig[f"chamber_pressure_{i + 1}_pa"], smask) for i in range(z)]
     mr = ripple(sig["swash_moment_nm"], smask)
@@ -117,13 +118,13 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     spectra = {}
     f_min = 0.5 * n_hz
     for name, x in (
-        ("delivery_flow_m3_s", q_out),
-        ("delivery_pressure_pa", p_del),
-        ("swash_moment_nm", result["swash_moment_nm"]),
+        ("delivery_flow", q_out),
+        ("delivery_pressure", p_del),
+        ("swash_moment", result["swash_moment_nm"]),
     ):
         spectra[name] = spectrum(t, x[mask])
-    f_fund = fundamental(*spectra["delivery_flow_m3_s"], f_min_hz=f_min) if abs(gamma) > 0 else None
-    f_p = fundamental(*spectra["delivery_pressure_pa"], f_min_hz=f_min) if abs(gamma) > 0 else None
+    f_fund = fundamental(*spectra["delivery_flow"], f_min_hz=f_min) if abs(gamma) > 0 else None
+    f_p = fundamental(*spectra["delivery_pressure"], f_min_hz=f_min) if abs(gamma) > 0 else None
     summary = {
         "displacement_cm3_per_rev": model.displacement_m3 * 1e6,
         "displacement_at_angle_cm3_per_rev": d_angle * 1e6,

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
-#: (attribute, description): the FMU's inputs, outputs and parameters.
+#: (attribute, description): the FMU's inputs and outputs; an output is the library's signal of the same name.
 INPUTS = (
     ("angle_command_deg", "swash angle command, deg"),
     ("load_moment_nm", "external moment on the swash plate, N*m (positive increases the angle)"),
@@ -29,16 +29,9 @@ INPUTS = (
 OUTPUTS = (
     ("swash_angle_deg", "swash angle, deg"),
     ("motor_current_a", "motor armature current, A"),
-    ("nut_force_n", "axial force the nut transmits (drive force), N"),
+    ("drive_force_n", "axial force the nut transmits (drive force), N"),
     ("stiffness_n_per_m", "axial stiffness of the feed chain, N/m"),
 )
-#: output attribute -> the library's signal name
-SIGNALS = {
-    "swash_angle_deg": "swash_angle_deg",
-    "motor_current_a": "motor_current_a",
-    "nut_force_n": "drive_force_n",
-    "stiffness_n_per_m": "stiffness_n_per_m",
-}
 
 
 class SwashplateMechanism(Fmi2Slave):
@@ -104,8 +97,8 @@ class SwashplateMechanism(Fmi2Slave):
         import numpy as np
 
         sig = self._system.outputs(np.array([t]), self._y.reshape(-1, 1))
-        for attr, name in SIGNALS.items():
-            setattr(self, attr, float(np.asarray(sig[name]).ravel()[-1]))
+        for name, _ in OUTPUTS:
+            setattr(self, name, float(np.asarray(sig[name]).ravel()[-1]))
 
     def _sync_inputs(self) -> None:
         """Re-assemble with the inputs now set if they changed (state carried over; before the first step the

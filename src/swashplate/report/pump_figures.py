@@ -64,7 +64,7 @@ def flow_figure(run):
 def pressure_figure(run):
     s = run.summary
     return _window_figure(
-        run, (("chamber_pressure_1_pa", 1e-6, 0.8, "chamber 1"), ("delivery_pressure_pa", 1e-6, 1.2, "line A"),
+        run, (("chamber_pressure_1_pa", 1e-6, 0.8, "chamber 1"), ("line_a_pressure_pa", 1e-6, 1.2, "line A"),
               ("line_b_pressure_pa", 1e-6, 1.2, "line B")),
         f"pressure: delivery {s['mean_delivery_pressure_mpa']:.2f} MPa, ripple {s['pressure_ripple_mpa']:.3f} MPa p-p",
         "pressure (MPa, absolute)")
@@ -85,13 +85,13 @@ def spectra_figure(run, f_max_hz: float | None = None):
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for ax, (name, scale, unit) in zip(
         axes,
-        (("delivery_flow_m3_s", 6e4, "L/min"), ("delivery_pressure_pa", 1e-6, "MPa"), ("swash_moment_nm", 1.0, "N*m")),
+        (("delivery_flow", 6e4, "L/min"), ("delivery_pressure", 1e-6, "MPa"), ("swash_moment", 1.0, "N*m")),
         strict=True,
     ):
         f, a = run.spectra[name]
         sel = f <= f_max_hz
         ax.stem(f[sel], a[sel] * scale, markerfmt=" ", basefmt=" ")
-        ax.set_ylabel(f"{name.split('_m3')[0].split('_pa')[0].split('_nm')[0]} ({unit})", fontsize=8)
+        ax.set_ylabel(f"{name} ({unit})", fontsize=8)
         for k in range(1, int(f_max_hz / (run.model.z * n_hz)) + 1):
             ax.axvline(k * run.model.z * n_hz, color="0.8", lw=0.6, zorder=0)
         ax.grid(alpha=0.3)

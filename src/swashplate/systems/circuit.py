@@ -59,19 +59,13 @@ class CircuitModel:
         return max(vals + [0.0])
 
     def aliases(self) -> dict[str, tuple[str, float]]:
-        """``<node>_pressure_pa`` and ``<element>_flow_m3_s`` for every node and element (and the former names
-        of the presets' check flows)."""
+        """``<node>_pressure_pa`` and ``<element>_flow_m3_s`` for every node and element."""
         a = {}
         for e in self.network.elements:
             if e["kind"] in NODE_KINDS:
                 a[f"{e['name']}_pressure_pa"] = (self.pressure_signal(e["name"]), 1.0)
             else:
                 a[f"{e['name']}_flow_m3_s"] = (f"{PREFIX}{e['name']}.flow", 1.0)
-        if self.preset == "closed":
-            a["check_flow_a_m3_s"] = (f"{PREFIX}check_a.flow", 1.0)
-            a["check_flow_b_m3_s"] = (f"{PREFIX}check_b.flow", 1.0)
-        elif self.preset == "open":
-            a["check_flow_b_m3_s"] = (f"{PREFIX}suction.flow", 1.0)
         return a
 
 

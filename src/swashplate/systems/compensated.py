@@ -13,18 +13,17 @@ from __future__ import annotations
 from .block import aliases
 from .blocks.piezo import PIEZO_CONNECTIONS, piezo_blocks
 from .compose import to_ode_system
-from .coupled import coupled_aliases, coupled_system
+from .coupled import coupled_signals, coupled_system
 from .electromechanical import MechanismInputs, divergence_check, input_breakpoints
 from .ode_system import OdeSystem
 from .pump import PUMP_AUTO_METHOD, PumpModel
 
-__all__ = ["build_compensated", "PIEZO_OUTPUTS", "PIEZO_ALIASES"]
+__all__ = ["build_compensated", "PIEZO_SIGNALS"]
 
-#: The piezo's signals: name -> (output, scale).
-PIEZO_ALIASES = aliases(
+#: The piezo's signals under their user-facing names: name -> (block output, scale).
+PIEZO_SIGNALS = aliases(
     piezo_voltage_v="piezo.voltage", piezo_stack_force_n="piezo.stack_force", piezo_force_reference_n="law.force_ref",
     piezo_current_a="amplifier.current", load_estimate_n="law.load_estimate")
-PIEZO_OUTPUTS = tuple(PIEZO_ALIASES)
 
 
 def build_compensated(
@@ -47,7 +46,7 @@ def build_compensated(
     return to_ode_system(
         system,
         name=name,
-        aliases={**coupled_aliases(system, pump), **PIEZO_ALIASES},
+        aliases={**coupled_signals(system, pump), **PIEZO_SIGNALS},
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         auto_method=PUMP_AUTO_METHOD,  # Rodas4, with the composed Jacobian (OdeSystem.composed_jacobian)

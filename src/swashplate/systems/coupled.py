@@ -14,11 +14,11 @@ from __future__ import annotations
 from .block import Block, block_output
 from .compose import System, to_ode_system
 from .electromechanical import MechanismInputs, check_initial_angle, divergence_check, input_breakpoints
-from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
+from .mechanism import equilibrium_state, mechanism_signals, mechanism_system
 from .ode_system import OdeSystem
-from .pump import PUMP_AUTO_METHOD, PumpModel, pump_aliases, start_states
+from .pump import PUMP_AUTO_METHOD, PumpModel, pump_signals, start_states
 
-__all__ = ["build_coupled", "coupled_system", "coupled_aliases", "PUMP_OUTPUTS", "PLATE_CONNECTIONS", "pump_start"]
+__all__ = ["build_coupled", "coupled_system", "coupled_signals", "PLATE_CONNECTIONS", "pump_start"]
 
 #: The plate and the pump's chambers joined.
 PLATE_CONNECTIONS = (
@@ -26,19 +26,6 @@ PLATE_CONNECTIONS = (
     "plate.rate -> pump.rate",
     "pump.moment -> moments.pump",
     "pump.reflected_inertia -> plate.extra_inertia",
-)
-#: Pump signals added to the mechanism's outputs (with ``chamber_pressure_i_pa``).
-PUMP_OUTPUTS = (
-    "shaft_angle_rad",
-    "delivery_flow_m3_s",
-    "port_b_flow_m3_s",
-    "line_a_pressure_pa",
-    "line_b_pressure_pa",
-    "swash_moment_nm",
-    "swash_moment_pressure_nm",
-    "swash_moment_inertia_nm",
-    "shaft_torque_nm",
-    "piston_inertia_at_pivot_kg_m2",
 )
 
 
@@ -60,9 +47,9 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     return [pump.shaft, chambers, *circuit.blocks], m
 
 
-def coupled_aliases(system: System, pump: PumpModel) -> dict[str, tuple[str, float]]:
-    """The mechanism's signal names plus the pump's (the plate gives the swash angle)."""
-    return {**legacy_aliases(system), **pump_aliases(pump, swash=None)}
+def coupled_signals(system: System, pump: PumpModel) -> dict[str, tuple[str, float]]:
+    """The mechanism's user-facing signal names plus the pump's (the plate gives the swash angle)."""
+    return {**mechanism_signals(system), **pump_signals(pump, swash=None)}
 
 
 def coupled_system(params, inputs: MechanismInputs, pump: PumpModel, *, initial_angle_rad: float = 0.0,
@@ -100,7 +87,7 @@ def build_coupled(
                             name=name)
     return to_ode_system(
         system,
-        aliases=coupled_aliases(system, pump),
+        aliases=coupled_signals(system, pump),
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         auto_method=PUMP_AUTO_METHOD,  # Rodas4, with the composed Jacobian (OdeSystem.composed_jacobian)

@@ -4,8 +4,8 @@ Signal path (model-spec §1): swash angle command -> cascade controller -> armat
 -> coupling -> screw (J2) -> stiffness chain (torsion, axial shaft, preloaded double nut) -> nut + swash plate
 as one body (LuGre friction on the guideway, cradle damping and friction) <- external moment on the plate.
 The blocks and their wiring are in :mod:`swashplate.systems.mechanism`; this module adds the inputs, the initial
-equilibrium and the divergence guard, and names the signals as the experiments use them
-(:func:`~swashplate.systems.mechanism.legacy_aliases`: ``swash_angle_deg``, ``motor_current_a``, ...).
+equilibrium and the divergence guard, and publishes the signals under their user-facing names
+(:func:`~swashplate.systems.mechanism.mechanism_signals`: ``swash_angle_deg``, ``motor_current_a``, ...).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from ..errors import ConfigError
 from ..io import read_csv_columns
 from .block import block_output
 from .compose import System, to_ode_system
-from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
+from .mechanism import equilibrium_state, mechanism_signals, mechanism_system
 from .ode_system import OdeSystem
 from .signals import Signal
 
@@ -120,7 +120,7 @@ def build_electromechanical(
     system = system.with_x0(equilibrium_state(system, initial_angle_rad, m0, float(inputs.piezo_force_n(t0)[0])))
     return to_ode_system(
         system,
-        aliases=legacy_aliases(system),
+        aliases=mechanism_signals(system),
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         metadata={"friction": friction if isinstance(friction, bool) else friction.spec.kind},

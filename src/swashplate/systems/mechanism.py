@@ -8,6 +8,11 @@
 block swapped (``friction=dahl_nut(params)``, another controller) or a connection opened
 (:meth:`~swashplate.systems.compose.System.opened`). :func:`equilibrium_state` is the static equilibrium at a swash
 angle under a moment and a piezo force.
+
+Signals have two names: the block-qualified name of the composed system (``plate.angle``, ``drive.current``), which
+the model code uses, and one unit-suffixed name for the user (``swash_angle_deg``, ``motor_current_a``), which
+traces, reports and the FMU show. :data:`MECHANISM_SIGNALS` maps the second to the first; :func:`mechanism_signals`
+gives the table for a system's controller and feedback.
 """
 
 from __future__ import annotations
@@ -33,9 +38,9 @@ from .blocks.swash_plate_backlash import initial_state as backlash_initial_state
 from .compose import System, compose
 from .signals import Signal
 
-__all__ = ["CONNECTIONS", "CONTROLLER_CONNECTIONS", "FEEDBACK_CONNECTIONS", "PLANT_CONNECTIONS", "mechanism_blocks", "mechanism_system", "equilibrium_state", "LEGACY_OUTPUTS",
-           "SWASH_OUTPUTS", "LUMPED_CONNECTIONS",
-           "legacy_aliases", "drive_current_limit"]
+__all__ = ["CONNECTIONS", "CONTROLLER_CONNECTIONS", "FEEDBACK_CONNECTIONS", "PLANT_CONNECTIONS", "mechanism_blocks",
+           "mechanism_system", "equilibrium_state", "MECHANISM_SIGNALS", "SWASH_SIGNALS", "LUMPED_CONNECTIONS",
+           "mechanism_signals", "drive_current_limit"]
 
 #: The plant's wiring (drive, screw, nut, plate, moments), whatever the controller.
 PLANT_CONNECTIONS = (
@@ -88,11 +93,13 @@ FEEDBACK_CONNECTIONS = {
 CONNECTIONS = CONTROLLER_CONNECTIONS["cascade"] + FEEDBACK_CONNECTIONS["swash_angle"] + PLANT_CONNECTIONS
 LUMPED_CONNECTIONS = ("plate.angle -> lumped.angle", "lumped.moment -> moments.lumped")
 
-#: The command and the swash plate's angle under their trace names (every mechanism: this one, the valve's).
-SWASH_OUTPUTS = {"command_deg": ("command.value", 180.0 / math.pi),
+#: The command and the swash plate's angle under their user-facing names (every mechanism: this one, the valve's):
+#: name -> (block output, scale).
+SWASH_SIGNALS = {"command_deg": ("command.value", 180.0 / math.pi),
                  **aliases(swash_angle_deg="plate.angle_deg", swash_angle_rad="plate.angle")}
-#: The mechanism's signals under the names the experiments, traces and reports use: name -> (output, scale).
-LEGACY_OUTPUTS = {**SWASH_OUTPUTS, **aliases(
+#: The mechanism's signals under their user-facing names (what experiments, traces, reports and the FMU read):
+#: name -> (block output, scale).
+MECHANISM_SIGNALS = {**SWASH_SIGNALS, **aliases(
     nut_position_m="plate.nut_position", nut_velocity_m_s="plate.nut_velocity", motor_speed_rad_s="drive.motor_speed",
     screw_speed_rad_s="drive.screw_speed", motor_current_a="drive.current", motor_voltage_v="current.voltage",
     motor_torque_nm="drive.motor_torque", current_command_a="speed.current_cmd",
@@ -102,11 +109,12 @@ LEGACY_OUTPUTS = {**SWASH_OUTPUTS, **aliases(
     piezo_force_n="screw.piezo_force", coupling_torque_nm="drive.coupling_torque")}
 
 
-def legacy_aliases(system: System) -> dict[str, tuple[str, float]]:
-    """:data:`LEGACY_OUTPUTS` for this system's controller: the single PID's output is the current command
-    (``pid_current``) or the voltage (``pid_voltage``); signals of absent loops are left out."""
+def mechanism_signals(system: System) -> dict[str, tuple[str, float]]:
+    """:data:`MECHANISM_SIGNALS` for this system's controller and feedback: the single PID's output is the current
+    command (``pid_current``) or the voltage (``pid_voltage``); signals of absent loops are left out; the motor
+    encoder's angle and the two-body plate's joint are added where the system has them."""
     names = set(system.output_names)
-    out = {k: v for k, v in LEGACY_OUTPUTS.items() if v[0] in names}
+    out = {k: v for k, v in MECHANISM_SIGNALS.items() if v[0] in names}
     if "position.command" in names:
         out["current_command_a" if "current.voltage" in names else "motor_voltage_v"] = ("position.command", 1.0)
     if "encoder.angle" in names:

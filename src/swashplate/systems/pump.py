@@ -9,7 +9,7 @@ moments and shaft torque), the circuit's nodes and elements (:mod:`~swashplate.s
 :mod:`~swashplate.systems.blocks.pump_sources` (swash angle, shaft speed). :func:`pump_model` packs a parameter
 set into those blocks (sizing a preset's load for the working pressure); :func:`pump_system` composes them into an
 :class:`~swashplate.systems.ode_system.OdeSystem` with the signal names the experiments use
-(:func:`pump_aliases`); :mod:`swashplate.systems.coupled` puts the same chamber and circuit blocks under the
+(:func:`pump_signals`); :mod:`swashplate.systems.coupled` puts the same chamber and circuit blocks under the
 mechanism's swash plate. The lumped moment fit is in :mod:`swashplate.systems.pump_fit`, the input description in
 :mod:`swashplate.systems.pump_inputs`, and the CSV tables are read by :mod:`swashplate.params.tables`.
 """
@@ -47,7 +47,7 @@ __all__ = [
     "PUMP_CONNECTIONS",
     "SHAFT_CONNECTIONS",
     "port_flow_estimate",
-    "pump_aliases",
+    "pump_signals",
     "pressure_check",
     "LumpedMoment",
     "lumped_moment_from_result",
@@ -289,14 +289,15 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
                                                                 if n in pressures})
 
 
-def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
-    """The pump's signals under the names of traces and reports (``swash``: the block giving angle and rate);
-    the circuit's ``<node>_pressure_pa`` and ``<element>_flow_m3_s`` beside them (the pump's names win)."""
+def pump_signals(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
+    """The pump's signals under their user-facing names (``swash``: the block giving angle and rate), name ->
+    (block output, scale): the ports' flows and lines (``line_a_pressure_pa``, ``line_b_pressure_pa``: the nodes on
+    ports A and B), the moments, the chambers; the circuit's ``<node>_pressure_pa`` and ``<element>_flow_m3_s``
+    beside them."""
     cm = model.circuit
     line_a, line_b = cm.pressure_signal(cm.node_a), cm.pressure_signal(cm.node_b)
     a = aliases(
-        shaft_angle_rad="pump.shaft_angle", delivery_flow_m3_s="pump.port_a_flow",
-        delivery_pressure_pa=line_a, line_a_pressure_pa=line_a, line_b_pressure_pa=line_b,
+        shaft_angle_rad="pump.shaft_angle", line_a_pressure_pa=line_a, line_b_pressure_pa=line_b,
         swash_moment_nm="pump.moment", port_a_flow_m3_s="pump.port_a_flow", port_b_flow_m3_s="pump.port_b_flow",
         leakage_flow_m3_s="pump.leakage_flow", displacement_flow_m3_s="pump.displacement_flow",
         swash_moment_pressure_nm="pump.moment_pressure", swash_moment_inertia_nm="pump.moment_inertia",
@@ -344,7 +345,7 @@ def pump_composition(model: PumpModel, t0: float = 0.0, name: str = "pump") -> S
 def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pump",
                 jacobian: str = "fd") -> OdeSystem:
     """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; named outputs
-    :func:`pump_aliases`). ``OdeSystem.jac``: ``jacobian="fd"`` the compiled forward-difference Jacobian (what
+    :func:`pump_signals`). ``OdeSystem.jac``: ``jacobian="fd"`` the compiled forward-difference Jacobian (what
     the golden numbers were recorded with), ``"analytic"`` the composed one (chambers and circuit elements
     hand-derived, :mod:`swashplate.systems.jacobian`). The compiled integrators always get the composed one
     (``OdeSystem.jac_kernel``), and ``method="auto"`` is :data:`PUMP_AUTO_METHOD`."""
@@ -354,7 +355,7 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
     return to_ode_system(
         system,
         y0=y0,
-        aliases=pump_aliases(model),
+        aliases=pump_signals(model),
         breakpoints=model.swash.breakpoints(),
         check=pressure_check(model, system),
         metadata=dict(model.metadata),

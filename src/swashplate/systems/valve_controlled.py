@@ -44,7 +44,7 @@ from .blocks.valve import (
 )
 from .compose import System, compose, to_ode_system
 from .electromechanical import check_initial_angle, input_breakpoints
-from .mechanism import LUMPED_CONNECTIONS, SWASH_OUTPUTS
+from .mechanism import LUMPED_CONNECTIONS, SWASH_SIGNALS
 from .ode_system import OdeSystem
 from .signals import Signal
 
@@ -55,7 +55,7 @@ __all__ = [
     "valve_blocks",
     "valve_composition",
     "VALVE_CONNECTIONS",
-    "VALVE_OUTPUTS",
+    "VALVE_SIGNALS",
     "build_valve_controlled",
     "linearize_valve_controlled",
     "piston_area",
@@ -85,8 +85,8 @@ LOOP_CONNECTIONS = (
 )
 VALVE_CONNECTIONS = PLANT_CONNECTIONS + LOOP_CONNECTIONS
 
-#: The signals under the names of traces and reports: name -> (output, scale).
-VALVE_OUTPUTS = {**SWASH_OUTPUTS, **aliases(
+#: The signals under their user-facing names (what experiments, traces and reports read): name -> (output, scale).
+VALVE_SIGNALS = {**SWASH_SIGNALS, **aliases(
     piston_position_m="plate.nut_position", piston_velocity_m_s="plate.nut_velocity",
     pressure_a_pa="cylinder.pressure_a", pressure_b_pa="cylinder.pressure_b", load_pressure_pa="cylinder.load_pressure",
     spool_command="position.spool_cmd", spool_position="valve.spool_position", flow_a_m3_s="valve.flow_a",
@@ -274,7 +274,7 @@ def build_valve_controlled(
                                pump_speed_rad_s=pump_speed_rad_s, name=name)
     return to_ode_system(
         system,
-        aliases=VALVE_OUTPUTS,
+        aliases=VALVE_SIGNALS,
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm),
         check=_divergence_check(params, system),
         metadata={"gains": valve_gains(params)},
