@@ -6,8 +6,8 @@ Python dispatcher) and prints, all measured in the same run:
 
 * ``rhs``: ``rhs(t, x, u, p, po) -> dx`` (allocates ``dx`` and the signal buffer per call);
 * ``evaluate``: the same in place into caller-owned buffers (what a compiled integrator can call);
-* ``previous``: the same composition with the kernels as they were before issue 10 (every block kernel compiled
-  with NRT reference counting, the chamber loop calling the per-piston physics functions: kept below);
+* ``previous``: the baseline, the same composition with plain ``@njit`` block kernels (NRT reference counting,
+  the chamber loop calling the per-piston physics functions: written out below);
 * ``python``: the pure-Python right-hand side (``NUMBA_DISABLE_JIT=1``, in a subprocess);
 * ``jac``: the assembled analytic/chain-rule Jacobian and the compiled forward-difference one;
 * ``run-time``, ``rt jac``: the same on the run-time composition (``systems/runtime.py``: one interpreter for every
@@ -117,12 +117,12 @@ def kernel_us(system, n: int) -> dict:
     return out
 
 
-# ------------------------------------------------------------------------------------- the previous kernels
+# ------------------------------------------------------------------------------------- the baseline kernels
 _TAG = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:8]
 
 
 def _chambers_out_previous(t, x, u, p, y):
-    """The chamber loop before issue 10 (per-piston physics calls: sin/cos/tan per piston, a wrap per port)."""
+    """The baseline chamber loop (per-piston physics calls: sin/cos/tan per piston, a wrap per port)."""
     z = int(p[P.z])
     area = p[P.area]
     radius = p[P.radius]
@@ -182,7 +182,7 @@ def _chambers_out_previous(t, x, u, p, y):
 
 
 def _previous_kernel(fn, tag: str):
-    """``fn``'s Python function under a name of this module, compiled with NRT reference counting (as before)."""
+    """``fn``'s Python function under a name of this module, compiled as plain ``@njit`` (NRT reference counting)."""
     if fn is None:
         return None
     me = sys.modules[__name__]
@@ -197,7 +197,7 @@ def _previous_kernel(fn, tag: str):
 
 
 def previous_system(system):
-    """The same composition with every block kernel as before issue 10."""
+    """The same composition with every block kernel compiled as the baseline (:func:`_previous_kernel`)."""
     from swashplate.systems.block import Block, BlockSpec
     from swashplate.systems.compose import System
 
@@ -227,7 +227,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=200000)
     ap.add_argument("--python-calls", type=int, default=300)
-    ap.add_argument("--no-previous", action="store_true", help="skip the previous kernels (they compile ~1 min)")
+    ap.add_argument("--no-previous", action="store_true", help="skip the baseline kernels (slow to compile)")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
@@ -251,8 +251,8 @@ def main() -> None:
               f"{py:9.1f} {prev / cur['rhs']:8.1f} {py / cur['rhs']:8.0f} {cur.get('jac', math.nan):8.2f} "
               f"{rt['jac']:8.2f} {cur['jac_fd']:9.2f}", flush=True)
     print("us per call (thread CPU time), best of 5, from a compiled loop; 'rhs', 'jac': the module generated for the "
-          "shape, 'run-time', 'rt jac': the run-time composition (systems/runtime.py); 'previous': the kernels before "
-          "issue 10 measured in this run; 'python': NUMBA_DISABLE_JIT=1")
+          "shape, 'run-time', 'rt jac': the run-time composition (systems/runtime.py); 'previous': the baseline kernels "
+          "(plain @njit) measured in this run; 'python': NUMBA_DISABLE_JIT=1")
 
 
 if __name__ == "__main__":

@@ -6,8 +6,8 @@
 
 Two files, both read by ``tests/evals/test_golden.py``:
 
-* ``golden.json``: recorded before the blocks redesign (issue 9) on the embedded defaults with LSODA at rtol 1e-6
-  (then the default solver), no progress display: LSODA must keep reproducing it within 1e-4 relative.
+* ``golden.json``: the embedded defaults with LSODA at rtol 1e-6, no progress display: LSODA must keep
+  reproducing it within 1e-4 relative.
 * ``golden_reference.json``: the cases that integrate an ODE, recorded at a tight tolerance (rtol 1e-10, every
   absolute tolerance x 1e-3) with two unrelated integrators, ROS34PW2 and LSODA, that must agree within
   ``REFERENCE_AGREEMENT`` relative on every metric (else nothing is written); the file holds ROS34PW2's numbers

@@ -32,7 +32,7 @@ def run_cli(capsys):
 def pytest_collection_modifyitems(config, items):
     """Tests that share a module-scoped fixture (one simulation, one ``reproduce`` run) go to one xdist worker
     (``make test`` runs ``--dist loadgroup``): otherwise each worker that gets one of them builds the fixture again
-    (two 2-minute ``reproduce`` runs instead of one). Tests with an explicit ``xdist_group`` keep theirs."""
+    (two ``reproduce`` runs instead of one). Tests with an explicit ``xdist_group`` keep theirs."""
     for item in items:
         if item.get_closest_marker("xdist_group") is not None:
             continue

@@ -91,7 +91,7 @@ def _out(kind, **inputs):
 
 
 def test_a_closed_check_valve_passes_exactly_zero_flow():
-    """Issue 11: closed (zero or reverse Δp) -> exactly 0, in the block as in the law; open: G (Δp - w/2)."""
+    """Closed (zero or reverse Δp) -> exactly 0, in the block as in the law; open: G (Δp - w/2)."""
     v = {"cracking": 0.0, "gain": 1e-8}
     w = PAPER.circuit.valve_smoothing_pa
     for dp in (0.0, -1.0, -1e5, -30e6):

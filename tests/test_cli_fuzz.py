@@ -1,4 +1,4 @@
-"""Fuzz table (issue 12): malformed flags, parameter files and CSVs generated from the commands' signatures, the
+"""Fuzz table: malformed flags, parameter files and CSVs generated from the commands' signatures, the
 parameter schema and the measurement format. Every case must give exit code 2, exactly one stderr line starting
 ``error:``, no traceback, and no file in ``--out`` (nor a staging folder beside it). Each error is raised before
 any simulation, so the table runs in seconds."""

@@ -1,4 +1,4 @@
-"""Issue 12, CLI side: nothing in --out is lost, bad --out is refused before any work, help is rendered as written,
+"""CLI outputs: nothing in --out is lost, bad --out is refused before any work, help is rendered as written,
 and SIGINT / SIGTERM stop every worker process and exit 130 / 143 with one line and no partial output."""
 
 import os
@@ -187,7 +187,7 @@ REPRODUCE = ["reproduce", "--workers", "2", "--pso-seeds", "2"]
     # long workloads (the whole reproduction; 60 Bode points per mechanism): the signal comes seconds after the
     # workers are seen, so they cost no time, and the command cannot finish first however fast the code gets
     (signal.SIGINT, 130, REPRODUCE, False, 2.0),
-    (signal.SIGTERM, 143, REPRODUCE, False, 2.0),  # a pool's workers were once left orphaned by SIGTERM
+    (signal.SIGTERM, 143, REPRODUCE, False, 2.0),  # a pool's workers must not be left orphaned by SIGTERM
     # a terminal's Ctrl-C reaches every process of the group, here while the workers are still importing
     (signal.SIGINT, 130, REPRODUCE, True, 1.0),
     (signal.SIGTERM, 143, ["bode", "--mechanism", "both", "--amplitude-deg", "1", "--points", "60", "--workers",

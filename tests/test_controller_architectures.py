@@ -1,4 +1,4 @@
-"""Controller architectures, position feedback and end stops (issue 13): designs, closed forms, bounds."""
+"""Controller architectures, position feedback and end stops: designs, closed forms, bounds."""
 
 import math
 

@@ -40,7 +40,7 @@ def test_example_study_runs_clean_small(path):
 
 
 def test_lever_study_cases_are_valid_for_the_electromechanical_step():
-    """Every lever of the grid example builds a valid parameter set (10 of 25 were refused by the valve's check)."""
+    """Every lever of the grid example builds a valid parameter set (none is refused by the valve's check)."""
     spec = load_spec(next(p for p in EXAMPLES if "lever" in p.name))
     for case in spec.cases:
         changes = {k: v for k, v in case.inputs.items() if not k.startswith("experiment.")}

@@ -64,8 +64,8 @@ def test_valves_and_cavitation_clamp():
 
 
 def test_closed_check_and_relief_valves_pass_exactly_zero_flow():
-    """Issue 11: the softplus law passed 4.2 L/min through the default check valve at Δp = 0, conducted when
-    reverse-biased, and passed 0.83 L/min through the relief valve at its cracking pressure."""
+    """A closed valve passes nothing: the default check valve at Δp = 0 and reverse-biased, the relief valve at its
+    cracking pressure (a softplus law would pass litres per minute through each)."""
     from swashplate.params import default_parameters
 
     ci = default_parameters().circuit

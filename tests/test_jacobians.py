@@ -1,5 +1,5 @@
 """Analytic block Jacobians against central finite differences, and the composed chain-rule Jacobian against the
-composition's own forward differences (issue 10 item 2)."""
+composition's own forward differences."""
 
 import dataclasses
 import math

@@ -59,7 +59,7 @@ def test_compiled_code_calls_the_compiled_only_version_and_python_a_twin_with_th
 
 def test_the_two_versions_keep_cache_files_of_their_own(tmp_path):
     """The compiled-only compilation sits under ``<name>__compiled-<line>``, never under numba's usual name (which a
-    build with the wrappers, the twin or an earlier version of the package, reads); a second process loads both."""
+    build with the wrappers, the twin or another version of the package, reads); a second process loads both."""
     code = ("import numpy as np, tests.test_jit as m; "
             "r = m.call_scaled_out(1.5, np.array([0.25])) + m.scaled_sum(1.0, 1.0); "
             "print(r, sum(m.scaled_sum.stats.cache_hits.values()), sum(m.scaled_sum.python_callable.stats.cache_hits.values()))")
@@ -77,8 +77,8 @@ def test_the_two_versions_keep_cache_files_of_their_own(tmp_path):
 def test_compile_both_keys_serves_the_next_process_whichever_key_it_asks_with(tmp_path):
     """numba caches a compilation under the key it was asked with: the full signature (the integrators' function
     pointers, ``get_compile_result``) or the argument types (``compile(args)``, a call from Python). A kernel
-    compiled under one only was compiled again by the next process asking with the other (the second run after
-    install compiled its model's right-hand side and Jacobian again); ``compile_both_keys`` saves both."""
+    compiled under one only is compiled again by the next process asking with the other; ``compile_both_keys``
+    saves both, so whichever key the next process asks with is loaded."""
     sig = "types.float64(types.float64, types.float64[::1])"
     first = ("from numba import types; import tests.test_jit as m; from swashplate.solve._codegen import "
              f"compile_both_keys; compile_both_keys(m.call_scaled_out, {sig})")
@@ -94,7 +94,7 @@ def test_compile_both_keys_serves_the_next_process_whichever_key_it_asks_with(tm
 
 
 def test_python_calls_of_two_functions_whose_names_share_a_start_keep_both_modules(tmp_path, monkeypatch):
-    """Each Python call's module replaces its own earlier fingerprints only: ``scaled_sum``'s must not delete
+    """Each Python call's module replaces its own stale fingerprints only: ``scaled_sum``'s must not delete
     ``scaled_sum_twice``'s (a process calling both would then write and compile them again and again)."""
     from swashplate.solve._codegen import python_call
 

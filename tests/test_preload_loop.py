@@ -52,7 +52,7 @@ def test_small_forces_reduce_to_the_linear_share(f0):
 
 
 def test_the_linear_share_underestimates_at_a_small_base_preload():
-    # issue 13: 0.074 at 1 N base preload; the stiffening loop delivers far more of a large stack force
+    # 0.074 at 1 N base preload; the stiffening loop delivers far more of a large stack force
     share = pl.linear_share(K_P, 1.0, HERTZ)
     assert share == pytest.approx(0.0746, abs=5e-4)
     y = 1744.0

@@ -39,7 +39,7 @@ def test_run_pump_defaults_to_the_circuit_section(config):
     assert s["speed_from"] == "circuit.shaft_speed_rad_s" and s["pressure_from"] == "circuit.delivery_pressure_pa"
     # the loading valve holds the configured pressure (its override adds well under 1 MPa at this flow)
     assert s["mean_delivery_pressure_mpa"] == pytest.approx(MPA, abs=1.0)
-    assert s["mean_delivery_pressure_mpa"] < 30.0  # not the 35 MPa that the old flag default imposed
+    assert s["mean_delivery_pressure_mpa"] < 30.0  # the configured pressure, not a 35 MPa flag default
 
 
 def test_flags_override_the_config(config):

@@ -185,8 +185,8 @@ def test_chamber_block_rigid_oil_flow_is_the_kinematic_flow():
 
 
 def test_valve_plate_line_to_line_timing_is_closed_at_the_dead_centres():
-    """Issue 11: with L_p + w = π (line-to-line) and no grooves the chamber touches both ports' edges at the dead
-    centres; the overlap there must be exactly zero (softplus edges left ~0.58 mm² open to both: A shorted to B)."""
+    """With L_p + w = π (line-to-line) and no grooves the chamber touches both ports' edges at the dead centres; the
+    overlap there must be exactly zero (edges open to both would short A to B)."""
     vp = default_parameters().valve_plate
     w = vp.window_angle_rad
     args = (math.pi - w, w, vp.window_area_m2, 0.0, 0.0, vp.smoothing_rad)
@@ -201,7 +201,7 @@ def test_valve_plate_line_to_line_timing_is_closed_at_the_dead_centres():
 
 
 def test_slipper_friction_counts_only_a_compressive_piston_force():
-    """Issue 11: f = μ N⁺ + c_s|ω|R; a tensile force (N < 0) gives no Coulomb friction (μ√(N²+1) counted it)."""
+    """f = μ N⁺ + c_s|ω|R; a tensile force (N < 0) gives no Coulomb friction."""
     from swashplate.physics.pump import slipper_friction
 
     mu, width = 0.05, 1.0

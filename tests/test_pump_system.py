@@ -14,7 +14,7 @@ from swashplate.systems.pump import SwashInput, lumped_moment_from_result, pump_
 
 FAST = SolverOptions(progress=False, sample_rate_hz=100_000)
 #: The rigid-oil checks against the kinematic closed forms integrate with Rodas4 (a Jacobian every step; the pump's
-#: default now): on 100x stiffer oil (1.6e11 Pa) ROS34PW2, the default before, overstates the dense-output flow
+#: default): on 100x stiffer oil (1.6e11 Pa) ROS34PW2 overstates the dense-output flow
 #: ripple of 9 pistons (9.9 % against the kinematic 1.53 %; LSODA and Rodas4 give 1.65 %) and understates the mean
 #: flow by 5e-4, even with a fresh Jacobian every step (2.8 %): a known limit of ROS34PW2 on extreme stiffness
 #: (README, Benchmarks).
@@ -48,7 +48,7 @@ def test_ideal_pump_flow_and_ripple_approach_kinematics(z):
     closed_form = z * math.pi / 4 * p.pump.piston_diameter_m**2 * 2 * p.pump.pitch_radius_m * math.tan(
         p.swash_plate.max_angle_rad)  # D = z A 2 R tan(gamma_max)
     # the summary's displacement against the stroke of the piston kinematics the chambers integrate, swept over a
-    # revolution (was: against the summary's own formula, a value compared with itself)
+    # revolution (not against the summary's own formula, which would compare a value with itself)
     phi = np.linspace(0.0, 2 * math.pi, 200_001)
     xp = np.array([piston_kinematics(f, 0.0, 0.0, p.swash_plate.max_angle_rad, 0.0, 0.0, p.pump.pitch_radius_m)[0]
                    for f in phi])
@@ -63,9 +63,9 @@ def test_ideal_pump_flow_and_ripple_approach_kinematics(z):
 
 
 def test_ripple_excess_stays_small_whatever_the_port_smoothing():
-    """Since the valve plate's edges no longer overlap at dead centre (issue 11: the smoothed edges used to leave both
-    ports ~0.58 mm^2 open, shorting A to B, an excess that grew with the smoothing width), the flow ripple stays
-    within 0.2 point of the kinematic non-uniformity for a 0.1 deg and a 0.25 deg edge alike."""
+    """The valve plate's edges do not overlap at dead centre (smoothed edges that left both ports open there would
+    short A to B, an excess that grows with the smoothing width), so the flow ripple stays within 0.2 point of the
+    kinematic non-uniformity for a 0.1 deg and a 0.25 deg edge alike."""
     kin = kinematic_ripple(9) * 100
     for eps_deg in (0.1, 0.25):
         r = run_pump(ideal(9, eps_deg), speed_rpm=1500, pressure_mpa=2.2, angle_deg=18, duration_s=0.12,
@@ -183,8 +183,8 @@ def test_cli_pump_writes_outputs_and_reports_errors(tmp_path, capsys):
 
 
 def test_volumetric_efficiency_without_leakage_is_compression_and_says_so():
-    """Issue 11: with leakage off η_v read 0.959 unexplained; its parts are now stated: no leakage loss, the
-    rest is compression of the chamber oil (carried back by the valve timing)."""
+    """With leakage off η_v is below 1, and its parts are stated: no leakage loss, the rest is compression of the
+    chamber oil (carried back by the valve timing)."""
     s = run_pump(default_parameters(), speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.12, options=FAST,
                  leakage=False).summary
     assert s["leakage_loss_fraction"] == 0.0
@@ -193,8 +193,8 @@ def test_volumetric_efficiency_without_leakage_is_compression_and_says_so():
 
 
 def test_ripple_statistics_do_not_depend_on_the_sample_rate():
-    """Issue 11: flow_ripple_pct was max - min of the sampled output (1.53 % at 20 kHz, 2.27 % at 200 kHz); it
-    is now computed from the solver's dense output at a stated resolution per revolution."""
+    """flow_ripple_pct and the other ripple statistics come from the solver's dense output at a stated resolution
+    per revolution, not from the sampled output (whose max - min depends on the sample rate)."""
     runs = [run_pump(default_parameters(), speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.12,
                      options=SolverOptions(progress=False, sample_rate_hz=hz)).summary for hz in (20_000, 200_000)]
     for key in ("flow_ripple_pct", "pressure_ripple_mpa", "shaft_torque_ripple_nm", "swash_moment_ripple_nm"):
@@ -203,9 +203,8 @@ def test_ripple_statistics_do_not_depend_on_the_sample_rate():
 
 
 def test_an_orifice_load_starts_at_its_steady_state():
-    """Issue 11: the lines started at the loading valve's setting whatever the load, so an orifice load (steady
-    ~32.3 MPa at 18 deg for a 35 MPa sizing) started 7 % away from its periodic mean (34.7 MPa). It now starts at
-    the circuit's steady state for the pump's estimated mean flows (compression and leakage included)."""
+    """An orifice load (steady ~32.3 MPa at 18 deg for a 35 MPa sizing) starts at the circuit's steady state for
+    the pump's estimated mean flows (compression and leakage included), not at a loading valve's setting."""
     p = default_parameters().replaced(**{"circuit.load_kind": "orifice"})
     run = run_pump(p, speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.12, options=FAST)
     start = float(run.result["line_a_pressure_pa"][0]) / 1e6
@@ -215,11 +214,10 @@ def test_an_orifice_load_starts_at_its_steady_state():
 
 @pytest.mark.slow
 def test_a_charged_closed_circuit_holds_its_low_line_at_the_charge_relief_setting():
-    """Issue 11: the closed circuit had no charge relief, so what reached the low line (the volume created by the
-    cavitation clamp, and the flow the old check valves passed at zero pressure difference) had nowhere to go and
-    the low line climbed to 5-6 MPa. With a charge pump, charge relief and flushing shuttle
+    """What reaches the low line of a closed circuit (the volume created by the cavitation clamp, leakage through
+    the check valves) needs a way out. With a charge pump, charge relief and flushing shuttle
     (examples/closed_charged.toml) it leaves through the charge relief: over 2 s the low line stays within 0.2 MPa
-    of the charge-relief setting (2.0 MPa over the tank; measured 2.039 MPa throughout)."""
+    of the charge-relief setting (2.0 MPa over the tank)."""
     from pathlib import Path
 
     from swashplate.params import load_parameters

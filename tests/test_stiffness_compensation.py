@@ -74,7 +74,7 @@ def test_compensation_stiffens_the_nut_within_the_piezo_limits(paper_params, swi
     # the preload raises the nut's stiffness and shortens the time a nut half is unloaded
     assert on.metrics["min_stiffness_n_per_m"] > 1.1 * off.metrics["min_stiffness_n_per_m"]
     assert on.metrics["peak_nut_deflection_m"] < off.metrics["peak_nut_deflection_m"]
-    # issue 13: at least 30 % less time with a nut half unloaded in the default case
+    # at least 30 % less time with a nut half unloaded in the default case
     assert on.metrics["time_with_one_nut_half_unloaded_s"] <= 0.7 * off.metrics["time_with_one_nut_half_unloaded_s"]
     # and the steady ripple vibration of the nut (~450 Hz) falls with the stiffer, preloaded nut
     assert on.metrics["nut_vibration_um"] < 0.9 * off.metrics["nut_vibration_um"]

@@ -215,8 +215,8 @@ def test_cli_study_on_the_embedded_cluster(tmp_path, run_cli):
 
 
 def test_an_interrupted_close_that_times_out_kills_the_workers_instead_of_raising():
-    """Ctrl-C on a loaded machine: the cluster's ``close(timeout=2)`` timed out and its traceback reached the terminal
-    (seen in the full test run). Now the worker processes are killed and the one-line message stands."""
+    """Ctrl-C on a loaded machine: should the cluster's ``close(timeout=...)`` time out, the worker processes are
+    killed and the one-line message stands (no traceback reaches the terminal)."""
     import subprocess
     import sys
 
@@ -238,8 +238,7 @@ def test_an_interrupted_close_that_times_out_kills_the_workers_instead_of_raisin
 
 def test_the_interruption_line_is_written_once_per_command(capsys):
     """The main thread and the signal handler's watchdog can both reach the interruption line when the unwinding
-    takes about UNWIND_S (seen in a fresh-clone CI run: the line twice). The first writes it; the next command
-    writes its own."""
+    takes about UNWIND_S. The first writes it; the next command writes its own."""
     from swashplate.cli import interrupt
 
     with interrupt.handle_signals():

@@ -73,8 +73,8 @@ def test_lumped_pump_moment_approximates_the_per_chamber_step(paper_params):
     assert len(lumped.result.state_names) <= len(full.result.state_names) - 9 - 1  # 9 chambers and the shaft
     same = [run_step(paper_params, target_deg=18.0, duration_s=0.1, pump=PumpLoad(pre_roll_s=0.02, model=m),
                      options=SolverOptions(progress=False, method="ROS34PW2")) for m in ("lumped", "chambers")]
-    # (12.7k against 21.5k steps, 61k against 122k calls: the chambers' model is autonomous, so it spends no call on
-    # f_t, which the lumped moment, a function of omega t, still differences at every Jacobian)
+    # (the chambers' model is autonomous, so it spends no call on f_t, which the lumped moment, a function of
+    # omega t, differences at every Jacobian)
     lumped_stats, chambers_stats = same[0].result.stats, same[1].result.stats
     assert lumped_stats.steps < chambers_stats.steps / 1.5
     assert lumped_stats.rhs_calls < chambers_stats.rhs_calls / 1.8

@@ -40,7 +40,7 @@ def test_summary_has_every_key_computed(reproduction):
     assert all(isinstance(cal[k], float) for k in SUMMARY_KEYS)
     assert cal["em_response_time_s"] != s["em_response_time_s"]
     assert cal["pso_fitness_improved"] == s["pso_fitness_improved"]  # not rerun: it does not depend on them
-    # issue 13: the paper-like controller's windup makes the overshoot; our cascade does not overshoot
+    # the paper-like controller's windup makes the overshoot; our cascade does not overshoot
     assert s["switching_overshoot_paper_controller_pct"] >= 15.0
     assert s["switching_overshoot_pct"] <= 1.0
     assert s["switching_unloaded_time_compensated_s"] <= 0.7 * s["switching_unloaded_time_s"]
@@ -71,7 +71,7 @@ def test_same_seed_gives_the_same_numbers(reproduction, tmp_path):
     for k in ("pso_fitness_standard", "pso_fitness_improved", "switching_overshoot_pct",
               "switching_settling_time_compensated_s", "friction_overshoot_pct"):
         assert again[k] == full[k], k
-    # rerunning into the same folder replaces this run's files and touches nothing else (issue 12: nothing lost)
+    # rerunning into the same folder replaces this run's files and touches nothing else (nothing lost)
     (out / "notes.txt").write_text("mine")
     assert main(["reproduce", "--out", str(out), "--pso-seeds", "3", "--seed", "7", "--only", "friction",
                  "--workers", "1", "--no-calibrated"]) == 0

@@ -5,7 +5,7 @@ Method of one point (:func:`sine_test`): the mechanism, from rest at the offset,
 (offset + a sin + b cos) -> gain sqrt(a^2 + b^2)/A and phase atan2(b, a). The transient is discarded by a
 periodic steady-state detector (the run stops when successive single-period fits agree; shooting-free version of
 the classical "run until periodic" test, cf. Aprille & Trick, Proc. IEEE 60 (1972) 108, for the idea of
-detecting the periodic regime) or, as before, by a fixed settling length. :func:`run_parallel` runs the points in
+detecting the periodic regime) or by a fixed settling length. :func:`run_parallel` runs the points in
 worker processes, longest first.
 """
 
@@ -21,8 +21,8 @@ from ..systems.signals import Signal
 
 __all__ = ["SinePoint", "fit_fundamental", "sine_test", "run_parallel", "sine_cost", "STEADY_TOL_DB", "STEADY_TOL_DEG"]
 
-#: Integrator of a sine test given no solver options: the compiled Rosenbrock-W backend, 5-30x faster than LSODA
-#: per point on both mechanisms, its answer within 0.001 dB / 0.01 deg of LSODA's (measured at 0.5, 5 and 40 Hz,
+#: Integrator of a sine test given no solver options: the compiled Rosenbrock-W backend, several times faster than
+#: LSODA per point on both mechanisms, its answer within 0.001 dB / 0.01 deg of LSODA's (at 0.5, 5 and 40 Hz,
 #: 1 and 18 deg) — far inside the sine test's own 0.2 dB / 2 deg. Explicit options are used as given.
 SINE_TEST_METHOD = "ROS34PW2"
 #: Shortest transient discarded before fitting by the fixed-length test (s): several times the slowest

@@ -77,8 +77,8 @@ _SAID = threading.Lock()
 
 def say(signum: int, prefix: str = "") -> bool:
     """Write :func:`message` to stderr unless it was written already in this process: the main thread and the
-    watchdog of :func:`handle_signals` may both get there when the unwinding takes about ``UNWIND_S`` (seen in a
-    fresh-clone CI run: two lines). True if this call wrote it."""
+    watchdog of :func:`handle_signals` may both get there when the unwinding takes about ``UNWIND_S`` (the line
+    would then be written twice). True if this call wrote it."""
     if not _SAID.acquire(blocking=False):
         return False
     sys.stderr.write(prefix + message(signum) + "\n")
@@ -125,7 +125,7 @@ def stop_children(grace_s: float = GRACE_S) -> None:
 
 def _quiet_libraries() -> None:
     """Once interrupted, the workers we stop make distributed's scheduler (in this process) log errors about tasks
-    it can no longer gather: expected, and not the one line the user gets (seen in a fresh-clone CI run)."""
+    it cannot gather: expected, and not the one line the user gets."""
     if "distributed" in sys.modules:
         logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
 

@@ -47,7 +47,7 @@ class PID:
         i_new = self.integral + self.ki * dt * error
         u = feedforward + p + i_new + self._d
         if (u > self.u_max and error > 0.0) or (u < self.u_min and error < 0.0):
-            u = feedforward + p + self.integral + self._d  # clamp: keep the old integral
+            u = feedforward + p + self.integral + self._d  # clamp: the integral stays as it is
         else:
             self.integral = i_new
         self.saturated = u > self.u_max or u < self.u_min

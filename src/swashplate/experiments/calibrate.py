@@ -63,7 +63,7 @@ class Evaluation:
 
 
 def evaluate(params, moment_nm: float) -> Evaluation:
-    """The three measured quantities for one parameter set (a step and two sine tests: about 1 s)."""
+    """The three measured quantities for one parameter set (a step and two sine tests)."""
     from ..analysis.frequency import sine_test
     from ..solve import SolverOptions
     from .step import run_step

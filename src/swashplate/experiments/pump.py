@@ -15,8 +15,8 @@ it over whole revolutions after the start-up transient. Conventions of the summa
   output sample rate: :func:`run_pump` evaluates the solver's dense output at ``RIPPLE_POINTS_PER_REV`` points
   per revolution, uniform in time between the exact whole-revolution crossings of the analysis window (found by
   linear interpolation of the sampled shaft angle); ``ripple_sampling`` in the summary states it. (The max - min
-  of the sampled trace read 1.53 % at 20 kHz and 2.27 % at 200 kHz on the same run.) Spectra use the sampled
-  trace over the same whole revolutions.
+  of a sampled trace depends on its rate: the valve plate's flow spikes are a few samples wide at common rates.)
+  Spectra use the sampled trace over the same whole revolutions.
 * ``volumetric_efficiency`` is the delivered over the geometric flow ``η_v = Q_out / (z A 2R tan|γ| n)``. It is not
   a leakage figure: it also counts the oil compressed in the chambers and carried back by the valve timing (and
   the volume the cavitation clamp adds), so it is below 1 with leakage off. Its parts are stated:
@@ -77,9 +77,9 @@ class PumpRun:
 def pump_system_with_jacobian(model: PumpModel, options: SolverOptions | None = None, atol: np.ndarray | None = None):
     """The pump's :class:`OdeSystem` with its compiled finite-difference Jacobian on ``OdeSystem.jac`` (what
     :func:`~swashplate.systems.pump.pump_system` gives: the composition generates it, steps from the states'
-    absolute tolerances). Used by the scipy backends (LSODA, BDF, Radau): cuts the right-hand side calls by ~60 %
-    and the wall time by ~25 % with LSODA (same answer). ``options`` and ``atol`` are accepted for callers and
-    not needed."""
+    absolute tolerances). Used by the scipy backends (LSODA, BDF, Radau): n + 1 right-hand sides in one compiled
+    call per Jacobian instead of the backend's own differences, so fewer right-hand side calls for the same
+    answer. ``options`` and ``atol`` are accepted for callers and not needed."""
     return pump_system(model)
 
 

@@ -7,8 +7,8 @@ Two tables, read by every consumer (the CLI commands, ``reproduce``, ``study``, 
   Each declares its options (:class:`Option`: name, type, SI unit, default, validation, help), its run
   function ``run(params, options, solver) -> data``, its metrics (:class:`Metric`: name, unit, meaning; the table
   is data, ``metrics.toml`` beside this module) and its figure function (in :mod:`swashplate.report`).
-  :meth:`Experiment.metrics_of` takes the declared metrics out of the data and raises when the run no longer
-  produces one (a renamed metric is an error, never a NaN column). ``Experiment.command`` is the CLI command
+  :meth:`Experiment.metrics_of` takes the declared metrics out of the data and raises when the run does not
+  produce one (a renamed metric is an error, never a NaN column). ``Experiment.command`` is the CLI command
   generated from it (:func:`swashplate.cli.app.registry_command`: its flags, help and defaults are the options).
 * :data:`PAPER`: the paper's figures as ``swashplate reproduce`` runs them: a run function in
   :mod:`swashplate.experiments.paper` (data, tables, numbers, comparison rows), a figure function in
@@ -199,7 +199,7 @@ class PaperExperiment:
     run: str  # "module:function": (params, ReproSettings) -> ExperimentOutput
     figures: str  # "module:function": ExperimentOutput.data -> {stem: figure}
     numbers: tuple[str, ...] = field(default=())
-    #: Rough wall time with warm caches on the 2-core machine (s): ``reproduce``'s pool starts the longest first.
+    #: Rough wall time with warm caches (s), a relative cost: ``reproduce``'s pool starts the longest first.
     cost_s: float = 1.0
 
 
@@ -338,7 +338,7 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
 
 _PAPER = ".paper"
 _FIGS = "..report.paper_figures"
-#: In the report's order; the pool runs them longest first (``cost_s``, measured 2026-12-17), so it finishes early.
+#: In the report's order; the pool runs them longest first (``cost_s``), so it finishes early.
 PAPER: dict[str, PaperExperiment] = {e.name: e for e in (
     PaperExperiment("bode_large", "Frequency response, full +-18 deg swing (Fig. 10)", f"{_PAPER}:exp_bode_large",
                     f"{_FIGS}:bode_figures", ("em_cutoff_hz", "valve_cutoff_hz"), cost_s=10),

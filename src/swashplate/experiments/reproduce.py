@@ -14,7 +14,7 @@ from .registry import PAPER, ReproSettings
 
 __all__ = ["run_reproduction", "SUMMARY_KEYS", "differences", "default_workers"]
 
-#: Keys every summary.json has (issue 5), each computed in the run.
+#: Keys every summary.json has, each computed in the run.
 SUMMARY_KEYS = (
     "em_response_time_s",
     "valve_response_time_s",

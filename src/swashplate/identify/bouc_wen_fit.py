@@ -14,9 +14,9 @@ The three RMS-based measures are monotone in the sum of squares, so the least-sq
 
 The cost kernel evaluates the whole swarm in one call, fusing the forward model (the exact operator update
 of :func:`swashplate.physics.piezo.hysteresis_step`) with the error accumulation: no (n, N) array is made.
-Two compiled variants: serial (the default) and ``prange`` over particles (numba ``parallel=True``). Measured
-on the 2-core machine, 40 particles × 2000 samples: serial 1.4 ms, parallel 5.5 ms (thread start-up dominates
-such short loops), so ``prange`` does not help here; ``benchmarks/bench_pso.py`` prints both.
+Two compiled variants: serial (the default) and ``prange`` over particles (numba ``parallel=True``). Thread
+start-up dominates loops as short as a swarm's, so the serial one is the default; ``benchmarks/bench_pso.py``
+prints both.
 """
 
 from __future__ import annotations

@@ -25,10 +25,9 @@ __all__ = ["Measurement", "read_measurement", "validate_measurement", "COLUMNS",
 COLUMNS = ("time_s", "voltage_v", "force_n")
 #: at least this many samples (a loop needs a few hundred to identify six parameters)
 MIN_SAMPLES = 200
-#: at most this many samples: each PSO iteration simulates the whole record once per particle. Measured on the
-#: 2-core development machine (under load): 40 particles take 0.05 s per iteration at 3000 samples, 0.4 s at
-#: 30 000 and 2.9 s at 200 000, so the default 300 iterations at this limit take several minutes; beyond it,
-#: decimate the record (a 1 Hz loop needs no more than a few thousand samples)
+#: at most this many samples: each PSO iteration simulates the whole record once per particle, so the cost grows
+#: with the record's length and the default 300 iterations at this limit take minutes; beyond it, decimate the
+#: record (a 1 Hz loop needs no more than a few thousand samples)
 MAX_SAMPLES = 100_000
 #: allowed deviation of any time step from the median step, as a fraction of the median step
 DT_TOLERANCE = 0.01

@@ -22,8 +22,8 @@ __all__ = ["gaussian", "stribeck", "lugre_state_rate", "lugre_force", "lugre_ste
 
 
 #: ``exp(-x)`` is exactly 0.0 in double precision for every ``x`` above this (the smallest subnormal is
-#: ``exp(-744.44)``); libm takes a slow underflow path (errno) there, ~50 ns per call, which a moving nut
-#: (``|v| >> v_s``) hits on almost every right-hand side
+#: ``exp(-744.44)``); libm takes a slow underflow path (errno) there, which a moving nut (``|v| >> v_s``) hits on
+#: almost every right-hand side
 EXP_ZERO_BEYOND = 746.0
 
 

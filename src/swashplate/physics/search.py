@@ -1,7 +1,7 @@
 """Table search inside compiled kernels: one bisection for every sorted table (input signals, valve-plate port
 areas, the integrators' dense output).
 
-Written out instead of ``np.searchsorted``, whose generic numba implementation compiles in ~2.5 s wherever it is
+Written out rather than ``np.searchsorted``, whose generic numba implementation is slow to compile wherever it is
 used; the answer is the same (``np.searchsorted(a[lo:hi], t, side="right") - 1 + lo`` under the bounds below).
 """
 

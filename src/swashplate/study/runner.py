@@ -130,7 +130,7 @@ INTERRUPTED_CLOSE_S = 0.5
 
 def _close_quickly(close, timeout, pids: list[int]) -> None:
     """``close()``; interrupted (``timeout`` set), ``close(timeout=...)``, and should that time out (a loaded
-    machine: seen at 2 s), kill the worker processes ``pids`` instead of leaving a traceback on the terminal."""
+    machine), kill the worker processes ``pids`` rather than leave a traceback on the terminal."""
     if timeout is None:
         close()
         return

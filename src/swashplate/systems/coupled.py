@@ -35,7 +35,7 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     from .blocks.pump_sources import swash_value
 
     # the kernel's Python body: one value, and the coupled system (the plate drives the pump) never compiles the
-    # swash source (a first run: ~0.5 s of compilation less; the same number, a table's interpolation compiled)
+    # swash source, so its start does not compile it either (the same number as the compiled kernel's)
     python_body = getattr(swash_value, "py_func", swash_value)  # the function itself under NUMBA_DISABLE_JIT
     chambers, circuit = start_states(pump, float(python_body(t0, pump.swash_block.p)[0]))
     shaft = block_output(pump.shaft, t0)

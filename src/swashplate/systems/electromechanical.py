@@ -79,11 +79,10 @@ def check_initial_angle(params, initial_angle_rad: float) -> None:
 
 
 #: ``auto`` on the mechanism alone: Rodas4 with the composed Jacobian at every absolute tolerance x 0.3. At the
-#: states' own atol its step's peak nut deflection (4 um) is atol-limited, 2.2e-4 off the rtol-1e-10 reference (and
-#: rtol barely moves it: 1.7e-4 at 3e-7): the deflection's atol, 1e-10 m, is 2.5e-5 of that peak. At x 0.3 (3e-11 m,
-#: 7.5e-6 of the peak) it is within 1.5e-5 of the reference, 0.15 of the golden tolerance (1e-4; the other cases
-#: use up to 0.13 of theirs), in 408 steps; at x 0.1, the earlier choice, within 1.2e-6 in 521 steps (28 % more
-#: right-hand sides); at x 0.5, 4.7e-5 in 361. ROS34PW2 takes 1 884 (README, Benchmarks).
+#: states' own atol its step's peak nut deflection (4 um) is atol-limited, 2.2e-4 off the rtol-1e-10 reference (rtol
+#: barely moves it): the deflection's atol, 1e-10 m, is 2.5e-5 of that peak. At x 0.3 (3e-11 m, 7.5e-6 of the peak)
+#: it is within 1.5e-5 of the reference, 0.15 of the golden tolerance (1e-4); a smaller scale buys accuracy the
+#: goldens do not need with more steps, a larger one comes closer to the tolerance.
 MECHANISM_AUTO_METHOD = "Rodas4"
 MECHANISM_AUTO_ATOL_SCALE = 0.3
 

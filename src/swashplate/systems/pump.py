@@ -70,8 +70,8 @@ _RAD_TO_DEG = 180.0 / math.pi
 #: (:func:`pump_system`, its ``jac_kernel`` the composed chain-rule Jacobian of the chambers' and circuit's
 #: hand-derived ones) and the models under the mechanism (``coupled.py``, ``compensated.py``: the Rodas4 backend
 #: takes their ``composed_jacobian``, every block on those paths hand-derived, :mod:`~swashplate.systems.jacobian`).
-#: Rodas4 (order 4, a fresh Jacobian every step) at the systems' own absolute tolerances takes ~5x fewer steps than
-#: ROS34PW2, which needs atol / 100 on these models (``ROSW_ATOL_FACTOR``): ~2x faster on each, every golden number
+#: Rodas4 (order 4, a fresh Jacobian every step) works at the systems' own absolute tolerances, where ROS34PW2
+#: needs atol / 100 on these models (``ROSW_ATOL_FACTOR``), so it takes far fewer steps, every golden number
 #: within 1e-4 of the reference (README, "Benchmarks"). It also keeps the 9-piston ripple right on very stiff oil,
 #: where ROS34PW2 overstates it (tests/test_pump_system.py). The mechanism alone takes Rodas4 at atol x 0.3
 #: (``systems/electromechanical.MECHANISM_AUTO_METHOD``): at atol x 1 it misses the step's peak nut deflection by 2.2e-4.
@@ -346,7 +346,7 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
                 jacobian: str = "fd") -> OdeSystem:
     """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; named outputs
     :func:`pump_signals`). ``OdeSystem.jac``: ``jacobian="fd"`` the compiled forward-difference Jacobian (what
-    the golden numbers were recorded with), ``"analytic"`` the composed one (chambers and circuit elements
+    the golden cases' LSODA runs use), ``"analytic"`` the composed one (chambers and circuit elements
     hand-derived, :mod:`swashplate.systems.jacobian`). The compiled integrators always get the composed one
     (``OdeSystem.jac_kernel``), and ``method="auto"`` is :data:`PUMP_AUTO_METHOD`."""
     if jacobian not in ("fd", "analytic"):
