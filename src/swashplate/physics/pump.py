@@ -73,7 +73,7 @@ port-smoothing width), which is exactly zero for a negative argument: the openin
 reaches the port's opening edge and is exactly closed when it leaves the closing edge; each edge's opening
 runs ``ε/2`` behind (opening) or ahead of (closing) the sharp-edged one and is rounded over ``ε``. At
 line-to-line timing (``L_p + w = π``) the overlap with both ports is therefore exactly zero at the dead centres
-(with ``softplus`` edges both ports stayed ~0.58 mm² open there, short-circuiting A to B). The
+(``softplus`` edges would leave both ports open there, short-circuiting A to B). The
 kidney area is ``A_w o/w``. A triangular (V) relief groove of length ``L_g`` before the opening edge ``a``
 (cut with depth and width growing linearly from its tip) adds ``a_g (c/L_g)²`` with ``c`` the window edge's
 penetration into the groove clamped to ``[0, L_g]`` (``smooth_ramp`` edges), faded out linearly over ``ε`` once the

@@ -9,10 +9,10 @@ block swapped (``friction=dahl_nut(params)``, another controller) or a connectio
 (:meth:`~swashplate.systems.compose.System.opened`). :func:`equilibrium_state` is the static equilibrium at a swash
 angle under a moment and a piezo force.
 
-Signals have two names: the block-qualified name of the composed system (``plate.angle``, ``drive.current``), which
-the model code uses, and one unit-suffixed name for the user (``swash_angle_deg``, ``motor_current_a``), which
-traces, reports and the FMU show. :data:`MECHANISM_SIGNALS` maps the second to the first; :func:`mechanism_signals`
-gives the table for a system's controller and feedback.
+A signal has two names: its block-qualified name in the composed system (``plate.angle``, ``drive.current``), which
+the wiring, the states and the start values use, and one unit-suffixed name for the user (``swash_angle_deg``,
+``motor_current_a``), which experiments, traces, reports and the FMU read. :data:`MECHANISM_SIGNALS` maps the second
+to the first; :func:`mechanism_signals` gives the table for a system's controller and feedback.
 """
 
 from __future__ import annotations
