@@ -311,8 +311,9 @@ def linearize_valve_controlled(
     if open_loop:
         # the spool command the position loop gives at the operating point (P: K_p e; PI: the integrator's x_v0)
         g = valve_gains(params)
-        ix = [system.state_index("plate.nut_position"), system.state_index("plate.nut_velocity")]
-        gamma0 = block_output(system.block("plate"), 0.0, x=x0[ix])["angle"]
+        plate = system.block("plate")
+        ix = [system.state_index(f"plate.{v.name}") for v in plate.spec.states]  # the plate's states, in its order
+        gamma0 = block_output(plate, 0.0, x=x0[ix])["angle"]
         integral0 = x0[system.state_index("valve.spool_position")] if g.ti_s > 0 else 0.0
         u0 = g.kp_per_rad * (angle_rad - gamma0) + integral0
         drive = "valve.spool_cmd"
