@@ -10,15 +10,13 @@ import typer
 from .app import SolverFlags, prepare, registry_command
 from .output import staged_out
 
-#: Trace columns written first (then every chamber pressure, then the other signals).
-TRACE_HEAD = [
-    "shaft_angle_rad",
-    "swash_angle_deg",
-    "port_a_flow_m3_s",
-    "line_a_pressure_pa",
-    "swash_moment_nm",
-    "shaft_torque_nm",
-]
+
+def trace_head(model) -> list[str]:
+    """Trace columns written first (then every chamber pressure, then the other signals)."""
+    from ..systems.pump import line_signals
+
+    return ["shaft_angle_rad", "swash_angle_deg", "port_a_flow_m3_s", line_signals(model)[0], "swash_moment_nm",
+            "shaft_torque_nm"]
 
 
 @registry_command("pump", solver=20_000.0)
@@ -39,7 +37,8 @@ def pump_cmd(
     exp.metrics_of(run, o)
     res = run.result
     chambers = [f"chamber_pressure_{i + 1}_pa" for i in range(run.model.z)]
-    names = TRACE_HEAD + chambers + [n for n in res.signals if n not in TRACE_HEAD and n not in chambers]
+    head = trace_head(run.model)
+    names = head + chambers + [n for n in res.signals if n not in head and n not in chambers]
     columns = res.columns(names)
     summary = {**run.summary, "config": params.source, "duration_s": o["duration_s"]}
     pngs = {f"{stem}.png": b["png"] for stem, b in render_figures(exp.figure_of(run), ("png",), dpi=110).items()}

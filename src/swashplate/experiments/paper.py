@@ -215,14 +215,15 @@ def exp_switching(params, settings: ReproSettings) -> ExperimentOutput:
 
 def exp_pump(params, settings: ReproSettings) -> ExperimentOutput:
     """The pump's flow, pressure and moment at 1500 rpm, 35 MPa, 18 deg."""
+    from ..systems.pump import line_signals
     from .pump import run_pump
 
     run = run_pump(params, speed_rpm=1500, pressure_mpa=35, angle_deg=18, duration_s=0.2, options=_quiet())
     out = ExperimentOutput("pump", PAPER["pump"].title)
     out.data = run
     r = run.result
-    out.tables["pump"] = {k: r[k] for k in ("time_s", "shaft_angle_rad", "port_a_flow_m3_s", "line_a_pressure_pa",
-                                            "swash_moment_nm", "shaft_torque_nm")}
+    out.tables["pump"] = {k: r[k] for k in ("time_s", "shaft_angle_rad", "port_a_flow_m3_s",
+                                            line_signals(run.model)[0], "swash_moment_nm", "shaft_torque_nm")}
     s = run.summary
     out.numbers["pump"] = {k: v for k, v in s.items() if k != "solver"}
     out.rows += [

@@ -35,7 +35,7 @@ import numpy as np
 from ..analysis.ripple import fundamental, revolution_window, ripple, spectrum
 from ..errors import ConfigError
 from ..solve import SimulationResult, SolverOptions, simulate
-from ..systems.pump import PumpModel, SwashInput, pump_model, pump_system
+from ..systems.pump import PumpModel, SwashInput, line_signals, pump_model, pump_system
 
 __all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_system_with_jacobian", "revolution_resampling", "SETTLE_REVS",
            "RIPPLE_POINTS_PER_REV"]
@@ -93,8 +93,9 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     mask = revolution_window(result["shaft_angle_rad"], settle_revs)
     t = result.time_s[mask]
     deliver_b = gamma < 0
+    line_a, line_b = line_signals(model)
     q_out = result["port_b_flow_m3_s"] if deliver_b else result["port_a_flow_m3_s"]
-    p_del = result["line_b_pressure_pa"] if deliver_b else result["line_a_pressure_pa"]
+    p_del = result[line_b] if deliver_b else result[line_a]
     dense = result.metadata.get("resampled")
     if dense is not None and len(dense["time_s"]):
         sig, smask = dense["signals"], None
@@ -105,8 +106,8 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
         sampling = f"sampled trace, {1 / (result.time_s[1] - result.time_s[0]):.6g} Hz"
     qa = ripple(sig["port_a_flow_m3_s"], smask)
     qd = ripple(sig["port_b_flow_m3_s"] if deliver_b else sig["port_a_flow_m3_s"], smask)
-    pr = ripple(sig["line_b_pressure_pa"] if deliver_b else sig["line_a_pressure_pa"], smask)
-    ps = ripple(sig["line_a_pressure_pa"] if deliver_b else sig["line_b_pressure_pa"], smask)
+    pr = ripple(sig[line_b] if deliver_b else sig[line_a], smask)
+    ps = ripple(sig[line_a] if deliver_b else sig[line_b], smask)
     qs = ripple(sig["port_a_flow_m3_s"] if deliver_b else sig["port_b_flow_m3_s"], smask)
     chamber = [ripple(sig[f"chamber_pressure_{i + 1}_pa"], smask) for i in range(z)]
     mr = ripple(sig["swash_moment_nm"], smask)

@@ -62,10 +62,13 @@ def flow_figure(run):
 
 
 def pressure_figure(run):
+    from ..systems.pump import line_signals
+
     s = run.summary
+    line_a, line_b = line_signals(run.model)
     return _window_figure(
-        run, (("chamber_pressure_1_pa", 1e-6, 0.8, "chamber 1"), ("line_a_pressure_pa", 1e-6, 1.2, "line A"),
-              ("line_b_pressure_pa", 1e-6, 1.2, "line B")),
+        run, (("chamber_pressure_1_pa", 1e-6, 0.8, "chamber 1"), (line_a, 1e-6, 1.2, "line A"),
+              (line_b, 1e-6, 1.2, "line B")),
         f"pressure: delivery {s['mean_delivery_pressure_mpa']:.2f} MPa, ripple {s['pressure_ripple_mpa']:.3f} MPa p-p",
         "pressure (MPa, absolute)")
 

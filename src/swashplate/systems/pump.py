@@ -48,6 +48,7 @@ __all__ = [
     "SHAFT_CONNECTIONS",
     "port_flow_estimate",
     "pump_signals",
+    "line_signals",
     "pressure_check",
     "LumpedMoment",
     "lumped_moment_from_result",
@@ -291,13 +292,11 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
 
 def pump_signals(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
     """The pump's signals under their user-facing names (``swash``: the block giving angle and rate), name ->
-    (block output, scale): the ports' flows and lines (``line_a_pressure_pa``, ``line_b_pressure_pa``: the nodes on
-    ports A and B), the moments, the chambers; the circuit's ``<node>_pressure_pa`` and ``<element>_flow_m3_s``
-    beside them."""
+    (block output, scale): the ports' flows, the moments, the chambers; the circuit's ``<node>_pressure_pa`` and
+    ``<element>_flow_m3_s`` beside them (the lines on ports A and B: :func:`line_signals`)."""
     cm = model.circuit
-    line_a, line_b = cm.pressure_signal(cm.node_a), cm.pressure_signal(cm.node_b)
     a = aliases(
-        shaft_angle_rad="pump.shaft_angle", line_a_pressure_pa=line_a, line_b_pressure_pa=line_b,
+        shaft_angle_rad="pump.shaft_angle",
         swash_moment_nm="pump.moment", port_a_flow_m3_s="pump.port_a_flow", port_b_flow_m3_s="pump.port_b_flow",
         leakage_flow_m3_s="pump.leakage_flow", displacement_flow_m3_s="pump.displacement_flow",
         swash_moment_pressure_nm="pump.moment_pressure", swash_moment_inertia_nm="pump.moment_inertia",
@@ -312,6 +311,14 @@ def pump_signals(model: PumpModel, *, swash: str | None = "swash") -> dict[str, 
     if model.accumulate:
         a.update({f"{n}_volume_m3": (f"volumes.{n}", 1.0) for n in ("displaced", "port_a", "port_b", "leakage")})
     return {**cm.aliases(), **a}
+
+
+def line_signals(model: PumpModel) -> tuple[str, str]:
+    """The user-facing names of the pressures on ports A and B: the circuit's ``<node>_pressure_pa`` of the nodes
+    the ports connect to (``line_a_pressure_pa`` and ``line_b_pressure_pa`` in the presets)."""
+    cm = model.circuit
+    name = {q: n for n, (q, _) in cm.aliases().items()}
+    return name[cm.pressure_signal(cm.node_a)], name[cm.pressure_signal(cm.node_b)]
 
 
 def pressure_check(model: PumpModel, system: System):
