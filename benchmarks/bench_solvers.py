@@ -68,7 +68,7 @@ def run_case(case: str, method: str, scale: float = 1.0):
 
 
 CASES = ("pump", "mechanism", "mechanism+pump", "mechanism+pump+compensation")
-#: scale of the pure-Python baseline's span (it runs ~100x slower)
+#: scale of the pure-Python baseline's span (it runs far slower than the compiled kernels)
 PY_SCALE = {"pump": 0.05, "mechanism": 0.25, "mechanism+pump": 0.05, "mechanism+pump+compensation": 0.05}
 
 
