@@ -91,7 +91,7 @@ def _out(kind, **inputs):
 
 
 def test_a_closed_check_valve_passes_exactly_zero_flow():
-    """Issue 11: closed (zero or reverse Δp) -> exactly 0, in the block as in the law; open: G (Δp - w/2)."""
+    """Closed (zero or reverse Δp) -> exactly 0, in the block as in the law; open: G (Δp - w/2)."""
     v = {"cracking": 0.0, "gain": 1e-8}
     w = PAPER.circuit.valve_smoothing_pa
     for dp in (0.0, -1.0, -1e5, -30e6):
@@ -190,7 +190,7 @@ def test_charged_circuit_starts_at_its_steady_state_at_any_angle(angle_deg):
     from swashplate.systems.models.pump import pump_model, start_states
 
     p = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
-    x_ch, cm = start_states(pump_model(p), math.radians(angle_deg))
+    _, cm = start_states(pump_model(p), math.radians(angle_deg))
     pa, pb, gallery = (cm.block(n).x0[0] for n in ("line_a", "line_b", "gallery"))
     load = next(e for e in p.circuit.elements if e["name"] == "load")["setting_pa"]
     assert 2.0e6 < gallery < 2.1e6  # charge relief setting + override

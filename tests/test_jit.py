@@ -50,7 +50,7 @@ def test_compiled_code_calls_the_compiled_only_version_and_python_a_twin_with_th
 
 def test_the_two_versions_keep_cache_files_of_their_own(tmp_path):
     """The compiled-only compilation sits under ``<name>__compiled-<line>``, never under numba's usual name (which a
-    build with the wrappers, the twin or an earlier version of the package, reads); a second process loads both."""
+    build with the wrappers, the twin or another version of the package, reads); a second process loads both."""
     code = ("import numpy as np, tests.test_jit as m; "
             "r = m.call_scaled_out(1.5, np.array([0.25])) + m.scaled_sum(1.0, 1.0); "
             "print(r, sum(m.scaled_sum.stats.cache_hits.values()), sum(m.scaled_sum.python_callable.stats.cache_hits.values()))")

@@ -15,8 +15,8 @@ it over whole revolutions after the start-up transient. Conventions of the summa
   output sample rate: :func:`run_pump` evaluates the solver's dense output at ``RIPPLE_POINTS_PER_REV`` points
   per revolution, uniform in time between the exact whole-revolution crossings of the analysis window (found by
   linear interpolation of the sampled shaft angle); ``ripple_sampling`` in the summary states it. (The max - min
-  of the sampled trace read 1.53 % at 20 kHz and 2.27 % at 200 kHz on the same run.) Spectra use the sampled
-  trace over the same whole revolutions.
+  of a sampled trace depends on its rate: the valve plate's flow spikes are a few samples wide at common rates.)
+  Spectra use the sampled trace over the same whole revolutions.
 * ``volumetric_efficiency`` is the delivered over the geometric flow ``η_v = Q_out / (z A 2R tan|γ| n)``. It is not
   a leakage figure: it also counts the oil compressed in the chambers and carried back by the valve timing (and
   the volume the cavitation clamp adds), so it is below 1 with leakage off. Its parts are stated:
@@ -35,7 +35,7 @@ import numpy as np
 from ..analysis.ripple import fundamental, revolution_window, ripple, spectrum
 from ..errors import ConfigError
 from ..solve import SimulationResult, SolverOptions, simulate
-from ..systems.models.pump import PumpModel, SwashInput, pump_model, pump_system
+from ..systems.models.pump import PumpModel, SwashInput, line_signals, pump_model, pump_system
 
 __all__ = ["PumpRun", "run_pump", "summarise_pump", "pump_system_with_jacobian", "revolution_resampling", "SETTLE_REVS",
            "RIPPLE_POINTS_PER_REV"]
@@ -77,14 +77,15 @@ class PumpRun:
 def pump_system_with_jacobian(model: PumpModel, options: SolverOptions | None = None, atol: np.ndarray | None = None):
     """The pump's :class:`OdeSystem` with its compiled finite-difference Jacobian on ``OdeSystem.jac`` (what
     :func:`~swashplate.systems.models.pump.pump_system` gives: the composition generates it, steps from the states'
-    absolute tolerances). Used by the scipy backends (LSODA, BDF, Radau): cuts the right-hand side calls by ~60 %
-    and the wall time by ~25 % with LSODA (same answer). ``options`` and ``atol`` are accepted for callers and
-    not needed."""
+    absolute tolerances). Used by the scipy backends (LSODA, BDF, Radau): n + 1 right-hand sides in one compiled
+    call per Jacobian instead of the backend's own differences, so fewer right-hand side calls for the same
+    answer. ``options`` and ``atol`` are accepted for callers and not needed."""
     return pump_system(model)
 
 
 def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: float = SETTLE_REVS) -> tuple[dict, dict]:
-    """Summary dict (the CLI's summary.json keys) and spectra of flow, pressure and moment."""
+    """Summary dict (the CLI's summary.json keys) and the spectra of the delivering line's flow and pressure and of
+    the swash moment (``delivery_flow``, ``delivery_pressure``, ``swash_moment``: ``(f_hz, amplitude)`` each)."""
     gamma = float(model.swash.angle_rad) if model.swash.kind == "constant" else float(np.median(result["swash_angle_rad"]))
     z = model.z
     omega = float(np.mean(result["shaft_speed_rad_s"]))
@@ -92,8 +93,9 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     mask = revolution_window(result["shaft_angle_rad"], settle_revs)
     t = result.time_s[mask]
     deliver_b = gamma < 0
+    line_a, line_b = line_signals(model)
     q_out = result["port_b_flow_m3_s"] if deliver_b else result["port_a_flow_m3_s"]
-    p_del = result["line_b_pressure_pa"] if deliver_b else result["delivery_pressure_pa"]
+    p_del = result[line_b] if deliver_b else result[line_a]
     dense = result.metadata.get("resampled")
     if dense is not None and len(dense["time_s"]):
         sig, smask = dense["signals"], None
@@ -102,10 +104,10 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     else:
         sig, smask = result.signals, mask
         sampling = f"sampled trace, {1 / (result.time_s[1] - result.time_s[0]):.6g} Hz"
-    qa = ripple(sig["delivery_flow_m3_s"], smask)
+    qa = ripple(sig["port_a_flow_m3_s"], smask)
     qd = ripple(sig["port_b_flow_m3_s"] if deliver_b else sig["port_a_flow_m3_s"], smask)
-    pr = ripple(sig["line_b_pressure_pa"] if deliver_b else sig["delivery_pressure_pa"], smask)
-    ps = ripple(sig["delivery_pressure_pa"] if deliver_b else sig["line_b_pressure_pa"], smask)
+    pr = ripple(sig[line_b] if deliver_b else sig[line_a], smask)
+    ps = ripple(sig[line_a] if deliver_b else sig[line_b], smask)
     qs = ripple(sig["port_a_flow_m3_s"] if deliver_b else sig["port_b_flow_m3_s"], smask)
     chamber = [ripple(sig[f"chamber_pressure_{i + 1}_pa"], smask) for i in range(z)]
     mr = ripple(sig["swash_moment_nm"], smask)
@@ -117,13 +119,13 @@ def summarise_pump(model: PumpModel, result: SimulationResult, settle_revs: floa
     spectra = {}
     f_min = 0.5 * n_hz
     for name, x in (
-        ("delivery_flow_m3_s", q_out),
-        ("delivery_pressure_pa", p_del),
-        ("swash_moment_nm", result["swash_moment_nm"]),
+        ("delivery_flow", q_out),
+        ("delivery_pressure", p_del),
+        ("swash_moment", result["swash_moment_nm"]),
     ):
         spectra[name] = spectrum(t, x[mask])
-    f_fund = fundamental(*spectra["delivery_flow_m3_s"], f_min_hz=f_min) if abs(gamma) > 0 else None
-    f_p = fundamental(*spectra["delivery_pressure_pa"], f_min_hz=f_min) if abs(gamma) > 0 else None
+    f_fund = fundamental(*spectra["delivery_flow"], f_min_hz=f_min) if abs(gamma) > 0 else None
+    f_p = fundamental(*spectra["delivery_pressure"], f_min_hz=f_min) if abs(gamma) > 0 else None
     summary = {
         "displacement_cm3_per_rev": model.displacement_m3 * 1e6,
         "displacement_at_angle_cm3_per_rev": d_angle * 1e6,

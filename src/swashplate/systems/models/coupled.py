@@ -1,6 +1,6 @@
 """The electromechanical mechanism driving the per-chamber pump: one composition, one generated kernel.
 
-    mechanism (systems/mechanism.py) + shaft speed + chambers (pump) + circuit
+    mechanism (systems/models/mechanism.py) + shaft speed + chambers (pump) + circuit
 
 Coupling (model-spec §1.4, §3): the pump's chambers see the plate's swash angle and rate; the plate sees the
 pump's moment (pressure + piston inertia + slipper friction, positive increases gamma) through the moment sum,
@@ -15,10 +15,10 @@ from ..block import Block, block_output
 from ..compose import System, to_ode_system
 from ..ode_system import OdeSystem
 from .electromechanical import MechanismInputs, check_initial_angle, divergence_check, input_breakpoints
-from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
-from .pump import PUMP_AUTO_METHOD, PumpModel, pump_aliases, start_states
+from .mechanism import equilibrium_state, mechanism_signals, mechanism_system
+from .pump import PUMP_AUTO_METHOD, PumpModel, pump_signals, start_states
 
-__all__ = ["build_coupled", "coupled_system", "coupled_aliases", "PUMP_OUTPUTS", "PLATE_CONNECTIONS", "pump_start"]
+__all__ = ["build_coupled", "coupled_system", "coupled_signals", "PLATE_CONNECTIONS", "pump_start"]
 
 #: The plate and the pump's chambers joined.
 PLATE_CONNECTIONS = (
@@ -26,19 +26,6 @@ PLATE_CONNECTIONS = (
     "plate.rate -> pump.rate",
     "pump.moment -> moments.pump",
     "pump.reflected_inertia -> plate.extra_inertia",
-)
-#: Pump signals added to the mechanism's outputs (with ``chamber_pressure_i_pa``).
-PUMP_OUTPUTS = (
-    "shaft_angle_rad",
-    "delivery_flow_m3_s",
-    "port_b_flow_m3_s",
-    "line_a_pressure_pa",
-    "line_b_pressure_pa",
-    "swash_moment_nm",
-    "swash_moment_pressure_nm",
-    "swash_moment_inertia_nm",
-    "shaft_torque_nm",
-    "piston_inertia_at_pivot_kg_m2",
 )
 
 
@@ -48,10 +35,9 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     from ..blocks.pump_sources import swash_value
 
     # the kernel's Python body: one value, and the coupled system (the plate drives the pump) never compiles the
-    # swash source (a first run: ~0.5 s of compilation less; the same number, a table's interpolation compiled)
+    # swash source, so its start does not compile it either (the same number as the compiled kernel's)
     python_body = getattr(swash_value, "py_func", swash_value)  # the function itself under NUMBA_DISABLE_JIT
-    x_ch, circuit = start_states(pump, float(python_body(t0, pump.swash_block.p)[0]))
-    chambers = Block(pump.chambers.name, pump.chambers.spec, pump.chambers.p, x_ch)
+    chambers, circuit = start_states(pump, float(python_body(t0, pump.swash_block.p)[0]))
     shaft = block_output(pump.shaft, t0)
     line = {ab: block_output(circuit.block(node), t0)["pressure"] for ab, node in (("a", circuit.node_a),
                                                                                     ("b", circuit.node_b))}
@@ -61,9 +47,9 @@ def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block
     return [pump.shaft, chambers, *circuit.blocks], m
 
 
-def coupled_aliases(system: System, pump: PumpModel) -> dict[str, tuple[str, float]]:
-    """The mechanism's signal names plus the pump's (the plate gives the swash angle)."""
-    return {**legacy_aliases(system), **pump_aliases(pump, swash=None)}
+def coupled_signals(system: System, pump: PumpModel) -> dict[str, tuple[str, float]]:
+    """The mechanism's user-facing signal names plus the pump's (the plate gives the swash angle)."""
+    return {**mechanism_signals(system), **pump_signals(pump, swash=None)}
 
 
 def coupled_system(params, inputs: MechanismInputs, pump: PumpModel, *, initial_angle_rad: float = 0.0,
@@ -101,7 +87,7 @@ def build_coupled(
                             name=name)
     return to_ode_system(
         system,
-        aliases=coupled_aliases(system, pump),
+        aliases=coupled_signals(system, pump),
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         auto_method=PUMP_AUTO_METHOD,  # Rodas4, with the composed Jacobian (OdeSystem.composed_jacobian)

@@ -3,9 +3,9 @@
 Signal path (model-spec §1): swash angle command -> cascade controller -> armature voltage -> servo motor (J1)
 -> coupling -> screw (J2) -> stiffness chain (torsion, axial shaft, preloaded double nut) -> nut + swash plate
 as one body (LuGre friction on the guideway, cradle damping and friction) <- external moment on the plate.
-The blocks and their wiring are in :mod:`swashplate.systems.mechanism`; this module adds the inputs, the initial
-equilibrium and the divergence guard, and names the signals as the experiments use them
-(:func:`~swashplate.systems.mechanism.legacy_aliases`: ``swash_angle_deg``, ``motor_current_a``, ...).
+The blocks and their wiring are in :mod:`swashplate.systems.models.mechanism`; this module adds the inputs, the initial
+equilibrium and the divergence guard, and publishes the signals under their user-facing names
+(:func:`~swashplate.systems.models.mechanism.mechanism_signals`: ``swash_angle_deg``, ``motor_current_a``, ...).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from ..block import block_output
 from ..compose import System, to_ode_system
 from ..ode_system import OdeSystem
 from ..signals import Signal
-from .mechanism import equilibrium_state, legacy_aliases, mechanism_system
+from .mechanism import equilibrium_state, mechanism_signals, mechanism_system
 
 __all__ = ["MechanismInputs", "build_electromechanical", "load_moment_signal", "divergence_check", "check_initial_angle",
            "input_breakpoints"]
@@ -79,11 +79,10 @@ def check_initial_angle(params, initial_angle_rad: float) -> None:
 
 
 #: ``auto`` on the mechanism alone: Rodas4 with the composed Jacobian at every absolute tolerance x 0.3. At the
-#: states' own atol its step's peak nut deflection (4 um) is atol-limited, 2.2e-4 off the rtol-1e-10 reference (and
-#: rtol barely moves it: 1.7e-4 at 3e-7): the deflection's atol, 1e-10 m, is 2.5e-5 of that peak. At x 0.3 (3e-11 m,
-#: 7.5e-6 of the peak) it is within 1.5e-5 of the reference, 0.15 of the golden tolerance (1e-4; the other cases
-#: use up to 0.13 of theirs), in 408 steps; at x 0.1, the earlier choice, within 1.2e-6 in 521 steps (28 % more
-#: right-hand sides); at x 0.5, 4.7e-5 in 361. ROS34PW2 takes 1 884 (README, Benchmarks).
+#: states' own atol its step's peak nut deflection (4 um) is atol-limited, 2.2e-4 off the rtol-1e-10 reference (rtol
+#: barely moves it): the deflection's atol, 1e-10 m, is 2.5e-5 of that peak. At x 0.3 (3e-11 m, 7.5e-6 of the peak)
+#: it is within 1.5e-5 of the reference, 0.15 of the golden tolerance (1e-4); a smaller scale buys accuracy the
+#: goldens do not need with more steps, a larger one comes closer to the tolerance.
 MECHANISM_AUTO_METHOD = "Rodas4"
 MECHANISM_AUTO_ATOL_SCALE = 0.3
 
@@ -120,7 +119,7 @@ def build_electromechanical(
     system = system.with_x0(equilibrium_state(system, initial_angle_rad, m0, float(inputs.piezo_force_n(t0)[0])))
     return to_ode_system(
         system,
-        aliases=legacy_aliases(system),
+        aliases=mechanism_signals(system),
         breakpoints=input_breakpoints(inputs.command_rad, inputs.load_moment_nm, inputs.piezo_force_n),
         check=divergence_check(params, system),
         metadata={"friction": friction if isinstance(friction, bool) else friction.spec.kind},

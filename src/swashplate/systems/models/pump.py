@@ -4,13 +4,13 @@
     shaft speed source ------------------speed-------------> chambers --port flows--> circuit
 
 The blocks: :mod:`~swashplate.systems.blocks.pump_chambers` (z chamber pressures + shaft angle, valve plate,
-moments and shaft torque), the circuit's nodes and elements (:mod:`~swashplate.systems.circuit`: the preset
+moments and shaft torque), the circuit's nodes and elements (:mod:`~swashplate.systems.models.circuit`: the preset
 ``circuit.kind = "closed"`` / ``"open"`` or the element list of ``kind = "elements"``),
 :mod:`~swashplate.systems.blocks.pump_sources` (swash angle, shaft speed). :func:`pump_model` packs a parameter
 set into those blocks (sizing a preset's load for the working pressure); :func:`pump_system` composes them into an
 :class:`~swashplate.systems.ode_system.OdeSystem` with the signal names the experiments use
-(:func:`pump_aliases`); :mod:`swashplate.systems.coupled` puts the same chamber and circuit blocks under the
-mechanism's swash plate. The lumped moment fit is in :mod:`swashplate.systems.pump_fit`, the input description in
+(:func:`pump_signals`); :mod:`swashplate.systems.models.coupled` puts the same chamber and circuit blocks under the
+mechanism's swash plate. The lumped moment fit is in :mod:`swashplate.systems.models.pump_fit`, the input description in
 :mod:`swashplate.systems.pump_inputs`, and the CSV tables are read by :mod:`swashplate.params.tables`.
 """
 
@@ -47,7 +47,8 @@ __all__ = [
     "PUMP_CONNECTIONS",
     "SHAFT_CONNECTIONS",
     "port_flow_estimate",
-    "pump_aliases",
+    "pump_signals",
+    "line_signals",
     "pressure_check",
     "LumpedMoment",
     "lumped_moment_from_result",
@@ -70,8 +71,8 @@ _RAD_TO_DEG = 180.0 / math.pi
 #: (:func:`pump_system`, its ``jac_kernel`` the composed chain-rule Jacobian of the chambers' and circuit's
 #: hand-derived ones) and the models under the mechanism (``coupled.py``, ``compensated.py``: the Rodas4 backend
 #: takes their ``composed_jacobian``, every block on those paths hand-derived, :mod:`~swashplate.systems.jacobian`).
-#: Rodas4 (order 4, a fresh Jacobian every step) at the systems' own absolute tolerances takes ~5x fewer steps than
-#: ROS34PW2, which needs atol / 100 on these models (``ROSW_ATOL_FACTOR``): ~2x faster on each, every golden number
+#: Rodas4 (order 4, a fresh Jacobian every step) works at the systems' own absolute tolerances, where ROS34PW2
+#: needs atol / 100 on these models (``ROSW_ATOL_FACTOR``), so it takes far fewer steps, every golden number
 #: within 1e-4 of the reference (README, "Benchmarks"). It also keeps the 9-piston ripple right on very stiff oil,
 #: where ROS34PW2 overstates it (tests/test_pump_system.py). The mechanism alone takes Rodas4 at atol x 0.3
 #: (``systems/electromechanical.MECHANISM_AUTO_METHOD``): at atol x 1 it misses the step's peak nut deflection by 2.2e-4.
@@ -81,7 +82,7 @@ PUMP_AUTO_METHOD = "Rodas4"
 @dataclass(frozen=True)
 class PumpModel:
     """A parameter set packed into the pump's blocks: the chamber set ``pump``, the ``circuit`` (its blocks and
-    connections, :mod:`swashplate.systems.circuit`), the shaft speed source ``shaft`` and the swash source
+    connections, :mod:`swashplate.systems.models.circuit`), the shaft speed source ``shaft`` and the swash source
     ``swash`` (used by the pump alone), with derived values."""
 
     z: int
@@ -256,7 +257,7 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
     mean port flows (:func:`port_flow_estimate`, the delivering line at the load's pressure; the presets with a
     loading valve or the open circuit keep their documented start: the valve's setting, ``delivery_pressure_pa``),
     each chamber at the pressure of the port it faces (nearest port inside a bridge). Returns the chamber
-    block's initial states and the circuit with its start pressures."""
+    block with its start states and the circuit with its start pressures."""
     cm = model.circuit
     p_lo = model.metadata["charge_pressure_pa"]
     omega = model.metadata["shaft_speed_rad_s"]
@@ -280,23 +281,22 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
                                                   pressures[node_of[suction]], omega)
             pressures = steady_state(cm, {deliver: q_del, suction: -q_suc}, omega, pressures)
     timing = model.chambers.param("timing")
-    x_ch = np.zeros(1 + model.z)
-    x_ch[0] = shaft_angle_rad
     p_a, p_b = pressures[cm.node_a], pressures[cm.node_b]
+    start = {"shaft_angle": shaft_angle_rad}
     for i in range(model.z):
         phii = (shaft_angle_rad + 2 * math.pi * i / model.z - timing) % (2 * math.pi)
-        x_ch[1 + i] = p_a if phii < math.pi else p_b
-    return x_ch, cm.with_pressures({n: pressures[n] for n in cm.volume_nodes() if n in pressures})
+        start[f"pressure_{i + 1}"] = p_a if phii < math.pi else p_b
+    return model.chambers.with_x0(**start), cm.with_pressures({n: pressures[n] for n in cm.volume_nodes()
+                                                                if n in pressures})
 
 
-def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
-    """The pump's signals under the names of traces and reports (``swash``: the block giving angle and rate);
-    the circuit's ``<node>_pressure_pa`` and ``<element>_flow_m3_s`` beside them (the pump's names win)."""
+def pump_signals(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
+    """The pump's signals under their user-facing names (``swash``: the block giving angle and rate), name ->
+    (block output, scale): the ports' flows, the moments, the chambers; the circuit's ``<node>_pressure_pa`` and
+    ``<element>_flow_m3_s`` beside them (the lines on ports A and B: :func:`line_signals`)."""
     cm = model.circuit
-    line_a, line_b = cm.pressure_signal(cm.node_a), cm.pressure_signal(cm.node_b)
     a = aliases(
-        shaft_angle_rad="pump.shaft_angle", delivery_flow_m3_s="pump.port_a_flow",
-        delivery_pressure_pa=line_a, line_a_pressure_pa=line_a, line_b_pressure_pa=line_b,
+        shaft_angle_rad="pump.shaft_angle",
         swash_moment_nm="pump.moment", port_a_flow_m3_s="pump.port_a_flow", port_b_flow_m3_s="pump.port_b_flow",
         leakage_flow_m3_s="pump.leakage_flow", displacement_flow_m3_s="pump.displacement_flow",
         swash_moment_pressure_nm="pump.moment_pressure", swash_moment_inertia_nm="pump.moment_inertia",
@@ -311,6 +311,14 @@ def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, 
     if model.accumulate:
         a.update({f"{n}_volume_m3": (f"volumes.{n}", 1.0) for n in ("displaced", "port_a", "port_b", "leakage")})
     return {**cm.aliases(), **a}
+
+
+def line_signals(model: PumpModel) -> tuple[str, str]:
+    """The user-facing names of the pressures on ports A and B: the circuit's ``<node>_pressure_pa`` of the nodes
+    the ports connect to (``line_a_pressure_pa`` and ``line_b_pressure_pa`` in the presets)."""
+    cm = model.circuit
+    name = {q: n for n, (q, _) in cm.aliases().items()}
+    return name[cm.pressure_signal(cm.node_a)], name[cm.pressure_signal(cm.node_b)]
 
 
 def pressure_check(model: PumpModel, system: System):
@@ -332,9 +340,8 @@ def pump_composition(model: PumpModel, t0: float = 0.0, name: str = "pump") -> S
     """The pump alone as a :class:`System` (swash source, shaft speed, chambers, circuit[, volumes]), starting
     near its periodic regime (:func:`start_states`) at the swash angle at ``t0``."""
     gamma = swash_value(t0, model.swash_block.p)[0]
-    x_ch, circuit = start_states(model, gamma)
-    blocks = [model.swash_block, model.shaft, Block(model.chambers.name, model.chambers.spec, model.chambers.p, x_ch),
-              *circuit.blocks]
+    chambers, circuit = start_states(model, gamma)
+    blocks = [model.swash_block, model.shaft, chambers, *circuit.blocks]
     conns = list(PUMP_CONNECTIONS) + list(SHAFT_CONNECTIONS) + list(circuit.connections)
     if model.accumulate:
         blocks.append(flow_volumes())
@@ -345,8 +352,8 @@ def pump_composition(model: PumpModel, t0: float = 0.0, name: str = "pump") -> S
 def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pump",
                 jacobian: str = "fd") -> OdeSystem:
     """The pump + circuit as an :class:`OdeSystem` (one generated, compiled kernel; named outputs
-    :func:`pump_aliases`). ``OdeSystem.jac``: ``jacobian="fd"`` the compiled forward-difference Jacobian (what
-    the golden numbers were recorded with), ``"analytic"`` the composed one (chambers and circuit elements
+    :func:`pump_signals`). ``OdeSystem.jac``: ``jacobian="fd"`` the compiled forward-difference Jacobian (what
+    the golden cases' LSODA runs use), ``"analytic"`` the composed one (chambers and circuit elements
     hand-derived, :mod:`swashplate.systems.jacobian`). The compiled integrators always get the composed one
     (``OdeSystem.jac_kernel``), and ``method="auto"`` is :data:`PUMP_AUTO_METHOD`."""
     if jacobian not in ("fd", "analytic"):
@@ -355,7 +362,7 @@ def pump_system(model: PumpModel, y0: np.ndarray | None = None, name: str = "pum
     return to_ode_system(
         system,
         y0=y0,
-        aliases=pump_aliases(model),
+        aliases=pump_signals(model),
         breakpoints=model.swash.breakpoints(),
         check=pressure_check(model, system),
         metadata=dict(model.metadata),
