@@ -8,10 +8,11 @@ import pytest
 
 from swashplate.errors import ConfigError
 from swashplate.params import default_parameters
-from swashplate.params.circuit import network, preset_elements
+from swashplate.physics.fluid import smooth_step
 from swashplate.systems.block import block_output
-from swashplate.systems.blocks.circuit_elements import ELEMENT_SPECS, smooth_step, volume_spec
+from swashplate.systems.blocks.hydraulic import ELEMENT_SPECS, circuit_block, volume_spec
 from swashplate.systems.circuit import build_circuit, steady_state
+from swashplate.systems.circuit_network import check_circuit, element_network, preset_elements
 from swashplate.systems.compose import compose
 
 PAPER = default_parameters()
@@ -30,13 +31,16 @@ OPEN = {
 
 
 def with_circuit(elements, connections):
-    return PAPER.replaced(**{"circuit.kind": "elements", "circuit.elements": elements,
-                             "circuit.connections": connections})
+    """The paper's parameters with this circuit, checked as a run and ``swashplate params`` check it."""
+    p = PAPER.replaced(**{"circuit.kind": "elements", "circuit.elements": elements,
+                          "circuit.connections": connections})
+    check_circuit(p)
+    return p
 
 
 def test_an_element_list_is_accepted_and_keeps_its_order():
     p = with_circuit(OPEN["elements"], OPEN["connections"])
-    net = network(p.circuit.elements, p.circuit.connections)
+    net = element_network(p.circuit)
     assert [e["name"] for e in net.elements] == ["hp", "lp", "tank", "load", "feed"]
     assert net.node_of("pump", "A") == "hp" and net.node_of("feed", "b") == "lp"
 
@@ -63,7 +67,7 @@ def _edit(k=None, drop=None, conn=None, **fields):
     (_edit(conn=OPEN["connections"] + ["feed.b -> hp"]), "port feed.b is already on lp"),
     (_edit(conn=OPEN["connections"] + ["valve.a -> hp"]), "no element 'valve'"),
     (_edit(conn=OPEN["connections"] + ["hp.a -> lp"]), "hp is a volume (a node); write the element's port first"),
-    (_edit(conn=["load.c -> hp"] + OPEN["connections"]), "a orifice has no port 'c' (ports: a, b)"),
+    (_edit(conn=["load.c -> hp"] + OPEN["connections"]), "an orifice has no port 'c' (ports: a, b)"),
     (_edit(conn=["pump.A -> load"] + OPEN["connections"][1:]), "'load' is not a node"),
     (_edit(conn=["pump.A hp"] + OPEN["connections"][1:]), "write 'ELEMENT.PORT -> NODE'"),
 ])
@@ -83,8 +87,6 @@ def test_unused_node_and_preset_with_elements_are_refused():
 
 
 def _out(kind, **inputs):
-    from swashplate.systems.blocks.circuit_elements import circuit_block
-
     spec = ELEMENT_SPECS[kind]
     values = inputs.pop("values")
     return block_output(circuit_block("x", spec, PAPER, **values), 0.0, inputs)
@@ -126,8 +128,6 @@ def test_orifice_laminar_charge_pump_and_flushing_laws():
 
 def test_a_line_volume_integrates_its_inflows_with_the_bulk_modulus():
     p = PAPER.replaced(**{"fluid.air_fraction": 0.0})
-    from swashplate.systems.blocks.circuit_elements import circuit_block
-
     vol = circuit_block("v", volume_spec(3), p, x0=[10e6], volume=1e-3)
     sys_ = compose([vol])
     dx = sys_.f(0.0, [10e6], {"v.q_1": 1e-4, "v.q_2": -3e-5, "v.q_3": 0.0})
@@ -156,7 +156,7 @@ def test_presets_are_their_element_lists(kind):
 
 def test_steady_state_of_an_orifice_load_is_its_closed_form():
     p = with_circuit(OPEN["elements"], OPEN["connections"])
-    cm = build_circuit(p, network(p.circuit.elements, p.circuit.connections))
+    cm = build_circuit(p, element_network(p.circuit))
     q = 7.6e-4  # 45.6 L/min: 20 MPa over the tank
     pr = steady_state(cm, {"A": q, "B": -q}, 157.0, {"hp": 20e6, "lp": 1e5})
     assert pr["hp"] == pytest.approx(1e5 + (q / 1.7e-7) ** 2, rel=1e-6)  # q = K_v sqrt(p_hp - p_tank)

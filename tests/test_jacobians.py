@@ -119,7 +119,7 @@ _ELEMENTS = {
 
 @pytest.mark.parametrize("kind", sorted(_ELEMENTS))
 def test_circuit_element_jacobians_match_finite_differences(paper_params, kind):
-    from swashplate.systems.blocks.circuit_elements import ELEMENT_SPECS, circuit_block
+    from swashplate.systems.blocks.hydraulic import ELEMENT_SPECS, circuit_block
 
     b = circuit_block("e", ELEMENT_SPECS[kind], paper_params, **_ELEMENTS[kind])
     rng = np.random.default_rng(5)
@@ -133,7 +133,7 @@ def test_circuit_element_jacobians_match_finite_differences(paper_params, kind):
 
 
 def test_line_volume_jacobian_matches_finite_differences(paper_params):
-    from swashplate.systems.blocks.circuit_elements import circuit_block, volume_spec
+    from swashplate.systems.blocks.hydraulic import circuit_block, volume_spec
 
     b = circuit_block("v", volume_spec(3), paper_params, volume=1e-3)
     for pressure, q in ((3.2e7, (1e-3, -4e-4, -5e-4)), (2e3, (-1e-4, 2e-5, 0.0)), (2e6, (1e-5, 1e-5, 1e-5))):

@@ -166,10 +166,14 @@ def prepare(experiment: str, out, options: dict, config, solver: SolverFlags, ch
 
 
 def load_checked(config):
-    """The parameter file (validated) and every CSV it references checked as UTF-8 text, before any work."""
+    """The parameter file (validated), its circuit checked against the element declarations
+    (:func:`~swashplate.systems.circuit_network.check_circuit`) and every CSV it references checked as UTF-8
+    text, before any work: what every run command and ``swashplate params --config`` load a file with."""
     from ..params import load_parameters
+    from ..systems.circuit_network import check_circuit
     from .checks import check_config_files
 
     params = load_parameters(config)
+    check_circuit(params)
     check_config_files(params)
     return params

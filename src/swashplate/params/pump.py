@@ -94,7 +94,7 @@ class CircuitParams:
     connections: tuple[str, ...] = spec("-", "kind = 'elements': 'ELEMENT.PORT -> NODE' for every port (pump.A, pump.B too)",
                                         parse=_circuit.parse_connections, default=())
     elements: tuple[dict, ...] = spec("-", "kind = 'elements': [[circuit.elements]] tables (name, kind, parameters in SI)",
-                                      parse=_circuit.parse_elements, default=())
+                                      parse=_circuit.parse_element_tables, default=())
 
 
 #: TOML table name -> section, in file order.
@@ -141,7 +141,6 @@ def cross_check(p) -> None:
         if not ci.elements:
             raise ConfigError('circuit.kind = "elements" but circuit.elements is empty; add [[circuit.elements]] tables '
                               '(or use a preset: kind = "closed" or "open")')
-        _circuit.network(ci.elements, ci.connections)
     elif ci.elements or ci.connections:
         raise ConfigError(f'circuit.elements / circuit.connections are given but circuit.kind = "{ci.kind}" (a preset); '
                           'set kind = "elements" to use them, or remove them')

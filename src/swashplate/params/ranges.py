@@ -9,7 +9,8 @@ Each entry is ``(plausible_lo, usual_lo, usual_hi, plausible_hi)`` in the field'
 * inside it but outside ``[usual_lo, usual_hi]`` it is merely unusual: a :class:`PlausibilityWarning`
   (the CLI prints it as one ``warning:`` line) and the run goes on.
 
-The table itself is data, ``ranges.toml`` beside this module (a new physical field gets its line there). Anchors:
+The table itself is data, ``ranges.toml`` beside this module (a new physical field gets its line there; a circuit
+element's fields declare theirs beside its block, :mod:`swashplate.systems.blocks.hydraulic`). Anchors:
 the catalogue and literature classes of ``parameters.md`` (docs/parameters.md); the bounds are wide on
 purpose (a decade or more around the anchors) so that a real machine is never refused, while the slips of
 10^3 to 10^6 that a wrong prefix gives are. Fields not listed are non-physical (optimiser settings, counts,
@@ -25,7 +26,7 @@ from importlib import resources
 
 from ..errors import ConfigError, SwashplateWarning
 
-__all__ = ["RANGES", "ELEMENT_RANGES", "UNIT_SLIPS", "PlausibilityWarning", "check_value", "range_comment", "slip_hint"]
+__all__ = ["RANGES", "UNIT_SLIPS", "PlausibilityWarning", "check_value", "range_comment", "slip_hint"]
 
 
 class PlausibilityWarning(SwashplateWarning):
@@ -66,14 +67,11 @@ UNIT_SLIPS: dict[str, tuple[tuple[str, float], ...]] = {
     "m/s": (("mm/s", 1e-3),),
 }
 
-def _load_ranges(elements: bool = False) -> dict[str, tuple[float, float, float, float]]:
-    """``ranges.toml`` (beside this module; one table per parameter section, ``field = [four numbers]``; with
-    ``elements`` only its ``[circuit_elements]`` table, which is not a section)."""
+def _load_ranges() -> dict[str, tuple[float, float, float, float]]:
+    """``ranges.toml`` (beside this module; one table per parameter section, ``field = [four numbers]``)."""
     data = tomllib.loads(resources.files(__package__).joinpath("ranges.toml").read_text(encoding="utf-8"))
     table = {}
     for section, fields in data.items():
-        if (section == "circuit_elements") != elements:
-            continue
         for name, span in fields.items():
             if len(span) != 4 or not all(isinstance(v, int | float) for v in span):
                 raise ImportError(f"params/ranges.toml: {section}.{name} must be [plausible_lo, usual_lo, usual_hi, "
@@ -84,11 +82,6 @@ def _load_ranges(elements: bool = False) -> dict[str, tuple[float, float, float,
 
 #: "section.field" -> (plausible_lo, usual_lo, usual_hi, plausible_hi), SI: the data of ``ranges.toml``.
 RANGES: dict[str, tuple[float, float, float, float]] = _load_ranges()
-
-#: The circuit elements' fields (params/circuit.py: ``[[circuit.elements]]``), by field name whatever the element:
-#: the ``[circuit_elements]`` table of ``ranges.toml``.
-ELEMENT_RANGES: dict[str, tuple[float, float, float, float]] = {
-    k.split(".", 1)[1]: v for k, v in _load_ranges(elements=True).items()}
 
 
 def _inside(value: float, lo: float, hi: float) -> bool:
@@ -128,7 +121,8 @@ def _span(lo: float, hi: float, unit: str) -> str:
 def check_value(key: str, value: float, unit: str, label: str | None = None, table: dict | None = None) -> None:
     """Raise ConfigError outside the plausible range, warn outside the usual one (no-op for unlisted fields).
     ``label``: the name the message gives the value (default ``key``); ``table``: the ranges (default
-    :data:`RANGES`; :data:`ELEMENT_RANGES` for a circuit element's field)."""
+    :data:`RANGES`; a circuit element's field passes its own, declared beside its block:
+    :class:`swashplate.systems.blocks.hydraulic.Field`)."""
     table = RANGES if table is None else table
     if key not in table:
         return

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from .jit import compiled_only
+from .jit import compiled_only, kernel
 
 __all__ = [
     "softplus",
@@ -29,6 +29,8 @@ __all__ = [
     "laminar_annulus_conductance",
     "slipper_conductance",
     "smooth_valve_flow",
+    "smooth_step",
+    "smooth_step_slope",
 ]
 
 
@@ -182,6 +184,17 @@ def smooth_valve_flow(dp: float, p_crack: float, gain: float, width: float) -> f
     return gain * smooth_ramp(dp - p_crack, width)
 
 
+@kernel
+def smooth_step(x: float, width: float) -> float:
+    """C¹ step: 0 for ``x <= 0``, ``3u² - 2u³`` with ``u = x / width`` on (0, 1), 1 beyond."""
+    if x <= 0.0:
+        return 0.0
+    if x >= width:
+        return 1.0
+    v = x / width
+    return v * v * (3.0 - 2.0 * v)
+
+
 # ------------------------------------------------------------------------------------------------------------
 # Derivatives (hand-derived from the functions above; used by the blocks' analytic Jacobians, tested against
 # finite differences in tests/test_jacobians.py)
@@ -195,6 +208,15 @@ def smooth_ramp_slope(x: float, w: float) -> float:
     if x < w:
         return x / w
     return 1.0
+
+
+@kernel
+def smooth_step_slope(x, width):
+    """``d/dx`` :func:`smooth_step`: ``6 u (1 - u) / width`` on (0, 1), 0 elsewhere."""
+    if x <= 0.0 or x >= width:
+        return 0.0
+    v = x / width
+    return 6.0 * v * (1.0 - v) / width
 
 
 @compiled_only

@@ -174,6 +174,7 @@ def parse_spec(data: dict, source: str = "<dict>", base_dir: Path | None = None)
     """Validate a study spec (as read from TOML) and expand its cases."""
     from ..params import default_parameters, load_parameters
     from ..solve import SolverOptions
+    from ..systems.circuit_network import check_circuit
 
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: the top level must be a table")
@@ -201,6 +202,7 @@ def parse_spec(data: dict, source: str = "<dict>", base_dir: Path | None = None)
         if not p.is_file():
             raise ConfigError(f"study.base = {base_label!r}: parameter file {p} not found (or use \"paper\")")
         base = load_parameters(p)
+        check_circuit(base)
     max_angle = math.degrees(base.swash_plate.max_angle_rad)
 
     options = check_options(experiment, _table(data, "experiment", False), max_angle)

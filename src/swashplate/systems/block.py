@@ -46,7 +46,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..params import SECTIONS
 
-__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output", "aliases",
+__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output", "block_rates", "aliases",
            "kernels_read_time"]
 
 
@@ -263,6 +263,20 @@ def block_output(block: Block, t: float, inputs: dict[str, float] | None = None,
     xx = block.x0 if x is None else np.asarray(x, dtype=float)
     sp.output_kernel(float(t), xx, u, block.p, y)
     return {v.name: float(y[k]) for k, v in enumerate(sp.outputs)}
+
+
+def block_rates(block: Block, t: float, inputs: dict[str, float] | None = None, x=None) -> np.ndarray:
+    """One block's state derivatives at (t, x, u), outside any system (inputs default to their declared defaults;
+    ``x`` to the block's ``x0``)."""
+    sp = block.spec
+    u = np.array([(inputs or {}).get(v.name, v.default) for v in sp.inputs], dtype=float)
+    y = np.zeros(len(sp.outputs))
+    xx = block.x0 if x is None else np.asarray(x, dtype=float)
+    dx = np.zeros(len(sp.states))
+    sp.output_kernel(float(t), xx, u, block.p, y)
+    if sp.rhs_kernel is not None:
+        sp.rhs_kernel(float(t), xx, u, block.p, y, dx)
+    return dx
 
 
 def aliases(**outputs: str) -> dict[str, tuple[str, float]]:

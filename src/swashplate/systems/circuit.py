@@ -1,12 +1,17 @@
-"""The pump's circuit as blocks: a validated element list (:mod:`swashplate.params.circuit`) -> one block per
-node and element (:mod:`swashplate.systems.blocks.circuit_elements`) and the named connections that join them
+"""The pump's circuit as blocks: a validated element list (:mod:`swashplate.systems.circuit_network`) -> one
+block per node and element (:mod:`swashplate.systems.blocks.hydraulic`) and the named connections that join them
 to each other and to the pump's chambers (block ``pump``: ``port_a_flow``/``line_a``, ``port_b_flow``/``line_b``)
-and its shaft (block ``shaft``: a charge pump's speed).
+and its shaft (an element's ``inputs_from``: a charge pump's speed).
 
 Block names are the element names with the prefix ``circuit_`` (so an element never clashes with a block of the
 mechanism); a node's pressure is ``circuit_<node>.pressure``, an element's flow ``circuit_<element>.flow``.
-:func:`steady_state` finds the node pressures at which every line volume's inflows balance for given pump port
-flows: the start of a run (a loaded line starts at its load's steady state, not at the charge pressure).
+Everything here reads the element declarations (:data:`~swashplate.systems.blocks.hydraulic.ELEMENTS`), never
+a kind's name: the block parameters (:meth:`~swashplate.systems.blocks.hydraulic.Element.values`), the start
+states a table gives (fields with ``start``), the conductances regularised in the first solves.
+
+:func:`steady_state` finds the node pressures at which every line volume's inflows balance, and the states of the
+elements that have some at which their rates vanish, for given pump port flows: the start of a run (a loaded line
+starts at its load's steady state, not at the charge pressure; an accumulator at rest at its node's pressure).
 """
 
 from __future__ import annotations
@@ -16,19 +21,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params.circuit import NODE_KINDS, Network
-from .block import Block, block_output
-from .blocks.circuit_elements import ELEMENT_SPECS, TANK, volume_spec
+from .block import Block, block_output, block_rates
+from .blocks.hydraulic import ELEMENTS, NODE_KINDS
+from .circuit_network import Network
 
-__all__ = ["CircuitModel", "build_circuit", "PREFIX", "steady_state"]
+__all__ = ["CircuitModel", "build_circuit", "PREFIX", "steady_state", "STATE_SCALE"]
 
 PREFIX = "circuit_"
+#: An element state's scale in the steady-state solve, per unit of its absolute tolerance (its unknown is the
+#: state over the scale, its residual the rate over the scale, per second).
+STATE_SCALE = 1e4
 
 
 @dataclass(frozen=True)
 class CircuitModel:
     """The circuit's blocks (element order), its connections (compose strings), the nodes on pump.A and pump.B,
-    and the :class:`~swashplate.params.circuit.Network` it was built from (``preset``: closed, open, elements)."""
+    and the :class:`~swashplate.systems.circuit_network.Network` it was built from (``preset``: closed, open,
+    elements)."""
 
     network: Network
     blocks: tuple[Block, ...]
@@ -41,32 +50,44 @@ class CircuitModel:
         return next(b for b in self.blocks if b.name == PREFIX + element)
 
     def volume_nodes(self) -> tuple[str, ...]:
-        return tuple(e["name"] for e in self.network.elements if e["kind"] == "volume")
+        """The nodes whose pressure is a state (line volumes)."""
+        return tuple(e["name"] for e in self.network.nodes() if self.block(e["name"]).spec.states)
 
-    def with_pressures(self, pressures: dict[str, float]) -> CircuitModel:
-        """The same circuit with the volumes' start pressures set (``{node: Pa}``)."""
-        blocks = tuple(b.with_x0(pressure=pressures[b.name[len(PREFIX):]]) if b.name[len(PREFIX):] in pressures
-                       else b for b in self.blocks)
-        return CircuitModel(self.network, blocks, self.connections, self.node_a, self.node_b, self.preset)
+    def stateful_elements(self) -> tuple[str, ...]:
+        """The elements between nodes that have states of their own."""
+        return tuple(e["name"] for e in self.network.branches() if self.block(e["name"]).spec.states)
+
+    def with_start(self, start: dict[str, float]) -> CircuitModel:
+        """The same circuit with start states set: ``{node: Pa}`` for a node's pressure, ``{"element.state":
+        value}`` for an element's state."""
+        blocks = []
+        for b in self.blocks:
+            name = b.name[len(PREFIX):]
+            if name in start and [s.name for s in b.spec.states] == ["pressure"]:  # a node's pressure
+                b = b.with_x0(pressure=start[name])
+            values = {s.name: start[f"{name}.{s.name}"] for s in b.spec.states if f"{name}.{s.name}" in start}
+            blocks.append(b.with_x0(**values) if values else b)
+        return CircuitModel(self.network, tuple(blocks), self.connections, self.node_a, self.node_b, self.preset)
 
     def pressure_signal(self, node: str) -> str:
         return f"{PREFIX}{node}.pressure"
 
     def highest_setting_pa(self) -> float:
         """The highest tank pressure or valve setting over its low side (the divergence guard's scale)."""
-        vals = [e.get("pressure_pa", 0.0) for e in self.network.nodes()]
-        vals += [e["setting_pa"] for e in self.network.branches() if e["kind"] == "relief_valve"]
+        vals = [v for e in self.network.elements for v in ELEMENTS[e["kind"]].settings(e)]
         return max(vals + [0.0])
 
     def aliases(self) -> dict[str, tuple[str, float]]:
-        """``<node>_pressure_pa`` and ``<element>_flow_m3_s`` for every node and element (and the former names
-        of the presets' check flows)."""
+        """``<node>_pressure_pa`` and ``<element>_flow_m3_s`` for every node and element, an element's declared
+        traces (``<element>_<suffix>``), and the former names of the presets' check flows."""
         a = {}
         for e in self.network.elements:
             if e["kind"] in NODE_KINDS:
                 a[f"{e['name']}_pressure_pa"] = (self.pressure_signal(e["name"]), 1.0)
             else:
                 a[f"{e['name']}_flow_m3_s"] = (f"{PREFIX}{e['name']}.flow", 1.0)
+            for suffix, output in ELEMENTS[e["kind"]].traces:
+                a[f"{e['name']}_{suffix}"] = (f"{PREFIX}{e['name']}.{output}", 1.0)
         if self.preset == "closed":
             a["check_flow_a_m3_s"] = (f"{PREFIX}check_a.flow", 1.0)
             a["check_flow_b_m3_s"] = (f"{PREFIX}check_b.flow", 1.0)
@@ -75,45 +96,16 @@ class CircuitModel:
         return a
 
 
-def _values(e: dict, params) -> dict:
-    """An element's block parameters from its TOML fields (defaults from ``params``)."""
-    k = e["kind"]
-    if k == "tank":
-        return {"pressure": e["pressure_pa"]}
-    if k == "volume":
-        return {"volume": e["volume_m3"]}
-    if k == "laminar_orifice":
-        return {"conductance": e["conductance_m3_s_per_pa"]}
-    if k == "orifice":
-        rho = params.fluid.density_kg_m3
-        if "kv_m3_s_per_sqrt_pa" in e:
-            cda = e["kv_m3_s_per_sqrt_pa"] / math.sqrt(2.0 / rho)  # K_v = C_d A sqrt(2/rho)
-        elif "cd_area_m2" in e:
-            cda = e["cd_area_m2"]
-        else:
-            cda = e["area_m2"] * e["discharge_coefficient"]
-        return {"cd_area": cda, "transition": e.get("transition_pa", params.fluid.orifice_transition_pa)}
-    if k == "check_valve":
-        return {"cracking": e.get("cracking_pa", 0.0), "gain": e["gain_m3_s_per_pa"]}
-    if k == "relief_valve":
-        return {"cracking": e["setting_pa"], "gain": e["gain_m3_s_per_pa"],
-                "bidirectional": 1.0 if e.get("bidirectional", False) else 0.0}
-    if k == "charge_pump":
-        return {"displacement": e["displacement_m3_per_rev"]}
-    if k == "flushing_valve":
-        return {"conductance": e["conductance_m3_s_per_pa"], "shift": e["shift_pa"]}
-    raise ValueError(f"unknown element kind {k!r}")  # pragma: no cover - params.circuit validates the kinds
-
-
 def build_circuit(params, net: Network, preset: str = "elements") -> CircuitModel:
-    """The blocks and connections of ``net`` (every volume starts at 0 Pa until :meth:`CircuitModel.with_pressures`)."""
+    """The blocks and connections of ``net``: every volume at 0 Pa until :meth:`CircuitModel.with_start`, an
+    element's states at the start its table gives (else 0)."""
     links = net.links
     n_in = {e["name"]: 0 for e in net.nodes()}
     conns: list[str] = []
-    kinds = {e["name"]: e["kind"] for e in net.elements}
+    sums = {e["name"]: ELEMENTS[e["kind"]].sums_inflows for e in net.nodes()}
     for (elem, port), node in links:
         q = None
-        if kinds[node] == "volume":
+        if sums[node]:
             n_in[node] += 1
             q = f"{PREFIX}{node}.q_{n_in[node]}"
         if elem == "pump":
@@ -127,32 +119,30 @@ def build_circuit(params, net: Network, preset: str = "elements") -> CircuitMode
                 conns.append(f"{PREFIX}{elem}.into_{port} -> {q}")
     blocks = []
     for e in net.elements:
-        if e["kind"] == "volume":
-            spec = volume_spec(n_in[e["name"]])
-        elif e["kind"] == "tank":
-            spec = TANK
-        else:
-            spec = ELEMENT_SPECS[e["kind"]]
-            if e["kind"] == "charge_pump":
-                conns.append(f"shaft.speed -> {PREFIX}{e['name']}.speed")
-        blocks.append(Block(PREFIX + e["name"], spec, spec.layout.pack(params, **_values(e, params))))
+        decl = ELEMENTS[e["kind"]]
+        for inp, signal in decl.inputs_from:
+            conns.append(f"{signal} -> {PREFIX}{e['name']}.{inp}")
+        blk = decl.block(PREFIX + e["name"], e, params, n_in.get(e["name"], 0))
+        start = decl.start(e)
+        blocks.append(blk.with_x0(**start) if start else blk)
     return CircuitModel(net, tuple(blocks), tuple(conns), net.node_of("pump", "A"), net.node_of("pump", "B"), preset)
 
 
-#: Element kinds whose law is flat when closed, and the field of their conductance (regularised in a first solve).
-_FLAT = {"check_valve": "gain_m3_s_per_pa", "relief_valve": "gain_m3_s_per_pa", "flushing_valve": "conductance_m3_s_per_pa"}
-
-
-def _node_flows(cm: CircuitModel, pressure: dict[str, float], pump_flow: dict[str, float], omega: float,
-                reg: float = 0.0):
-    """The net inflow of every volume node at the given node pressures (pump port flows ``{"A": q, "B": q}``);
-    ``reg > 0`` adds a conductance ``reg G`` across every valve (``G`` its gain), so that no closed valve leaves
-    the balance without a gradient."""
-    net = {n: 0.0 for n in cm.volume_nodes()}
+def _ports(cm: CircuitModel) -> dict[str, list[tuple[str, str]]]:
     ports: dict[str, list[tuple[str, str]]] = {}
     for (elem, port), node in cm.network.links:
         ports.setdefault(elem, []).append((port, node))
-    for elem, plist in ports.items():
+    return ports
+
+
+def _node_flows(cm: CircuitModel, pressure: dict[str, float], pump_flow: dict[str, float], omega: float,
+                reg: float = 0.0, states: dict[str, np.ndarray] | None = None, rates: dict | None = None):
+    """The net inflow of every volume node at the given node pressures (pump port flows ``{"A": q, "B": q}``) and
+    element states (``states``: ``{element: x}``, default their blocks' ``x0``); ``reg > 0`` adds a conductance
+    ``reg G`` across every element with a regularised conductance ``G`` (a valve), so that no closed valve leaves
+    the balance without a gradient. ``rates``: filled with ``{element: dx}`` of the elements with states."""
+    net = {n: 0.0 for n in cm.volume_nodes()}
+    for elem, plist in _ports(cm).items():
         if elem == "pump":
             for port, node in plist:
                 if node in net:
@@ -161,14 +151,22 @@ def _node_flows(cm: CircuitModel, pressure: dict[str, float], pump_flow: dict[st
         blk = cm.block(elem)
         u = {f"p_{port}": pressure[node] for port, node in plist}
         u["speed"] = omega
-        y = block_output(blk, 0.0, {k: v for k, v in u.items() if k in {i.name for i in blk.spec.inputs}})
+        u = {k: v for k, v in u.items() if k in {i.name for i in blk.spec.inputs}}
+        if blk.spec.states:
+            x = blk.x0 if states is None else states[elem]
+            y = block_output(blk, 0.0, u, x=x)
+            if rates is not None:
+                rates[elem] = block_rates(blk, 0.0, u, x=x)
+        else:
+            y = block_output(blk, 0.0, u)
         for port, node in plist:
             if node in net:
                 net[node] += y[f"into_{port}"]
         e = cm.network.element(elem)
-        if reg > 0 and e["kind"] in _FLAT:
+        g = ELEMENTS[e["kind"]].regularised_conductance(e)
+        if reg > 0 and g is not None:
             at = dict(plist)
-            g = reg * e[_FLAT[e["kind"]]]
+            g = reg * g
             for port, other in (("a", "out" if "out" in at else "b"), ("b", "out" if "out" in at else "a")):
                 if at[port] in net:
                     net[at[port]] -= g * (pressure[at[port]] - pressure[at[other]])
@@ -176,42 +174,76 @@ def _node_flows(cm: CircuitModel, pressure: dict[str, float], pump_flow: dict[st
 
 
 def steady_state(cm: CircuitModel, pump_flow: dict[str, float], omega: float, guess: dict[str, float]) -> dict[str, float]:
-    """Node pressures (Pa, every node) at which every line volume's inflows sum to zero, for the pump's port
-    inflows ``pump_flow`` (``{"A": q_A, "B": q_B}``, m^3/s into the nodes) and shaft speed ``omega``. Volumes with an
-    ``initial_pressure_pa`` keep it; a node whose balance has no solution (no flow path) keeps ``guess``."""
+    """Node pressures (Pa, every node) at which every line volume's inflows sum to zero, and the states of the
+    elements that have some (``"element.state"``) at which their rates are zero, for the pump's port inflows
+    ``pump_flow`` (``{"A": q_A, "B": q_B}``, m^3/s into the nodes) and shaft speed ``omega``. A node or state whose
+    table gives its start (``initial_pressure_pa``, a field with ``start``) keeps it; a balance with no solution
+    (no flow path) keeps ``guess`` (an element state missing from it: its block's start)."""
     from scipy.optimize import least_squares
 
-    pressure = {e["name"]: e["pressure_pa"] for e in cm.network.nodes() if e["kind"] == "tank"}
+    pressure: dict[str, float] = {}
     free = []
     for e in cm.network.nodes():
-        if e["kind"] == "volume":
-            p0 = e.get("initial_pressure_pa", math.nan)
-            if math.isfinite(p0):
-                pressure[e["name"]] = p0
-            else:
-                free.append(e["name"])
-                pressure[e["name"]] = guess[e["name"]]
-    if not free:
-        return pressure
+        blk = cm.block(e["name"])
+        if not blk.spec.states:
+            pressure[e["name"]] = block_output(blk, 0.0)["pressure"]
+        elif "pressure" in ELEMENTS[e["kind"]].start(e):
+            pressure[e["name"]] = ELEMENTS[e["kind"]].start(e)["pressure"]
+        else:
+            free.append(e["name"])
+            pressure[e["name"]] = guess[e["name"]]
+    # element states: (element, state index, scale), those their tables do not start
+    states = {n: cm.block(n).x0.copy() for n in cm.stateful_elements()}
+    free_x = []
+    for n in cm.stateful_elements():
+        blk, e = cm.block(n), cm.network.element(n)
+        fixed = ELEMENTS[e["kind"]].start(e)
+        for i, s in enumerate(blk.spec.states):
+            states[n][i] = guess.get(f"{n}.{s.name}", states[n][i])
+            if s.name not in fixed:
+                free_x.append((n, i, STATE_SCALE * s.atol))
+
+    def result(z_p=None, z_x=None) -> dict[str, float]:
+        out = dict(pressure)
+        if z_p is not None:
+            out.update({n: float(v) * scale_p for n, v in zip(free, z_p, strict=True)})
+        xs = {n: x.copy() for n, x in states.items()}
+        if z_x is not None:
+            for (n, i, s), v in zip(free_x, z_x, strict=True):
+                xs[n][i] = float(v) * s
+        for n, x in xs.items():
+            out.update({f"{n}.{st.name}": float(x[i]) for i, st in enumerate(cm.block(n).spec.states)})
+        return out
+
     scale_p = 1e6
+    if not free and not free_x:
+        return result()
     scale_q = max(abs(pump_flow["A"]), abs(pump_flow["B"]), 1e-6)
+    n_p = len(free)
 
     def solve(z0, reg):
         def residual(z):
             pr = dict(pressure)
-            pr.update({n: float(v) * scale_p for n, v in zip(free, z, strict=True)})
-            f = _node_flows(cm, pr, pump_flow, omega, reg)
-            return np.array([f[n] / scale_q for n in free])
+            pr.update({n: float(v) * scale_p for n, v in zip(free, z[:n_p], strict=True)})
+            if not free_x:
+                f = _node_flows(cm, pr, pump_flow, omega, reg)
+                return np.array([f[n] / scale_q for n in free])
+            xs = {n: x.copy() for n, x in states.items()}
+            for (n, i, s), v in zip(free_x, z[n_p:], strict=True):
+                xs[n][i] = float(v) * s
+            rates: dict = {}
+            f = _node_flows(cm, pr, pump_flow, omega, reg, xs, rates)
+            return np.array([f[n] / scale_q for n in free] + [rates[n][i] / s for n, i, s in free_x])
 
         sol = least_squares(residual, z0, method="trf", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
         return sol.x, float(np.max(np.abs(residual(sol.x)))) if np.all(np.isfinite(sol.x)) else math.inf
 
     # a closed valve has no gradient: first with every valve regularised, then less and less (each solve from the
     # last), then the exact laws
-    z = np.array([pressure[n] / scale_p for n in free])
+    z = np.array([pressure[n] / scale_p for n in free] + [states[n][i] / s for n, i, s in free_x])
     for reg in (1e-2, 1e-4, 1e-6):
         z, _ = solve(z, reg)
     z2, err = solve(z, 0.0)
     if err < 1e-6:
-        pressure.update({n: float(v) * scale_p for n, v in zip(free, z2, strict=True)})
-    return pressure
+        return result(z2[:n_p], z2[n_p:])
+    return result()

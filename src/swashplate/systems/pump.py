@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError, SwashplateWarning
-from ..params.circuit import network, preset_elements
 from ..physics.fluid import effective_bulk_modulus, laminar_annulus_conductance, slipper_conductance
 from ..physics.pump import geometric_displacement, piston_area
 from .block import Block, aliases
@@ -32,6 +31,7 @@ from .blocks.flow_volumes import flow_volumes
 from .blocks.pump_chambers import pump_chambers
 from .blocks.pump_sources import shaft_speed, swash_source, swash_value
 from .circuit import CircuitModel, build_circuit, steady_state
+from .circuit_network import element_network, network, preset_elements
 from .compose import System, compose, to_ode_system
 from .ode_system import OdeSystem
 from .pump_fit import LumpedMoment, lumped_moment_from_result
@@ -142,7 +142,7 @@ def pump_model(
     ``swash``: a :class:`SwashInput` or a constant angle in rad (default: ``swash_plate.max_angle_rad``).
     ``speed_rad_s`` and ``delivery_pressure_pa`` override the circuit section; ``leakage=False`` turns
     leakage off; ``accumulate=True`` adds the integrated flows (``displaced_volume_m3``, ...). The circuit is the
-    preset ``circuit.kind = "closed"`` / ``"open"`` (:func:`swashplate.params.circuit.preset_elements`) or the
+    preset ``circuit.kind = "closed"`` / ``"open"`` (:func:`swashplate.systems.circuit_network.preset_elements`) or the
     element list of ``kind = "elements"`` (whose elements set the pressures: ``delivery_pressure_pa`` then only
     seeds the start). The closed preset's load orifice is sized so that the theoretical flow at the largest swash
     angle of the input drops ``delivery_pressure - charge_pressure`` across it (the actual flow is lower by the
@@ -192,7 +192,7 @@ def pump_model(
     chambers = pump_chambers(params, area=area, v0=pu.dead_volume_m3 + area * R * math.tan(gmax), leakage=g_leak,
                              table=table)
     if ci.kind == "elements":
-        net, start_high = network(ci.elements, ci.connections), None
+        net, start_high = element_network(ci), None
         if delivery_pressure_pa is not None and abs(p_set - ci.delivery_pressure_pa) > 1e-9 * p_set:
             warnings.warn(SwashplateWarning(
                 f"working pressure {p_set / 1e6:.4g} MPa: circuit.kind = \"elements\" sets its pressures by its "
@@ -286,7 +286,7 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
     for i in range(model.z):
         phii = (shaft_angle_rad + 2 * math.pi * i / model.z - timing) % (2 * math.pi)
         x_ch[1 + i] = p_a if phii < math.pi else p_b
-    return x_ch, cm.with_pressures({n: pressures[n] for n in cm.volume_nodes() if n in pressures})
+    return x_ch, cm.with_start(pressures)
 
 
 def pump_aliases(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:

@@ -45,11 +45,11 @@ def library_specs() -> tuple:
     by a factory for one size stands for every size: its kernels do not depend on it)."""
     from .blocks import (
         ball_screw,
-        circuit_elements,
         controllers,
         drive,
         flow_volumes,
         friction,
+        hydraulic,
         lumped_pump,
         piezo,
         pump_chambers,
@@ -67,7 +67,7 @@ def library_specs() -> tuple:
         controllers.SINGLE_PID, controllers.SPEED_PI, controllers.CURRENT_PI, sensors.MOTOR_ENCODER, sources.SIGNAL,
         piezo.PIEZO_AMPLIFIER, piezo.PIEZO_STACK, piezo.COMPENSATION_LAW, piezo.FORCE_LOOP,
         pump_chambers.chambers_spec(9), pump_sources.SWASH_SOURCE, pump_sources.SHAFT_SPEED,
-        circuit_elements.volume_spec(1), circuit_elements.TANK, *circuit_elements.ELEMENT_SPECS.values(),
+        hydraulic.volume_spec(1), hydraulic.TANK, *hydraulic.ELEMENT_SPECS.values(),
         flow_volumes.FLOW_VOLUMES, lumped_pump.LUMPED_PUMP, valve.SERVO_VALVE, valve.CYLINDER, valve.PISTON_FORCE,
         valve.VALVE_POSITION_LOOP,
     )
