@@ -11,7 +11,7 @@ from swashplate.analysis.linearize import LINEARIZATION_OFF, linearize
 from swashplate.errors import ConfigError
 from swashplate.solve import SolverOptions, simulate
 from swashplate.systems.block import Block, Layout, Param, Var, from_section
-from swashplate.systems.blocks.friction import dahl_nut
+from swashplate.systems.blocks.dahl_nut import dahl_nut
 from swashplate.systems.compose import compose, to_ode_system
 from swashplate.systems.mechanism import LEGACY_OUTPUTS, equilibrium_state, mechanism_system
 from swashplate.systems.signals import Signal

@@ -170,11 +170,15 @@ def test_composed_jacobian_matches_forward_differences_and_the_sparsity(paper_pa
 
 def _mechanism_blocks(paper_params):
     from swashplate.systems.blocks.ball_screw import ball_screw
-    from swashplate.systems.blocks.controllers import current_pi, position_pid, single_pid, speed_pi
+    from swashplate.systems.blocks.current_pi import current_pi
+    from swashplate.systems.blocks.dahl_nut import dahl_nut
     from swashplate.systems.blocks.drive import motor_drive
-    from swashplate.systems.blocks.friction import dahl_nut, lugre_nut
-    from swashplate.systems.blocks.piezo import piezo_blocks
-    from swashplate.systems.blocks.swash_plate import moment_sum, swash_plate
+    from swashplate.systems.blocks.lugre_nut import lugre_nut
+    from swashplate.systems.blocks.moment_sum import moment_sum
+    from swashplate.systems.blocks.position_pid import position_pid, single_pid
+    from swashplate.systems.blocks.speed_pi import speed_pi
+    from swashplate.systems.blocks.swash_plate import swash_plate
+    from swashplate.systems.compensated import piezo_blocks
 
     p = paper_params
     stop = p.swash_plate.stop_angle_rad
@@ -198,7 +202,7 @@ def _mechanism_blocks(paper_params):
         "speed": (speed_pi(p), [([2.0], [100.0, 99.5]), ([1e3], [300.0, -300.0])]),
         "current": (current_pi(p), [([3.0], [5.0, 4.9, 100.0]), ([1e3], [50.0, -50.0, 10.0])]),
         "moments": (moment_sum(), [([], [3.0, -20.0, 5.0, 50.0])]),
-        # the piezo stack and its compensation (systems/blocks/piezo.py), on and off
+        # the piezo stack and its compensation (systems/compensated.py: piezo_blocks), on and off
         "stack": (on[0], [([50.0, 100.0], [1e3]), ([20.0, -40.0], [-5e3]), ([1.0, 30.0], [10.0])]),
         "force_loop": (on[1], [([20.0, 1.0], [300.0, 290.0, 40.0]), ([100.0, 50.0], [700.0, 100.0, 110.0]),
                                ([5.0, -0.5], [50.0, 60.0, 7.0])]),

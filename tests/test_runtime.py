@@ -21,7 +21,7 @@ from swashplate.systems.runtime import library_specs
 
 def _systems(p):
     from swashplate.params import load_parameters
-    from swashplate.systems.blocks.friction import dahl_nut
+    from swashplate.systems.blocks.dahl_nut import dahl_nut
     from swashplate.systems.compensated import build_compensated
     from swashplate.systems.electromechanical import MechanismInputs, load_moment_signal
     from swashplate.systems.mechanism import mechanism_system
@@ -139,7 +139,7 @@ def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(pape
     assert specialise.block_jacobians_in_background(s)
     (args, kw), = started
     assert "swashplate.systems.blocks.drive:drive_jacobian" in args[-1]
-    assert "swashplate.systems.blocks.friction:lugre_jacobian" in args[-1]
+    assert "swashplate.systems.blocks.lugre_nut:lugre_jacobian" in args[-1]
     assert kw["env"]["SWASHPLATE_NO_BACKGROUND_COMPILE"] == "1"
     assert not specialise.block_jacobians_in_background(s) and len(started) == 1  # asked once per process
     monkeypatch.setattr(specialise, "_JACOBIANS_ASKED", set())

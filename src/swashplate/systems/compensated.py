@@ -1,6 +1,6 @@
 """Mechanism + pump + piezo stack in the double nut with the stiffness-compensation loop: one composition.
 
-    mechanism + pump (systems/coupled.py) + piezo stack + force loop + law + amplifier (blocks/piezo.py)
+    mechanism + pump (systems/coupled.py) + piezo stack + force loop + law + amplifier (:func:`piezo_blocks`)
 
 The stack's delivered force F, the root of (y - F)/k_p - g = d(F) against the Hertz loop (physics/preload_loop.py)
 for the blocked force y = k1 u^3 + k2 u^2 + d_p u - h, feeds the screw's piezo force input (the preload is
@@ -10,15 +10,53 @@ voltage command is zero: the same plant, without the law.
 
 from __future__ import annotations
 
-from .block import aliases
-from .blocks.piezo import PIEZO_CONNECTIONS, piezo_blocks
+import numpy as np
+
+from .block import Block, aliases
+from .blocks.compensation_law import COMPENSATION_LAW, LAW_LAYOUT
+from .blocks.force_loop import FORCE_LOOP, LOOP_LAYOUT
+from .blocks.piezo_amplifier import AMP_LAYOUT, PIEZO_AMPLIFIER
+from .blocks.piezo_stack import BOUC_WEN_PARAMS, PIEZO_STACK, STACK_LAYOUT
 from .compose import to_ode_system
 from .coupled import coupled_aliases, coupled_system
 from .electromechanical import MechanismInputs, divergence_check, input_breakpoints
 from .ode_system import OdeSystem
 from .pump import PUMP_AUTO_METHOD, PumpModel
 
-__all__ = ["build_compensated", "PIEZO_OUTPUTS", "PIEZO_ALIASES"]
+__all__ = ["build_compensated", "piezo_blocks", "PIEZO_CONNECTIONS", "PIEZO_OUTPUTS", "PIEZO_ALIASES"]
+
+#: The four blocks (named piezo, force_loop, law, amplifier) wired to each other and to the mechanism.
+PIEZO_CONNECTIONS = (
+    "piezo.delivered_force -> screw.piezo_force",
+    "amplifier.rate -> piezo.rate",
+    "force_loop.voltage_cmd -> amplifier.voltage_cmd",
+    "piezo.voltage -> amplifier.voltage",
+    "law.force_ref -> force_loop.force_ref",
+    "piezo.stack_force -> force_loop.stack_force",
+    "piezo.voltage -> force_loop.voltage",
+    "screw.drive_force -> law.drive_force",
+    "command.value -> law.angle_cmd",
+    "plate.angle -> law.angle",
+)
+
+
+def piezo_blocks(params, compensation: bool, model_scale=None) -> list[Block]:
+    """Stack, force loop, law and amplifier from ``params`` (the stack starts de-energised: u = h = 0).
+    ``model_scale`` multiplies the feedforward model's six Bouc-Wen values (plant mismatch studies); None:
+    model = plant. ``compensation=False``: the same plant, the voltage command zero."""
+    on = 1.0 if compensation else 0.0
+    pz = params.piezo
+    theta = np.array([pz.k1_n_per_v3, pz.k2_n_per_v2, pz.dp_n_per_v, pz.alpha_n_per_v, pz.beta_per_v,
+                      pz.lambda_per_v])
+    model = theta * (1.0 if model_scale is None else np.asarray(model_scale, float))
+    loop = LOOP_LAYOUT.pack(params, enabled=on, **{f"model_{n}": v for (n, _, _), v in zip(BOUC_WEN_PARAMS, model, strict=True)})
+    return [
+        Block("piezo", PIEZO_STACK, STACK_LAYOUT.pack(params)),
+        Block("force_loop", FORCE_LOOP, loop),
+        Block("law", COMPENSATION_LAW, LAW_LAYOUT.pack(params, enabled=on)),
+        Block("amplifier", PIEZO_AMPLIFIER, AMP_LAYOUT.pack(params)),
+    ]
+
 
 #: The piezo's signals: name -> (output, scale).
 PIEZO_ALIASES = aliases(

@@ -45,7 +45,7 @@ PUMP_OUTPUTS = (
 def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block], float]:
     """The pump's blocks at their near-periodic start (at the pump model's own swash angle at ``t0``) and their
     moment on the plate at rest at ``angle_rad``."""
-    from .blocks.pump_sources import swash_value
+    from .blocks.swash_source import swash_value
 
     # the kernel's Python body: one value, and the coupled system (the plate drives the pump) never compiles the
     # swash source (a first run: ~0.5 s of compilation less; the same number, a table's interpolation compiled)

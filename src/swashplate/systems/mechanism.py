@@ -21,13 +21,16 @@ from ..physics.ball_screw import chain_force
 from ..physics.swash_plate import angle_derivatives, angle_from_nut, nut_from_angle
 from .block import Block, aliases
 from .blocks.ball_screw import ball_screw, linear_chain
-from .blocks.controllers import current_pi, position_pid, single_pid, speed_pi
+from .blocks.current_pi import current_pi
 from .blocks.drive import motor_drive
-from .blocks.friction import lugre_nut
+from .blocks.lugre_nut import lugre_nut
 from .blocks.lumped_pump import lumped_pump
+from .blocks.moment_sum import moment_sum
+from .blocks.position_pid import position_pid, single_pid
 from .blocks.sensors import motor_encoder
 from .blocks.sources import signal_source
-from .blocks.swash_plate import moment_sum, swash_plate
+from .blocks.speed_pi import speed_pi
+from .blocks.swash_plate import swash_plate
 from .blocks.swash_plate_backlash import SWASH_PLATE_BACKLASH, swash_plate_backlash
 from .blocks.swash_plate_backlash import initial_state as backlash_initial_state
 from .compose import System, compose

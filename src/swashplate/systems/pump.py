@@ -6,7 +6,7 @@
 The blocks: :mod:`~swashplate.systems.blocks.pump_chambers` (z chamber pressures + shaft angle, valve plate,
 moments and shaft torque), the circuit's nodes and elements (:mod:`~swashplate.systems.circuit`: the preset
 ``circuit.kind = "closed"`` / ``"open"`` or the element list of ``kind = "elements"``),
-:mod:`~swashplate.systems.blocks.pump_sources` (swash angle, shaft speed). :func:`pump_model` packs a parameter
+:mod:`~swashplate.systems.blocks.swash_source` and :mod:`~swashplate.systems.blocks.shaft_speed`. :func:`pump_model` packs a parameter
 set into those blocks (sizing a preset's load for the working pressure); :func:`pump_system` composes them into an
 :class:`~swashplate.systems.ode_system.OdeSystem` with the signal names the experiments use
 (:func:`pump_aliases`); :mod:`swashplate.systems.coupled` puts the same chamber and circuit blocks under the
@@ -29,7 +29,8 @@ from .block import Block, aliases
 from .blocks.flow_volumes import CONNECTIONS as VOLUME_CONNECTIONS
 from .blocks.flow_volumes import flow_volumes
 from .blocks.pump_chambers import pump_chambers
-from .blocks.pump_sources import shaft_speed, swash_source, swash_value
+from .blocks.shaft_speed import shaft_speed
+from .blocks.swash_source import swash_source, swash_value
 from .circuit import CircuitModel, build_circuit, steady_state
 from .circuit_network import element_network, network, preset_elements
 from .compose import System, compose, to_ode_system

@@ -3,7 +3,7 @@
 The swash angle is the input of the pump alone (the mechanism's plate drives it in a coupled model); the shaft
 speed is ``circuit.shaft_speed_rad_s`` or a recorded ``(time_s, speed_rpm)`` table (read by
 :func:`swashplate.params.tables.read_speed_table`). Both become source blocks
-(:mod:`swashplate.systems.blocks.pump_sources`).
+(:mod:`swashplate.systems.blocks.swash_source`).
 """
 
 from __future__ import annotations

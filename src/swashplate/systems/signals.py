@@ -17,7 +17,7 @@ import numpy as np
 from ..physics.jit import kernel
 from ..physics.search import last_at_or_before
 
-__all__ = ["HOLD", "LINEAR", "SINE", "Signal", "eval_signal", "table_segment"]
+__all__ = ["HOLD", "LINEAR", "SINE", "Signal", "eval_signal", "table_segment", "interp_with_slope"]
 
 HOLD = 0
 LINEAR = 1
@@ -51,6 +51,19 @@ def table_segment(tt, t):
     if t >= tt[n - 1]:
         return n - 1
     return last_at_or_before(tt, 0, n - 1, t)
+
+
+@kernel
+def interp_with_slope(t, tt, vv):
+    """Linear interpolation value and slope, held constant (slope 0) outside the table."""
+    k = table_segment(tt, t)
+    if k < 0:
+        return vv[0], 0.0
+    if k == tt.shape[0] - 1:
+        return vv[k], 0.0
+    s = (vv[k + 1] - vv[k]) / (tt[k + 1] - tt[k])
+    return vv[k] + s * (t - tt[k]), s
+
 
 
 @dataclass(frozen=True)

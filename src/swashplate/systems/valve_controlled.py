@@ -4,7 +4,7 @@ Signal path (model-spec §4): swash angle command -> position loop (P or PI with
 saturated) -> 4-way valve (second-order spool, turbulent edges) -> double-acting control cylinder (two
 compressible chambers, cross-piston leakage) -> piston + swash plate as one body (centering spring, seal and
 cradle damping, cradle friction) <- external moment on the plate. The blocks are in
-:mod:`swashplate.systems.blocks.valve`; the piston + plate body is the mechanism's swash plate block with the
+:mod:`~swashplate.systems.blocks.servo_valve`, :mod:`~swashplate.systems.blocks.cylinder`, :mod:`~swashplate.systems.blocks.piston_force`, :mod:`~swashplate.systems.blocks.valve_position_loop`; the piston + plate body is the mechanism's swash plate block with the
 piston's mass in place of the nut's (piston coordinate x = l tan(gamma), or l gamma)::
 
     (m_p + J gamma'^2) a + J gamma' gamma'' v^2 = A (p_A - p_B) - F_s(x) - c_p v
@@ -29,19 +29,14 @@ from ..errors import ConfigError
 from ..physics.swash_plate import angle_derivatives, nut_from_angle
 from ..physics.valve import centering_spring_force, flow_coefficient, four_way_valve_flows, no_load_flow, spool_opening
 from .block import Block, aliases, block_output
+from .blocks.cylinder import CYLINDER, CYLINDER_LAYOUT
 from .blocks.lumped_pump import lumped_pump
+from .blocks.moment_sum import moment_sum
+from .blocks.piston_force import PISTON_FORCE, PISTON_LAYOUT
+from .blocks.servo_valve import SERVO_VALVE, VALVE_LAYOUT
 from .blocks.sources import signal_source
-from .blocks.swash_plate import moment_sum, swash_plate
-from .blocks.valve import (
-    CYLINDER,
-    CYLINDER_LAYOUT,
-    LOOP_LAYOUT,
-    PISTON_FORCE,
-    PISTON_LAYOUT,
-    SERVO_VALVE,
-    VALVE_LAYOUT,
-    VALVE_POSITION_LOOP,
-)
+from .blocks.swash_plate import swash_plate
+from .blocks.valve_position_loop import LOOP_LAYOUT, VALVE_POSITION_LOOP
 from .compose import System, compose, to_ode_system
 from .electromechanical import check_initial_angle, input_breakpoints
 from .mechanism import LUMPED_CONNECTIONS, SWASH_OUTPUTS

@@ -7,8 +7,8 @@ The cradle's end stops (``end_stops``) add a unilateral spring-damper moment bey
 (:func:`stop_moment`); :func:`stop_penetration_bound` states how far past the stop the plate can go.
 
 ``M`` is the total moment on the plate (positive increases gamma), ``J_extra`` inertia added about the pivot (the
-pump pistons' reflected inertia). The Coulomb sign is smoothed over ``coulomb_smoothing`` rad/s. The moment summing
-block :data:`MOMENT_SUM` adds the external, pump and lumped moments and gives their force on the nut, gamma' M.
+pump pistons' reflected inertia). The Coulomb sign is smoothed over ``coulomb_smoothing`` rad/s. ``M`` comes from
+the moment sum (:mod:`~swashplate.systems.blocks.moment_sum`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from ...physics.jit import kernel
 from ...physics.swash_plate import SMALL_ANGLE, TANGENT, angle_derivatives, angle_from_nut
 from ..block import Block, Layout, Param, Var, from_section
 
-__all__ = ["SWASH_PLATE", "MOMENT_SUM", "swash_plate", "moment_sum", "stop_penetration_bound"]
+__all__ = ["SWASH_PLATE", "swash_plate", "stop_penetration_bound"]
 
 LAYOUT = Layout(
     "swash_plate",
@@ -147,44 +147,8 @@ def plate_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
 
 SWASH_PLATE = LAYOUT.spec(plate_out, plate_rhs, feedthrough=False, doc=__doc__, jacobian=plate_jacobian)
 
-SUM_LAYOUT = Layout(
-    "moment_sum",
-    inputs=(Var("external", "N*m"), Var("pump", "N*m"), Var("lumped", "N*m"), Var("lever_gain", "rad/m")),
-    outputs=(Var("moment", "N*m"), Var("force", "N")),
-)
-XS, US, YS, PS = SUM_LAYOUT.indices()
-
-
-@kernel
-def sum_out(t, x, u, p, y):
-    m = u[US.external] + u[US.lumped] + u[US.pump]
-    y[YS.moment] = m
-    y[YS.force] = u[US.lever_gain] * m
-
-
-@kernel
-def sum_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
-    """Hand-derived (linear in the moments): dM/dM_k = 1, dF/dM_k = gamma', dF/dgamma' = M."""
-    g = u[US.lever_gain]
-    dydu[YS.moment, US.external] = 1.0
-    dydu[YS.moment, US.pump] = 1.0
-    dydu[YS.moment, US.lumped] = 1.0
-    dydu[YS.force, US.external] = g
-    dydu[YS.force, US.pump] = g
-    dydu[YS.force, US.lumped] = g
-    dydu[YS.force, US.lever_gain] = u[US.external] + u[US.lumped] + u[US.pump]
-
-
-MOMENT_SUM = SUM_LAYOUT.spec(sum_out, doc="M = M_ext + M_lumped + M_pump; its force on the nut gamma'(x) M.",
-                             jacobian=sum_jacobian)
-
-
 def swash_plate(params, name: str = "plate", **values) -> Block:
     return Block(name, SWASH_PLATE, LAYOUT.pack(params, **values))
-
-
-def moment_sum(name: str = "moments") -> Block:
-    return Block(name, MOMENT_SUM, SUM_LAYOUT.pack())
 
 
 def stop_penetration_bound(params, moment_nm: float = 0.0) -> float:

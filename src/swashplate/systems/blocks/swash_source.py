@@ -1,10 +1,8 @@
-"""Sources for the pump alone: the swash angle (with its rate and acceleration) and the shaft speed.
-
-* :data:`SWASH_SOURCE` — a :class:`~swashplate.systems.pump_inputs.SwashInput` as outputs ``angle``, ``rate``,
-  ``acceleration``: constant; cosine ramp ``g0 + (g1 - g0)(1 - cos(pi s))/2``, ``s = (t - t0)/(t1 - t0)``; sine
-  ``g0 + a sin(2 pi f t)``; or a linear table (rate piecewise constant, acceleration 0). Parameter tail: the
-  table's times, then its angles (``n`` each).
-* :data:`SHAFT_SPEED` — the shaft speed and its acceleration: constant, or a linear table (tail: times, speeds).
+"""The swash angle of the pump alone, with its rate and acceleration: a
+:class:`~swashplate.systems.pump_inputs.SwashInput` as outputs ``angle``, ``rate``, ``acceleration``: constant;
+cosine ramp ``g0 + (g1 - g0)(1 - cos(pi s))/2``, ``s = (t - t0)/(t1 - t0)``; sine ``g0 + a sin(2 pi f t)``; or a
+linear table (rate piecewise constant, acceleration 0). Parameter tail: the table's times, then its angles (``n``
+each).
 
 In a model with the mechanism the swash plate block gives the angle and rate instead (acceleration 0: the
 pistons' inertia enters through their reflected inertia, see :mod:`~swashplate.systems.blocks.pump_chambers`).
@@ -19,21 +17,9 @@ import numpy as np
 from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var
 from ..pump_inputs import SWASH_KINDS
-from ..signals import table_segment
+from ..signals import interp_with_slope
 
-__all__ = ["SWASH_SOURCE", "SHAFT_SPEED", "swash_source", "shaft_speed", "interp_with_slope"]
-
-
-@kernel
-def interp_with_slope(t, tt, vv):
-    """Linear interpolation value and slope, held constant (slope 0) outside the table."""
-    k = table_segment(tt, t)
-    if k < 0:
-        return vv[0], 0.0
-    if k == tt.shape[0] - 1:
-        return vv[k], 0.0
-    s = (vv[k + 1] - vv[k]) / (tt[k + 1] - tt[k])
-    return vv[k] + s * (t - tt[k]), s
+__all__ = ["SWASH_SOURCE", "swash_source", "swash_value"]
 
 
 SWASH_LAYOUT = Layout(
@@ -101,36 +87,3 @@ def swash_source(swash, name: str = "swash") -> Block:
                                  n=len(swash.table_time_s))
     return Block(name, SWASH_SOURCE, np.concatenate([head, np.asarray(swash.table_time_s, float),
                                                      np.asarray(swash.table_angle_rad, float)]))
-
-
-SPEED_LAYOUT = Layout(
-    "shaft_speed",
-    outputs=(Var("speed", "rad/s"), Var("acceleration", "rad/s^2")),
-    params=(Param("table", "1"), Param("speed", "rad/s"), Param("n", "1")),
-)
-XS, US, YS, PS = SPEED_LAYOUT.indices()
-_NS = len(SPEED_LAYOUT.params)
-
-
-@kernel
-def speed_out(t, x, u, p, y):
-    if p[PS.table] == 0.0:
-        y[YS.speed] = p[PS.speed]
-        y[YS.acceleration] = 0.0
-        return
-    n = int(p[PS.n])
-    w, a = interp_with_slope(t, p[_NS:_NS + n], p[_NS + n:_NS + 2 * n])
-    y[YS.speed] = w
-    y[YS.acceleration] = a
-
-
-SHAFT_SPEED = SPEED_LAYOUT.spec(speed_out, feedthrough=False, doc="Shaft speed: constant or a linear table.",
-                                autonomous=lambda p: p[PS.table] == 0.0)  # constant: the same at every t
-
-
-def shaft_speed(speed_rad_s: float, table_time_s=None, table_speed_rad_s=None, name: str = "shaft") -> Block:
-    """Constant shaft speed, or (with a table) the table interpolated linearly."""
-    tt = np.zeros(0) if table_time_s is None else np.asarray(table_time_s, float)
-    tv = np.zeros(0) if table_speed_rad_s is None else np.asarray(table_speed_rad_s, float)
-    head = SPEED_LAYOUT.pack(table=1.0 if tt.size else 0.0, speed=speed_rad_s, n=tt.size)
-    return Block(name, SHAFT_SPEED, np.concatenate([head, tt, tv]))

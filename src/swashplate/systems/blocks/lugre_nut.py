@@ -1,30 +1,28 @@
-"""Friction laws on the nut's guideway, as interchangeable blocks (input: nut velocity; output: force).
+"""LuGre friction on the nut's guideway (input: nut velocity; output: force), paper Eqs 14-16 (sigma_0 restored in
+Eq 15, physics/friction.py): ``z' = v - sigma_0 |v| z / g(v)``, ``F = sigma_0 z + sigma_1 z' + sigma_2 v``;
+``enabled = 0`` turns it off (the bristle then relaxes, ``z' = -1000 z``, and the force is zero).
 
-* :data:`LUGRE_NUT` — LuGre (paper Eqs 14-16, sigma_0 restored in Eq 15, physics/friction.py):
-  ``z' = v - sigma_0 |v| z / g(v)``, ``F = sigma_0 z + sigma_1 z' + sigma_2 v``; ``enabled = 0`` turns it off
-  (the bristle then relaxes, ``z' = -1000 z``, and the force is zero).
-* :data:`DAHL_NUT` — Dahl (Dahl 1968; Olsson et al. 1998 §3.2), the LuGre model without Stribeck or damping:
-  ``z' = v - sigma_0 |v| z / F_c``, ``F = sigma_0 z + sigma_2 v``.
-
-Swapping one for the other is one line in a composition (same inputs, outputs and state name).
+Its interface (:data:`NUT_IO`: state ``bristle``, input ``velocity``, output ``force``) is that of every friction
+law on the nut, so :mod:`~swashplate.systems.blocks.dahl_nut` swaps in with one line of a composition.
 """
 
 from __future__ import annotations
 
-from ...physics.friction import dahl_state_rate, gaussian, lugre_force, lugre_state_rate
+from ...physics.friction import gaussian, lugre_force, lugre_state_rate
 from ...physics.jit import kernel
 from ..block import Block, Layout, Param, Var, from_section
 
-__all__ = ["LUGRE_NUT", "DAHL_NUT", "lugre_nut", "dahl_nut"]
+__all__ = ["LUGRE_NUT", "NUT_IO", "lugre_nut"]
 
-_IO = dict(
+#: The states, inputs and outputs of a friction law on the nut.
+NUT_IO = dict(
     states=(Var("bristle", "m", atol=1e-11),),
     inputs=(Var("velocity", "m/s"),),
     outputs=(Var("force", "N"),),
 )
 LAYOUT = Layout(
     "lugre_nut",
-    **_IO,
+    **NUT_IO,
     params=(
         *from_section("friction", sigma0="bristle_stiffness_n_per_m", sigma1="bristle_damping_n_s_per_m",
                       sigma2="viscous_n_s_per_m", coulomb="coulomb_n", static="static_n",
@@ -81,42 +79,5 @@ def lugre_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
 
 LUGRE_NUT = LAYOUT.spec(lugre_out, lugre_rhs, doc="LuGre friction on the nut (Eqs 14-16).", jacobian=lugre_jacobian)
 
-DAHL_LAYOUT = Layout(
-    "dahl_nut",
-    **_IO,
-    params=from_section("friction", sigma0="bristle_stiffness_n_per_m", sigma2="viscous_n_s_per_m", coulomb="coulomb_n"),
-)
-XD, UD, YD, PD = DAHL_LAYOUT.indices()
-
-
-@kernel
-def dahl_out(t, x, u, p, y):
-    y[YD.force] = p[PD.sigma0] * x[XD.bristle] + p[PD.sigma2] * u[UD.velocity]
-
-
-@kernel
-def dahl_rhs(t, x, u, p, y, dx):
-    dx[XD.bristle] = dahl_state_rate(u[UD.velocity], x[XD.bristle], p[PD.sigma0], p[PD.coulomb])
-
-
-@kernel
-def dahl_jacobian(t, x, u, p, y, dfdx, dfdu, dydx, dydu):
-    """Hand-derived: ``dz'/dz = -sigma_0 |v| / F_c``, ``dz'/dv = 1 - sigma_0 sgn(v) z / F_c``,
-    ``F = sigma_0 z + sigma_2 v``."""
-    v = u[UD.velocity]
-    sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-    dfdx[XD.bristle, XD.bristle] = -p[PD.sigma0] * abs(v) / p[PD.coulomb]
-    dfdu[XD.bristle, UD.velocity] = 1.0 - p[PD.sigma0] * sv * x[XD.bristle] / p[PD.coulomb]
-    dydx[YD.force, XD.bristle] = p[PD.sigma0]
-    dydu[YD.force, UD.velocity] = p[PD.sigma2]
-
-
-DAHL_NUT = DAHL_LAYOUT.spec(dahl_out, dahl_rhs, doc="Dahl friction on the nut.", jacobian=dahl_jacobian)
-
-
 def lugre_nut(params, name: str = "nut", enabled: bool = True, **values) -> Block:
     return Block(name, LUGRE_NUT, LAYOUT.pack(params, enabled=1.0 if enabled else 0.0, **values))
-
-
-def dahl_nut(params, name: str = "nut", **values) -> Block:
-    return Block(name, DAHL_NUT, DAHL_LAYOUT.pack(params, **values))
