@@ -98,8 +98,8 @@ def test_the_jacobian_matches_central_differences(p, v):
     acc.spec.jacobian_kernel(0.0, np.array([v]), np.array([p]), acc.p, y, *jac)
     ana_x = np.concatenate([jac[2][:, 0], jac[0][:, 0]])
     ana_u = np.concatenate([jac[3][:, 0], jac[1][:, 0]])
-    assert np.allclose(ana_x, num_x, rtol=1e-5, atol=1e-6 * np.max(np.abs(num_x)))
-    assert np.allclose(ana_u, num_u, rtol=1e-5, atol=1e-6 * np.max(np.abs(num_u)))
+    for ana, num in ((ana_x, num_x), (ana_u, num_u)):  # rows (flow, into_a, gas_pressure, liquid_volume, rate)
+        assert np.all(np.abs(ana - num) <= 1e-5 * np.abs(num) + 1e-30), (ana, num)
 
 
 #: A small open circuit with an accumulator on the delivering line: tank -> check -> B; A -> orifice (K_v) -> tank.

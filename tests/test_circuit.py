@@ -200,3 +200,30 @@ def test_charged_circuit_starts_at_its_steady_state_at_any_angle(angle_deg):
         assert abs(pa - pb) < 1.0
     else:
         assert load < high - low < load + 0.5e6
+
+
+def test_every_element_file_is_in_the_registry_and_declares_each_parameter_once():
+    """One file per kind in systems/blocks/hydraulic/ (its ELEMENT in ELEMENTS); every block parameter that is not
+    read from a parameter section comes from one field or the kind's derive (none is left without a source)."""
+    import importlib
+    import pkgutil
+
+    from swashplate.systems.blocks import hydraulic
+
+    files = [m.name for m in pkgutil.iter_modules(hydraulic.__path__) if not m.name.startswith("_")]
+    assert sorted(files) == sorted(hydraulic.ELEMENTS)
+    for name in files:
+        decl = importlib.import_module(f"{hydraulic.__name__}.{name}").ELEMENT
+        assert hydraulic.ELEMENTS[decl.kind] is decl
+        spec = decl.block_spec(1)
+        from_fields = [f.param for f in decl.fields if f.param is not None]
+        assert len(set(from_fields)) == len(from_fields), name
+        for q in spec.params:
+            assert q.source is not None or q.name in from_fields or decl.derive is not None, (name, q.name)
+        table = {"name": "x", "kind": decl.kind, **{f.name: 1.0 for f in decl.fields if f.required}}
+        alternative = next((f.name for f in decl.fields if f.default is None and f.param is None and f.start is None),
+                           None)  # an orifice's first description
+        if alternative:
+            table[alternative] = 1.0
+        assert set(decl.values(table, PAPER)) >= {q.name for q in spec.params if q.source is None}, name
+

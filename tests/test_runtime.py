@@ -45,10 +45,15 @@ def _systems(p):
     variant = mechanism_system(pv, command=inputs.command_rad, load=inputs.load_moment_nm, piezo=inputs.piezo_force_n,
                                friction=dahl_nut(pv), lumped=lumped, pump_speed_rad_s=157.0)
     charged = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
+    accumulator = {"name": "accumulator", "kind": "accumulator", "precharge_pressure_pa": 10e6, "gas_volume_m3": 4e-3,
+                   "conductance_m3_s_per_pa": 1e-9}
+    stored = charged.replaced(**{"circuit.elements": [*charged.circuit.elements, accumulator],
+                                 "circuit.connections": [*charged.circuit.connections, "accumulator.a -> line_a"]})
     po = dataclasses.replace(p, circuit=dataclasses.replace(p.circuit, kind="open"))
     return {
         "pump": pump_composition(counted),
         "pump, charged closed circuit": pump_composition(pump_model(charged)),
+        "pump, with an accumulator": pump_composition(pump_model(stored)),
         "pump, open circuit": pump_composition(pump_model(po)),
         "mechanism variants": variant,
         "mechanism + pump + piezo": build_compensated(p, inputs, pump).metadata["system"],
@@ -188,8 +193,8 @@ def test_every_block_spec_of_the_package_is_in_the_library():
 
     keys = {(s.output_kernel, s.rhs_kernel, s.jacobian_kernel) for s in library_specs()}
     found = []
-    for mod in pkgutil.iter_modules(blocks.__path__):
-        m = importlib.import_module(f"{blocks.__name__}.{mod.name}")
+    for mod in pkgutil.walk_packages(blocks.__path__, prefix=f"{blocks.__name__}."):  # hydraulic/ too
+        m = importlib.import_module(mod.name)
         for name, v in vars(m).items():
             for spec in (v.values() if isinstance(v, dict) else [v]):
                 if isinstance(spec, BlockSpec):
