@@ -29,7 +29,7 @@ __all__ = ["CircuitModel", "build_circuit", "PREFIX", "steady_state", "STATE_SCA
 
 PREFIX = "circuit_"
 #: An element state's scale in the steady-state solve, per unit of its absolute tolerance (its unknown is the
-#: state over the scale, its residual the rate over the scale, per second).
+#: state over the scale, its residual the rate over the scale, per second; a state without a tolerance: scale 1).
 STATE_SCALE = 1e4
 
 
@@ -201,7 +201,7 @@ def steady_state(cm: CircuitModel, pump_flow: dict[str, float], omega: float, gu
         for i, s in enumerate(blk.spec.states):
             states[n][i] = guess.get(f"{n}.{s.name}", states[n][i])
             if s.name not in fixed:
-                free_x.append((n, i, STATE_SCALE * s.atol))
+                free_x.append((n, i, STATE_SCALE * s.atol if s.atol > 0 else 1.0))
 
     def result(z_p=None, z_x=None) -> dict[str, float]:
         out = dict(pressure)
