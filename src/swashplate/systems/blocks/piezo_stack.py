@@ -17,9 +17,9 @@ from ..block import Layout, Param, Var, from_section
 __all__ = ["PIEZO_STACK", "STACK_LAYOUT", "BOUC_WEN_PARAMS", "PRELOAD_LOOP_PARAMS"]
 
 #: The Bouc-Wen values of the stack (Eq 17): (name, unit, source).
-BOUC_WEN_PARAMS = (("k1", "N/V^3", "piezo.k1_n_per_v3"), ("k2", "N/V^2", "piezo.k2_n_per_v2"), ("dp", "N/V", "piezo.dp_n_per_v"),
-          ("alpha", "N/V", "piezo.alpha_n_per_v"), ("beta", "1/V", "piezo.beta_per_v"),
-          ("lam", "1/V", "piezo.lambda_per_v"))
+BOUC_WEN_PARAMS = (("k1", "N/V^3", "piezo.k1_n_per_v3"), ("k2", "N/V^2", "piezo.k2_n_per_v2"),
+                   ("dp", "N/V", "piezo.dp_n_per_v"), ("alpha", "N/V", "piezo.alpha_n_per_v"),
+                   ("beta", "1/V", "piezo.beta_per_v"), ("lam", "1/V", "piezo.lambda_per_v"))
 #: The preload loop the clamped stack works against (physics/preload_loop.py).
 PRELOAD_LOOP_PARAMS = (
     *from_section("piezo_preload", stack_stiffness="stack_stiffness_n_per_m"),
