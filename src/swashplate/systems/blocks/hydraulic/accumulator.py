@@ -39,9 +39,9 @@ FIELDS = (
           "Wolfram GasChargedAccumulator's default 1e-8", lo_open=True, ranges=(1e-15, 1e-13, 1e-4, 1e-2),
           param="conductance"),
     Field("closing_fraction", "-", "fraction of V0 over which the poppet closes as the accumulator empties",
-          default=0.01, lo_open=True, hi=0.5, ranges=(1e-5, 1e-3, 0.05, 0.5), param="closing_fraction"),
+          "[A] a bladder's anti-extrusion poppet closes over the last ~1 % of the shell", default=0.01, lo_open=True, hi=0.5, ranges=(1e-5, 1e-3, 0.05, 0.5), param="closing_fraction"),
     Field("initial_liquid_volume_m3", "m^3", "start liquid volume (default: the circuit's steady state)",
-          default=None, ranges=(0.0, 0.0, 0.05, 0.5), start="liquid_volume"),
+          "a start the steady state keeps", default=None, ranges=(0.0, 0.0, 0.05, 0.5), start="liquid_volume"),
 )
 
 

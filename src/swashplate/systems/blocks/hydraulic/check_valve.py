@@ -18,7 +18,8 @@ __all__ = ["FIELDS", "ELEMENT", "CHECK_VALVE"]
 FIELDS = (
     Field("gain_m3_s_per_pa", "m^3/(s*Pa)", "pressure-flow gradient G", "rated flow over the override pressure",
           lo_open=True, ranges=(1e-14, 1e-11, 1e-6, 1e-4), param="gain", regularise=True),
-    Field("cracking_pa", "Pa", "cracking pressure", default=0.0, ranges=(0.0, 0.0, 1e6, 1e7), param="cracking"),
+    Field("cracking_pa", "Pa", "cracking pressure", "make-up checks crack at 0.03-0.1 MPa (catalogues); 0: ideal",
+          default=0.0, ranges=(0.0, 0.0, 1e6, 1e7), param="cracking"),
 )
 
 _GAIN, _CRACKING = block_params(FIELDS)

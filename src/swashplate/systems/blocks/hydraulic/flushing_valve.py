@@ -18,9 +18,11 @@ from ._ports import FLOW, PORTS_IN
 __all__ = ["FIELDS", "ELEMENT", "FLUSHING_VALVE"]
 
 FIELDS = (
-    Field("conductance_m3_s_per_pa", "m^3/(s*Pa)", "conductance G of the open shuttle", lo_open=True,
+    Field("conductance_m3_s_per_pa", "m^3/(s*Pa)", "conductance G of the open shuttle",
+          "the rated flushing flow over its pressure drop", lo_open=True,
           ranges=(1e-15, 1e-13, 1e-4, 1e-2), param="conductance", regularise=True),
-    Field("shift_pa", "Pa", "line pressure difference at which the shuttle is fully open", lo_open=True,
+    Field("shift_pa", "Pa", "line pressure difference at which the shuttle is fully open",
+          "the shuttle spring's shift pressure (catalogues: 0.5-1 MPa)", lo_open=True,
           ranges=(1e2, 1e4, 5e6, 5e7), param="shift"),
 )
 

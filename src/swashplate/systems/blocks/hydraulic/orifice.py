@@ -23,8 +23,8 @@ _POS = {"lo_open": True}
 FIELDS = (
     Field("kv_m3_s_per_sqrt_pa", "m^3/(s*Pa^0.5)", "flow coefficient K_v", "K_v = C_d A sqrt(2/rho)",
           default=None, ranges=(1e-11, 1e-9, 1e-5, 1e-3), **_POS),
-    Field("cd_area_m2", "m^2", "C_d A", default=None, ranges=(1e-12, 1e-9, 1e-3, 0.1), **_POS),
-    Field("area_m2", "m^2", "area A (with discharge_coefficient)", default=None, ranges=(1e-12, 1e-9, 1e-3, 0.1),
+    Field("cd_area_m2", "m^2", "C_d A", "the restriction's effective area", default=None, ranges=(1e-12, 1e-9, 1e-3, 0.1), **_POS),
+    Field("area_m2", "m^2", "area A (with discharge_coefficient)", "the restriction's geometric area", default=None, ranges=(1e-12, 1e-9, 1e-3, 0.1),
           **_POS),
     Field("discharge_coefficient", "-", "C_d (with area_m2)", "sharp-edged: 0.6-0.7 (Merritt 1967, §3.2)",
           default=None, hi=1.0, ranges=(0.05, 0.5, 0.9, 1.0), **_POS),

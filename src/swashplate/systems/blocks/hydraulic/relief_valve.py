@@ -16,11 +16,12 @@ from ._ports import FLOW, PORTS_IN, set_flow, set_slopes
 __all__ = ["FIELDS", "ELEMENT", "RELIEF_VALVE"]
 
 FIELDS = (
-    Field("setting_pa", "Pa", "cracking pressure difference a -> b", lo_open=True, ranges=(1e3, 1e5, 6e7, 1.5e8),
+    Field("setting_pa", "Pa", "cracking pressure difference a -> b", "the valve's set pressure", lo_open=True, ranges=(1e3, 1e5, 6e7, 1.5e8),
           param="cracking", setting=True),
     Field("gain_m3_s_per_pa", "m^3/(s*Pa)", "pressure-flow gradient G", "rated flow over the override pressure",
           lo_open=True, ranges=(1e-14, 1e-11, 1e-6, 1e-4), param="gain", regularise=True),
-    Field("bidirectional", "-", "relieves b -> a too (a pair of cross-port reliefs)", default=False, boolean=True,
+    Field("bidirectional", "-", "relieves b -> a too (a pair of cross-port reliefs)",
+          "the cross-port reliefs of closed circuits", default=False, boolean=True,
           param="bidirectional"),
 )
 

@@ -20,7 +20,8 @@ __all__ = ["FIELDS", "ELEMENT", "volume_spec"]
 FIELDS = (
     Field("volume_m3", "m^3", "volume", "the line's bore and length (or the lumped volume of a Hopsan model)",
           lo_open=True, ranges=(1e-8, 1e-6, 0.01, 0.1), param="volume"),
-    Field("initial_pressure_pa", "Pa", "start pressure (default: the circuit's steady state)", default=None,
+    Field("initial_pressure_pa", "Pa", "start pressure (default: the circuit's steady state)",
+          "a start the steady state keeps", default=None,
           ranges=(0.0, 0.0, 5e7, 1e8), start="pressure"),
 )
 
