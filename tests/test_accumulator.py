@@ -8,10 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from swashplate.errors import ConfigError
 from swashplate.params import default_parameters, load_parameters
 from swashplate.physics.accumulator import stored_volume
+from swashplate.physics.fluid import orifice_flow
 from swashplate.systems.block import block_output, block_rates
 from swashplate.systems.blocks.hydraulic import ELEMENTS
 from swashplate.systems.circuit import build_circuit, steady_state
@@ -121,6 +123,13 @@ def _circuit(elements=ELEMENTS_LIST):
     return p, build_circuit(p, element_network(p.circuit))
 
 
+def _orifice_drop(q, p):
+    """The drop at which the load passes ``q``: ``q = K_v sqrt(Δp)``, regularised below fluid.orifice_transition_pa."""
+    rho, dpt = p.fluid.density_kg_m3, p.fluid.orifice_transition_pa
+    cda = 1.7e-7 / math.sqrt(2 / rho)
+    return brentq(lambda d: orifice_flow(d, cda, rho, dpt) - q, 1.0, 1e8, xtol=1e-6)
+
+
 def test_the_steady_state_solves_for_the_stored_volume():
     """The circuit's start: the node at its load's pressure, the accumulator at rest there (its state a generic
     unknown of the balance: its rate zero)."""
@@ -128,7 +137,7 @@ def test_the_steady_state_solves_for_the_stored_volume():
     assert cm.stateful_elements() == ("acc",) and "hp" in cm.volume_nodes()
     for q, empty in ((7.6e-4, False), (2e-4, True)):  # 20 MPa over the tank; 1.4 MPa: below the precharge
         pr = steady_state(cm, {"A": q, "B": -q}, 157.0, {"hp": 1e6, "lp": 1e5})
-        p_hp = 1e5 + (q / 1.7e-7) ** 2
+        p_hp = 1e5 + _orifice_drop(q, p)
         assert pr["hp"] == pytest.approx(p_hp, rel=1e-6)
         v = pr["acc.liquid_volume"]
         assert v == pytest.approx(stored_volume(p_hp, P0, V0, N), rel=1e-6, abs=1e-9)

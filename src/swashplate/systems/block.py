@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from collections import namedtuple
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -52,14 +53,16 @@ __all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "bloc
 
 @dataclass(frozen=True)
 class Var:
-    """A named slot: a state (with ``atol``), an input (with ``default``: its value when unconnected) or an
-    output. ``unit`` is SI (``"N*m"``, ``"rad/s"``, ``"1"`` for dimensionless)."""
+    """A named slot: a state (with ``atol``, and ``lo``: the lowest value it can physically take, which a solve for
+    a start state keeps to), an input (with ``default``: its value when unconnected) or an output. ``unit`` is SI
+    (``"N*m"``, ``"rad/s"``, ``"1"`` for dimensionless)."""
 
     name: str
     unit: str
     atol: float = 0.0
     default: float = 0.0
     doc: str = ""
+    lo: float = -math.inf
 
 
 @dataclass(frozen=True)

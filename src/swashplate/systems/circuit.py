@@ -28,7 +28,7 @@ from .circuit_network import Network
 __all__ = ["CircuitModel", "build_circuit", "PREFIX", "steady_state", "STATE_SCALE"]
 
 PREFIX = "circuit_"
-#: An element state's scale in the steady-state solve, per unit of its absolute tolerance (its unknown is the
+#: An element state's scale when it is brought to rest, per unit of its absolute tolerance (its unknown is the
 #: state over the scale, its residual the rate over the scale, per second; a state without a tolerance: scale 1).
 STATE_SCALE = 1e4
 
@@ -136,11 +136,11 @@ def _ports(cm: CircuitModel) -> dict[str, list[tuple[str, str]]]:
 
 
 def _node_flows(cm: CircuitModel, pressure: dict[str, float], pump_flow: dict[str, float], omega: float,
-                reg: float = 0.0, states: dict[str, np.ndarray] | None = None, rates: dict | None = None):
+                reg: float = 0.0, states: dict[str, np.ndarray] | None = None):
     """The net inflow of every volume node at the given node pressures (pump port flows ``{"A": q, "B": q}``) and
     element states (``states``: ``{element: x}``, default their blocks' ``x0``); ``reg > 0`` adds a conductance
     ``reg G`` across every element with a regularised conductance ``G`` (a valve), so that no closed valve leaves
-    the balance without a gradient. ``rates``: filled with ``{element: dx}`` of the elements with states."""
+    the balance without a gradient."""
     net = {n: 0.0 for n in cm.volume_nodes()}
     for elem, plist in _ports(cm).items():
         if elem == "pump":
@@ -153,10 +153,7 @@ def _node_flows(cm: CircuitModel, pressure: dict[str, float], pump_flow: dict[st
         u["speed"] = omega
         u = {k: v for k, v in u.items() if k in {i.name for i in blk.spec.inputs}}
         if blk.spec.states:
-            x = blk.x0 if states is None else states[elem]
-            y = block_output(blk, 0.0, u, x=x)
-            if rates is not None:
-                rates[elem] = block_rates(blk, 0.0, u, x=x)
+            y = block_output(blk, 0.0, u, x=blk.x0 if states is None else states[elem])
         else:
             y = block_output(blk, 0.0, u)
         for port, node in plist:
@@ -173,12 +170,42 @@ def _node_flows(cm: CircuitModel, pressure: dict[str, float], pump_flow: dict[st
     return net
 
 
+def _settle(blk: Block, u: dict[str, float], x0: np.ndarray, free: list[int]) -> tuple[np.ndarray, float]:
+    """An element's states at rest (their rates zero) at fixed port inputs ``u``, from ``x0``; only the states
+    ``free`` move, each within its layout's lower bound ``lo``. Unknowns and residuals are scaled by
+    :data:`STATE_SCALE` times the state's tolerance (residual: the rate in those units per second). Returns the
+    states and the largest scaled rate left."""
+    from scipy.optimize import least_squares
+
+    x = np.array(x0, dtype=float)
+    if not free:
+        return x, 0.0
+    sts = blk.spec.states
+    scale = np.array([STATE_SCALE * sts[i].atol if sts[i].atol > 0 else 1.0 for i in free])
+    lo = np.array([sts[i].lo for i in free]) / scale
+
+    def residual(z):
+        xx = x.copy()
+        xx[free] = z * scale
+        return block_rates(blk, 0.0, u, x=xx)[free] / scale
+
+    z0 = np.maximum(x[free] / scale, lo)
+    sol = least_squares(residual, z0, method="trf", x_scale="jac", bounds=(lo, np.inf), xtol=1e-15, ftol=1e-15,
+                        gtol=1e-15, max_nfev=200)
+    x[free] = sol.x * scale
+    return x, float(np.max(np.abs(residual(sol.x))))
+
+
 def steady_state(cm: CircuitModel, pump_flow: dict[str, float], omega: float, guess: dict[str, float]) -> dict[str, float]:
     """Node pressures (Pa, every node) at which every line volume's inflows sum to zero, and the states of the
     elements that have some (``"element.state"``) at which their rates are zero, for the pump's port inflows
     ``pump_flow`` (``{"A": q_A, "B": q_B}``, m^3/s into the nodes) and shaft speed ``omega``. A node or state whose
     table gives its start (``initial_pressure_pa``, a field with ``start``) keeps it; a balance with no solution
-    (no flow path) keeps ``guess`` (an element state missing from it: its block's start)."""
+    (no flow path) keeps ``guess`` (an element state missing from it: its block's start).
+
+    The unknowns of the balance are the free node pressures; at every trial of them each element with states is
+    first brought to rest at its port pressures (:func:`_settle`: an accumulator holds its stored volume there and
+    passes no flow), then its flows enter the nodes' balance like any element's."""
     from scipy.optimize import least_squares
 
     pressure: dict[str, float] = {}
@@ -192,58 +219,64 @@ def steady_state(cm: CircuitModel, pump_flow: dict[str, float], omega: float, gu
         else:
             free.append(e["name"])
             pressure[e["name"]] = guess[e["name"]]
-    # element states: (element, state index, scale), those their tables do not start
-    states = {n: cm.block(n).x0.copy() for n in cm.stateful_elements()}
-    free_x = []
+    # element states: their guesses, and which of them the tables do not start (free)
+    states, free_x = {}, {}
     for n in cm.stateful_elements():
         blk, e = cm.block(n), cm.network.element(n)
         fixed = ELEMENTS[e["kind"]].start(e)
-        for i, s in enumerate(blk.spec.states):
-            states[n][i] = guess.get(f"{n}.{s.name}", states[n][i])
-            if s.name not in fixed:
-                free_x.append((n, i, STATE_SCALE * s.atol if s.atol > 0 else 1.0))
+        sts = blk.spec.states
+        states[n] = np.array([guess.get(f"{n}.{st.name}", blk.x0[i]) for i, st in enumerate(sts)], dtype=float)
+        free_x[n] = [i for i, st in enumerate(sts) if st.name not in fixed]
+    ports = _ports(cm)
 
-    def result(z_p=None, z_x=None) -> dict[str, float]:
-        out = dict(pressure)
-        if z_p is not None:
-            out.update({n: float(v) * scale_p for n, v in zip(free, z_p, strict=True)})
-        xs = {n: x.copy() for n, x in states.items()}
-        if z_x is not None:
-            for (n, i, s), v in zip(free_x, z_x, strict=True):
-                xs[n][i] = float(v) * s
+    def settled(pr: dict[str, float], xs: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], float]:
+        """Every stateful element at rest at the node pressures ``pr`` (from ``xs``), and the largest rate left."""
+        out, worst = {}, 0.0
+        for n in states:
+            blk = cm.block(n)
+            u = {f"p_{port}": pr[node] for port, node in ports[n]}
+            u["speed"] = omega
+            u = {k: v for k, v in u.items() if k in {i.name for i in blk.spec.inputs}}
+            out[n], left = _settle(blk, u, xs[n], free_x[n])
+            worst = max(worst, left)
+        return out, worst
+
+    def result(pr: dict[str, float], xs: dict[str, np.ndarray]) -> dict[str, float]:
+        out = dict(pr)
         for n, x in xs.items():
             out.update({f"{n}.{st.name}": float(x[i]) for i, st in enumerate(cm.block(n).spec.states)})
         return out
 
+    if not free:
+        return result(pressure, settled(pressure, states)[0])
     scale_p = 1e6
-    if not free and not free_x:
-        return result()
     scale_q = max(abs(pump_flow["A"]), abs(pump_flow["B"]), 1e-6)
-    n_p = len(free)
+    current = dict(states)  # the last settled element states: each trial starts from them
 
     def solve(z0, reg):
         def residual(z):
             pr = dict(pressure)
-            pr.update({n: float(v) * scale_p for n, v in zip(free, z[:n_p], strict=True)})
-            if not free_x:
+            pr.update({n: float(v) * scale_p for n, v in zip(free, z, strict=True)})
+            if not states:
                 f = _node_flows(cm, pr, pump_flow, omega, reg)
                 return np.array([f[n] / scale_q for n in free])
-            xs = {n: x.copy() for n, x in states.items()}
-            for (n, i, s), v in zip(free_x, z[n_p:], strict=True):
-                xs[n][i] = float(v) * s
-            rates: dict = {}
-            f = _node_flows(cm, pr, pump_flow, omega, reg, xs, rates)
-            return np.array([f[n] / scale_q for n in free] + [rates[n][i] / s for n, i, s in free_x])
+            xs, _ = settled(pr, current)
+            current.update(xs)
+            f = _node_flows(cm, pr, pump_flow, omega, reg, xs)
+            return np.array([f[n] / scale_q for n in free])
 
         sol = least_squares(residual, z0, method="trf", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
         return sol.x, float(np.max(np.abs(residual(sol.x)))) if np.all(np.isfinite(sol.x)) else math.inf
 
     # a closed valve has no gradient: first with every valve regularised, then less and less (each solve from the
     # last), then the exact laws
-    z = np.array([pressure[n] / scale_p for n in free] + [states[n][i] / s for n, i, s in free_x])
+    z = np.array([pressure[n] / scale_p for n in free])
     for reg in (1e-2, 1e-4, 1e-6):
         z, _ = solve(z, reg)
     z2, err = solve(z, 0.0)
-    if err < 1e-6:
-        return result(z2[:n_p], z2[n_p:])
-    return result()
+    pr = dict(pressure)
+    pr.update({n: float(v) * scale_p for n, v in zip(free, z2, strict=True)})
+    xs, left = settled(pr, current) if states else ({}, 0.0)
+    if err < 1e-6 and left < 1e-6:
+        return result(pr, xs)
+    return result(pressure, states)

@@ -52,7 +52,7 @@ def _below_capacity(where: str, table: dict) -> None:
                           f"{table['gas_volume_m3']!r} (the gas cannot be compressed to nothing); lower it")
 
 
-LAYOUT = Layout("accumulator", states=(Var("liquid_volume", "m^3", atol=LIQUID_VOLUME_ATOL_M3),),
+LAYOUT = Layout("accumulator", states=(Var("liquid_volume", "m^3", atol=LIQUID_VOLUME_ATOL_M3, lo=0.0),),
                 inputs=(Var("p_a", "Pa"),),
                 outputs=(Var("flow", "m^3/s"), Var("into_a", "m^3/s"), Var("gas_pressure", "Pa"),
                          Var("liquid_volume", "m^3")),
