@@ -131,8 +131,8 @@ def _orifice_drop(q, p):
 
 
 def test_the_steady_state_solves_for_the_stored_volume():
-    """The circuit's start: the node at its load's pressure, the accumulator at rest there (its state a generic
-    unknown of the balance: its rate zero)."""
+    """The circuit's start: the node at its load's pressure, the accumulator at rest there (any element with states
+    is brought to rest at each trial of the node pressures, from its layout)."""
     p, cm = _circuit()
     assert cm.stateful_elements() == ("acc",) and "hp" in cm.volume_nodes()
     for q, empty in ((7.6e-4, False), (2e-4, True)):  # 20 MPa over the tank; 1.4 MPa: below the precharge
