@@ -21,7 +21,7 @@ from swashplate.systems.runtime import library_specs
 
 def _systems(p):
     from swashplate.params import load_parameters
-    from swashplate.systems.blocks.friction import dahl_nut
+    from swashplate.systems.blocks.dahl_nut import dahl_nut
     from swashplate.systems.models.compensated import build_compensated
     from swashplate.systems.models.electromechanical import MechanismInputs, load_moment_signal
     from swashplate.systems.models.mechanism import mechanism_system
@@ -45,10 +45,15 @@ def _systems(p):
     variant = mechanism_system(pv, command=inputs.command_rad, load=inputs.load_moment_nm, piezo=inputs.piezo_force_n,
                                friction=dahl_nut(pv), lumped=lumped, pump_speed_rad_s=157.0)
     charged = load_parameters(Path(__file__).resolve().parents[1] / "examples" / "closed_charged.toml")
+    accumulator = {"name": "accumulator", "kind": "accumulator", "precharge_pressure_pa": 10e6, "gas_volume_m3": 4e-3,
+                   "conductance_m3_s_per_pa": 1e-9}
+    stored = charged.replaced(**{"circuit.elements": [*charged.circuit.elements, accumulator],
+                                 "circuit.connections": [*charged.circuit.connections, "accumulator.a -> line_a"]})
     po = dataclasses.replace(p, circuit=dataclasses.replace(p.circuit, kind="open"))
     return {
         "pump": pump_composition(counted),
         "pump, charged closed circuit": pump_composition(pump_model(charged)),
+        "pump, with an accumulator": pump_composition(pump_model(stored)),
         "pump, open circuit": pump_composition(pump_model(po)),
         "mechanism variants": variant,
         "mechanism + pump + piezo": build_compensated(p, inputs, pump).metadata["system"],
@@ -141,7 +146,7 @@ def test_the_block_jacobian_child_compiles_what_the_composed_jacobians_call(pape
     assert specialise.block_jacobians_in_background(s)
     (args, kw), = started
     assert "swashplate.systems.blocks.drive:drive_jacobian" in args[-1]
-    assert "swashplate.systems.blocks.friction:lugre_jacobian" in args[-1]
+    assert "swashplate.systems.blocks.lugre_nut:lugre_jacobian" in args[-1]
     assert kw["env"]["SWASHPLATE_NO_BACKGROUND_COMPILE"] == "1"
     assert not specialise.block_jacobians_in_background(s) and len(started) == 1  # asked once per process
     monkeypatch.setattr(specialise, "_JACOBIANS_ASKED", set())
@@ -190,8 +195,8 @@ def test_every_block_spec_of_the_package_is_in_the_library():
 
     keys = {(s.output_kernel, s.rhs_kernel, s.jacobian_kernel) for s in library_specs()}
     found = []
-    for mod in pkgutil.iter_modules(blocks.__path__):
-        m = importlib.import_module(f"{blocks.__name__}.{mod.name}")
+    for mod in pkgutil.walk_packages(blocks.__path__, prefix=f"{blocks.__name__}."):  # hydraulic/ too
+        m = importlib.import_module(mod.name)
         for name, v in vars(m).items():
             for spec in (v.values() if isinstance(v, dict) else [v]):
                 if isinstance(spec, BlockSpec):

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from collections import namedtuple
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -46,20 +47,22 @@ import numpy as np
 from ..errors import ConfigError
 from ..params import SECTIONS
 
-__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output", "aliases",
+__all__ = ["Var", "Param", "from_section", "Layout", "BlockSpec", "Block", "block_output", "block_rates", "aliases",
            "kernels_read_time"]
 
 
 @dataclass(frozen=True)
 class Var:
-    """A named slot: a state (with ``atol``), an input (with ``default``: its value when unconnected) or an
-    output. ``unit`` is SI (``"N*m"``, ``"rad/s"``, ``"1"`` for dimensionless)."""
+    """A named slot: a state (with ``atol``, and ``lo``: the lowest value it can physically take, which a solve for
+    a start state keeps to), an input (with ``default``: its value when unconnected) or an output. ``unit`` is SI
+    (``"N*m"``, ``"rad/s"``, ``"1"`` for dimensionless)."""
 
     name: str
     unit: str
     atol: float = 0.0
     default: float = 0.0
     doc: str = ""
+    lo: float = -math.inf
 
 
 @dataclass(frozen=True)
@@ -263,6 +266,20 @@ def block_output(block: Block, t: float, inputs: dict[str, float] | None = None,
     xx = block.x0 if x is None else np.asarray(x, dtype=float)
     sp.output_kernel(float(t), xx, u, block.p, y)
     return {v.name: float(y[k]) for k, v in enumerate(sp.outputs)}
+
+
+def block_rates(block: Block, t: float, inputs: dict[str, float] | None = None, x=None) -> np.ndarray:
+    """One block's state derivatives at (t, x, u), outside any system (inputs default to their declared defaults;
+    ``x`` to the block's ``x0``)."""
+    sp = block.spec
+    u = np.array([(inputs or {}).get(v.name, v.default) for v in sp.inputs], dtype=float)
+    y = np.zeros(len(sp.outputs))
+    xx = block.x0 if x is None else np.asarray(x, dtype=float)
+    dx = np.zeros(len(sp.states))
+    sp.output_kernel(float(t), xx, u, block.p, y)
+    if sp.rhs_kernel is not None:
+        sp.rhs_kernel(float(t), xx, u, block.p, y, dx)
+    return dx
 
 
 def aliases(**outputs: str) -> dict[str, tuple[str, float]]:

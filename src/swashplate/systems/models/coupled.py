@@ -32,7 +32,7 @@ PLATE_CONNECTIONS = (
 def pump_start(pump: PumpModel, angle_rad: float, t0: float) -> tuple[list[Block], float]:
     """The pump's blocks at their near-periodic start (at the pump model's own swash angle at ``t0``) and their
     moment on the plate at rest at ``angle_rad``."""
-    from ..blocks.pump_sources import swash_value
+    from ..blocks.swash_source import swash_value
 
     # the kernel's Python body: one value, and the coupled system (the plate drives the pump) never compiles the
     # swash source, so its start does not compile it either (the same number as the compiled kernel's)

@@ -6,7 +6,7 @@
 The blocks: :mod:`~swashplate.systems.blocks.pump_chambers` (z chamber pressures + shaft angle, valve plate,
 moments and shaft torque), the circuit's nodes and elements (:mod:`~swashplate.systems.models.circuit`: the preset
 ``circuit.kind = "closed"`` / ``"open"`` or the element list of ``kind = "elements"``),
-:mod:`~swashplate.systems.blocks.pump_sources` (swash angle, shaft speed). :func:`pump_model` packs a parameter
+:mod:`~swashplate.systems.blocks.swash_source` and :mod:`~swashplate.systems.blocks.shaft_speed`. :func:`pump_model` packs a parameter
 set into those blocks (sizing a preset's load for the working pressure); :func:`pump_system` composes them into an
 :class:`~swashplate.systems.ode_system.OdeSystem` with the signal names the experiments use
 (:func:`pump_signals`); :mod:`swashplate.systems.models.coupled` puts the same chamber and circuit blocks under the
@@ -23,18 +23,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import ConfigError, SwashplateWarning
-from ...params.circuit import network, preset_elements
 from ...physics.fluid import effective_bulk_modulus, laminar_annulus_conductance, slipper_conductance
 from ...physics.pump import geometric_displacement, piston_area
 from ..block import Block, aliases
 from ..blocks.flow_volumes import CONNECTIONS as VOLUME_CONNECTIONS
 from ..blocks.flow_volumes import flow_volumes
 from ..blocks.pump_chambers import pump_chambers
-from ..blocks.pump_sources import shaft_speed, swash_source, swash_value
+from ..blocks.shaft_speed import shaft_speed
+from ..blocks.swash_source import swash_source, swash_value
 from ..compose import System, compose, to_ode_system
 from ..ode_system import OdeSystem
 from ..pump_inputs import SwashInput
 from .circuit import CircuitModel, build_circuit, steady_state
+from .circuit_network import element_network, network, preset_elements
 from .pump_fit import LumpedMoment, lumped_moment_from_result
 
 __all__ = [
@@ -143,7 +144,7 @@ def pump_model(
     ``swash``: a :class:`SwashInput` or a constant angle in rad (default: ``swash_plate.max_angle_rad``).
     ``speed_rad_s`` and ``delivery_pressure_pa`` override the circuit section; ``leakage=False`` turns
     leakage off; ``accumulate=True`` adds the integrated flows (``displaced_volume_m3``, ...). The circuit is the
-    preset ``circuit.kind = "closed"`` / ``"open"`` (:func:`swashplate.params.circuit.preset_elements`) or the
+    preset ``circuit.kind = "closed"`` / ``"open"`` (:func:`swashplate.systems.models.circuit_network.preset_elements`) or the
     element list of ``kind = "elements"`` (whose elements set the pressures: ``delivery_pressure_pa`` then only
     seeds the start). The closed preset's load orifice is sized so that the theoretical flow at the largest swash
     angle of the input drops ``delivery_pressure - charge_pressure`` across it (the actual flow is lower by the
@@ -193,7 +194,7 @@ def pump_model(
     chambers = pump_chambers(params, area=area, v0=pu.dead_volume_m3 + area * R * math.tan(gmax), leakage=g_leak,
                              table=table)
     if ci.kind == "elements":
-        net, start_high = network(ci.elements, ci.connections), None
+        net, start_high = element_network(ci), None
         if delivery_pressure_pa is not None and abs(p_set - ci.delivery_pressure_pa) > 1e-9 * p_set:
             warnings.warn(SwashplateWarning(
                 f"working pressure {p_set / 1e6:.4g} MPa: circuit.kind = \"elements\" sets its pressures by its "
@@ -252,7 +253,7 @@ def port_flow_estimate(model: PumpModel, gamma: float, p_high: float, p_low: flo
     return q_del, q_suc
 
 
-def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -> tuple[np.ndarray, CircuitModel]:
+def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -> tuple[Block, CircuitModel]:
     """A start near the periodic regime at swash angle ``gamma``: the circuit at its steady state for the pump's
     mean port flows (:func:`port_flow_estimate`, the delivering line at the load's pressure; the presets with a
     loading valve or the open circuit keep their documented start: the valve's setting, ``delivery_pressure_pa``),
@@ -286,8 +287,7 @@ def start_states(model: PumpModel, gamma: float, shaft_angle_rad: float = 0.0) -
     for i in range(model.z):
         phii = (shaft_angle_rad + 2 * math.pi * i / model.z - timing) % (2 * math.pi)
         start[f"pressure_{i + 1}"] = p_a if phii < math.pi else p_b
-    return model.chambers.with_x0(**start), cm.with_pressures({n: pressures[n] for n in cm.volume_nodes()
-                                                                if n in pressures})
+    return model.chambers.with_x0(**start), cm.with_start(pressures)
 
 
 def pump_signals(model: PumpModel, *, swash: str | None = "swash") -> dict[str, tuple[str, float]]:
