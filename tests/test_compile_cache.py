@@ -72,7 +72,7 @@ def test_an_edit_of_one_blocks_physics_changes_the_stamps_of_its_dependants_only
     physics.write_text(physics.read_text() + "\n# an edit\n")
     after = _stamps(package_copy)
     changed = {f for f in before if before[f] != after[f]}
-    assert {"physics/friction.py", "systems/blocks/friction.py"} <= changed
+    assert {"physics/friction.py", "systems/blocks/lugre_nut.py", "systems/blocks/dahl_nut.py"} <= changed
     # the blocks that do not use it, and the physics it does not use, keep their compiled code
     assert {"systems/blocks/drive.py", "systems/blocks/pump_chambers.py", "physics/fluid.py",
             "systems/blocks/swash_plate.py", "solve/_engine.py"}.isdisjoint(changed)

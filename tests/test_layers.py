@@ -116,3 +116,13 @@ def test_imports_are_resolved_with_function_local_ones(tmp_path, source, expecte
     path = PACKAGE / "systems" / "blocks" / "drive.py"
     monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: source)
     assert [m for _, m in imports(path)] == [expected]
+
+
+def test_the_blocks_and_the_composition_import_no_model():
+    """Inside ``systems``: the models (``systems/models/``) compose the blocks; no block and no part of the
+    composition machinery imports a model."""
+    systems = PACKAGE / "systems"
+    wrong = [f"{p.relative_to(ROOT)}:{line}: {mod}" for p in sorted(systems.rglob("*.py"))
+             if "models" not in p.relative_to(systems).parts
+             for line, mod in imports(p) if mod.startswith("swashplate.systems.models")]
+    assert wrong == []
