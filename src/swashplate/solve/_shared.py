@@ -78,9 +78,8 @@ def no_jac_into(t, x, u, p, po, w, have_w, J):  # pragma: no cover - placeholder
 class _Address(WrapperAddressProtocol):
     """A kernel handed to the entry point by its compiled wrapper's address, looked up once (numba's wrapper address
     protocol). A dispatcher passed as a first-class function argument is resolved again on every call (its compile
-    result and two function addresses, ~30 us per kernel: 0.12 ms per run for the four) and this object is
-    not: measured, the same run in the same time or less without that. The address is looked up (the kernel compiled
-    if need be) at the first call, where numba would have done it for the dispatcher."""
+    result and two function addresses) and this object is not. The address is looked up (the kernel compiled if need
+    be) at the first call, where numba would have done it for the dispatcher."""
 
     __slots__ = ("kernel", "_signature", "_address", "numba_type")
 
@@ -100,8 +99,7 @@ class _Address(WrapperAddressProtocol):
 @typeof_impl.register(_Address)
 def _typeof_address(val, c):
     """The entry point's dispatcher types an ``_Address`` argument by calling ``typeof`` on every call (it is no
-    array or scalar): the type built once, instead of numba's ``FunctionType(val.signature())`` each time (~10 us per
-    kernel, four per call)."""
+    array or scalar): the type built once, instead of numba's ``FunctionType(val.signature())`` each time."""
     return val.numba_type
 
 

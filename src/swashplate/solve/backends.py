@@ -76,7 +76,7 @@ def _no_jac_option(system, options: dict, method: str) -> dict:
 
 def _scipy_backend(method: str):
     def run(system, t0, t1, y0, rtol, atol, max_step, progress=None, **options) -> BackendResult:
-        # imported here: scipy.integrate takes ~0.5 s to import, and the compiled integrators (the defaults), the
+        # imported here: scipy.integrate is slow to import, and the compiled integrators (the defaults), the
         # background compilations and the pool workers never use it
         from scipy import integrate
 

@@ -2,9 +2,8 @@
 
 A composed system's kernels (:mod:`~swashplate.systems.compose`) can be generated per model *shape*: one
 straight-line module calling each block's kernels on constant slices. numba compiles such a module, and every block
-kernel it calls, again for every shape: 5-15 s per shape and kernel role (``rhs``, ``sample``, ``jacobian``), paid
-at the first run of every command, by every new circuit or controller variant, and in a fresh ``make test`` about
-once per test module (which of the two a system runs on: :mod:`~swashplate.systems.specialise`).
+kernel it calls, again for every shape and kernel role (``rhs``, ``sample``, ``jacobian``): by every new circuit
+or controller variant, and in a fresh ``make test`` about once per test module (which of the two a system runs on: :mod:`~swashplate.systems.specialise`).
 
 Here the same evaluation is an *interpreter* compiled once per install: the block kinds of the package's library
 (:func:`library_specs`) sit behind a switch on a kind number, and the system's structure travels at run time in

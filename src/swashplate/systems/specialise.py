@@ -4,9 +4,8 @@ Two sets of kernels compute the same numbers, bit for bit (``tests/test_runtime.
 
 * the **run-time composition** (:mod:`~swashplate.systems.runtime`): compiled once per install for every system
   of the package's blocks; nothing to compile for a new model shape;
-* a **module generated for the shape** (:meth:`~swashplate.systems.compose.System.generated_kernels`): 10-25 s
-  of compilation per shape, then 15-25 % less time per integration step (no dispatch on the block kind, constant
-  slices).
+* a **module generated for the shape** (:meth:`~swashplate.systems.compose.System.generated_kernels`): compiled
+  once per shape, then faster per integration step (no dispatch on the block kind, constant slices).
 
 ``SWASHPLATE_KERNELS`` chooses (:func:`policy`):
 
@@ -19,7 +18,7 @@ Two sets of kernels compute the same numbers, bit for bit (``tests/test_runtime.
   work up for the systems it builds once it is done;
 * ``runtime``: the run-time composition only, compiled here when not cached, no child (the test suite,
   ``tests/conftest.py``);
-* ``generated``: the shape's module, compiled in this process when not cached (before the run-time composition).
+* ``generated``: the shape's module, compiled in this process when not cached.
 
 A system with a block of its own (not in the package's library) always gets its generated module.
 """
@@ -70,10 +69,9 @@ def policy() -> str:
 @contextlib.contextmanager
 def many_shapes():
     """For a run of many model shapes (``reproduce``, and its pool workers, which inherit the environment): under
-    ``auto``, the run-time composition (compiled once, ~30 s beside the run's other work) for every shape whose
-    own module is not compiled yet, instead of compiling each shape's module in turn. The shapes' modules are queued
-    during the run and the child that compiles them starts when it is over (beside the run it cost a fresh
-    ``reproduce`` ~14 s)."""
+    ``auto``, the run-time composition (compiled once, beside the run's other work) for every shape whose own module
+    is not compiled yet, instead of compiling each shape's module in turn. The shapes' modules are queued during the
+    run and the child that compiles them starts when it is over (beside the run it would slow it down)."""
     set_here = MANY_SHAPES_ENV not in os.environ
     if set_here:
         os.environ[MANY_SHAPES_ENV] = "1"
@@ -204,7 +202,7 @@ def block_jacobians_in_background(system) -> bool:
     Jacobian, which calls the blocks' Jacobian kernels last), start a child that compiles those block kernels into
     numba's disk cache at the types the module calls them with (:func:`compile_block_jacobians`), on the other
     core: when this process gets to them it loads them instead (numba looks in its disk cache before compiling). The
-    first ``step --pump``: ~4 s of compilation off its path. The child's work is never wasted (any later shape
+    child's work is never wasted (any later shape
     loads them too) and never needed: should it be late, this process compiles a kernel itself. True if started.
     Not under ``SWASHPLATE_KERNELS=runtime`` (the tests), in a child, or with the JIT disabled."""
 
@@ -258,9 +256,9 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
     """The child of :func:`block_jacobians_in_background`: under :func:`jacobian_lock`, the blocks' Jacobian kernels
     (:func:`compile_block_jacobians`) and the module's ``chain_rule`` (the Jacobian at given outputs), then, once
     the parent's ``outputs`` of the shape's module is in numba's cache (``jacobian_into`` calls both; compiling the
-    outputs here too would double that work), the module's ``jacobian_into`` at the integrators' signature. The parent compiles the right-hand side meanwhile and then waits for this lock
-    (:func:`await_shape_jacobian`) instead of compiling the Jacobian itself: ~3-6 s of the first ``step --pump`` on
-    the other core. Gives up on the Jacobian (the parent compiles it) if ``outputs`` does not come within
+    outputs here too would double that work), the module's ``jacobian_into`` at the integrators' signature. The
+    parent compiles the right-hand side meanwhile and then waits for this lock (:func:`await_shape_jacobian`)
+    instead of compiling the Jacobian itself, on the other core. Gives up on the Jacobian (the parent compiles it) if ``outputs`` does not come within
     :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
     import time
 
