@@ -16,12 +16,12 @@ call by name, so the same holds for them, and their file names hash their own so
 
 from __future__ import annotations
 
-import ast
 import contextlib
 import hashlib
 import importlib.util
 import os
 import pickle
+import re
 import sys
 from pathlib import Path
 
@@ -67,39 +67,48 @@ def _package_file(module: str) -> Path | None:
     return None
 
 
-def _resolve(path: Path, node: ast.ImportFrom) -> str:
-    if not node.level:
-        return node.module or ""
+#: ``from <dots><module> import <names>`` (names parenthesised over several lines, or to the end of the line) and
+#: ``import <modules>``, anywhere in a file: function-local imports count, and so do import lines inside string
+#: templates (more dependencies than needed, never fewer)
+_FROM = re.compile(r"^[ \t]*from[ \t]+(\.*)([\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)", re.M)
+_IMPORT = re.compile(r"^[ \t]*import[ \t]+([\w., \t]+)", re.M)
+
+
+def _resolve(path: Path, dots: str, module: str) -> str:
+    """The absolute name of ``from <dots><module> import ...`` written in ``path``."""
+    if not dots:
+        return module
     try:
         rel = path.resolve().relative_to(_PACKAGE_ROOT.parent)
     except ValueError:
         return ""
     pkg = list(rel.parts[:-1])  # the package of a module and of a package's __init__ alike
-    pkg = pkg[:len(pkg) - (node.level - 1)] if node.level > 1 else pkg
-    return ".".join(pkg + ([node.module] if node.module else []))
+    pkg = pkg[:len(pkg) - (len(dots) - 1)] if len(dots) > 1 else pkg
+    return ".".join(pkg + ([module] if module else []))
 
 
 def _scan(path: Path) -> tuple[bytes, tuple[Path, ...]]:
     """The content hash of ``path`` and the package files its import statements name (a ``from m import x`` also
-    names ``m.x`` where that is a module), memoised on the file's stat."""
+    names ``m.x`` where that is a module), memoised on the file's stat. The statements are found by a pattern, not
+    by parsing: a stamp is computed in every process that loads a cached function."""
     st = path.stat()
     key = (str(path), st.st_mtime_ns, st.st_size)
     hit = _IMPORTS.get(key)
     if hit is not None:
         return hit
     data = path.read_bytes()
-    deps: set[Path] = set()
-    for node in ast.walk(ast.parse(data)):
-        names: list[str] = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            mod = _resolve(path, node)
-            names = [mod] + [f"{mod}.{a.name}" for a in node.names]
-        for name in names:
-            f = _package_file(name)
-            if f is not None:
-                deps.add(f)
+    text = data.decode("utf-8", errors="replace")
+    names: list[str] = []
+    for dots, module, what in _FROM.findall(text):
+        mod = _resolve(path, dots, module)
+        names.append(mod)
+        for item in what.strip("() \t\n").replace("\n", ",").split(","):
+            item = item.split("#")[0].split(" as ")[0].strip()
+            if item.isidentifier():
+                names.append(f"{mod}.{item}" if mod else item)
+    for group in _IMPORT.findall(text):
+        names += [n.split(" as ")[0].strip() for n in group.split(",")]
+    deps = {f for f in map(_package_file, filter(None, names)) if f is not None}
     hit = _IMPORTS[key] = (hashlib.sha1(data).digest(), tuple(sorted(deps)))
     return hit
 

@@ -29,7 +29,7 @@ import inspect
 
 import numba
 from numba.core import config
-from numba.core.caching import CompileResultCacheImpl, FunctionCache
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, IndexDataCacheFile
 from numba.core.registry import CPUDispatcher
 
 from .cache import dependency_stamp
@@ -41,27 +41,41 @@ _NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 _SET_HERE = {"nopython": True, "boundscheck": None}
 
 
-class _StampedCacheImpl(CompileResultCacheImpl):
-    """numba's cache of a function, with the dependency stamp in place of its file's time stamp."""
+class _StampedIndex(IndexDataCacheFile):
+    """numba's index file of a function, with the dependency stamp of its file in place of the file's time stamp,
+    computed on first use (a load or a save), not when the function is decorated."""
 
-    def __init__(self, py_func):
-        super().__init__(py_func)
-        stamp = dependency_stamp(inspect.getfile(py_func))
-        self._locator.get_source_stamp = lambda: stamp
+    def __init__(self, cache_path, filename_base, source_file):
+        self._source_file, self._stamp = source_file, None
+        super().__init__(cache_path=cache_path, filename_base=filename_base, source_stamp=None)
+
+    @property
+    def _source_stamp(self):
+        if self._stamp is None:
+            self._stamp = dependency_stamp(self._source_file)
+        return self._stamp
+
+    @_source_stamp.setter
+    def _source_stamp(self, value):  # numba's own stamp, set by the base class: not used
+        pass
 
 
 class _StampedCache(FunctionCache):
-    _impl_class = _StampedCacheImpl
+    """numba's cache of a function, keyed on the dependency stamp."""
+
+    def __init__(self, py_func):
+        super().__init__(py_func)
+        self._cache_file = _StampedIndex(self._cache_path, self._impl.filename_base, inspect.getfile(py_func))
 
 
-class _CompiledOnlyCacheImpl(_StampedCacheImpl):
-    """The same, under file names of their own (``<module>.<name>__compiled-<line>...``)."""
+class _CompiledOnlyCacheImpl(CompileResultCacheImpl):
+    """numba's cache of a function, under file names of their own (``<module>.<name>__compiled-<line>...``)."""
 
     def get_filename_base(self, fullname, abiflags):
         return super().get_filename_base(fullname + "__compiled", abiflags)
 
 
-class _CompiledOnlyCache(FunctionCache):
+class _CompiledOnlyCache(_StampedCache):
     _impl_class = _CompiledOnlyCacheImpl
 
 
