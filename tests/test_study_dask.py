@@ -94,7 +94,7 @@ def test_every_case_recorded_with_the_metrics_of_a_direct_call(client, tmp_path,
 
 
 def test_worker_killed_mid_study_loses_no_case(client, tmp_path):
-    spec = make_spec(duration=1.0, static=(60.0, 80.0, 100.0))  # long enough that cases finish after the kill
+    spec = make_spec(duration=5.0, static=(60.0, 80.0, 100.0))  # long enough that cases finish after the kill
     killed = {}
 
     def kill_one(row):
