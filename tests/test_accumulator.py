@@ -12,10 +12,10 @@ from scipy.optimize import brentq
 
 from swashplate.errors import ConfigError
 from swashplate.params import default_parameters, load_parameters
-from swashplate.physics.accumulator import stored_volume
 from swashplate.physics.fluid import orifice_flow
 from swashplate.systems.block import block_output, block_rates
 from swashplate.systems.blocks.hydraulic import ELEMENTS
+from swashplate.systems.blocks.hydraulic.accumulator import stored_volume
 from swashplate.systems.models.circuit import build_circuit, steady_state
 from swashplate.systems.models.circuit_network import check_circuit, element_network
 

@@ -11,8 +11,9 @@ Each file holds one kind: its TOML fields (:class:`~._element.Field`: name with 
 ranges, source), its block (``Layout``, kernels, compiled Jacobian) and the :class:`~._element.Element` joining
 them. :data:`ELEMENTS` lists them; the validation of ``[[circuit.elements]]``
 (:mod:`swashplate.systems.models.circuit_network`), the mapping onto block parameters and the circuit's wiring
-(:mod:`swashplate.systems.models.circuit`) read only this registry. A new kind: one file here and its line below (and its
-spec in :func:`swashplate.systems.runtime.library_specs`).
+(:mod:`swashplate.systems.models.circuit`) read only this registry, which is made from the files of this package
+(every module not starting with ``_`` that defines ``ELEMENT``; the run-time composition's library takes their specs
+from it too): a new kind is one new file here.
 
 Nodes: :mod:`.volume`, :mod:`.tank`. Elements: :mod:`.laminar_orifice`, :mod:`.orifice`, :mod:`.check_valve`,
 :mod:`.relief_valve`, :mod:`.charge_pump`, :mod:`.flushing_valve`, :mod:`.accumulator`.
@@ -20,17 +21,9 @@ Nodes: :mod:`.volume`, :mod:`.tank`. Elements: :mod:`.laminar_orifice`, :mod:`.o
 
 from __future__ import annotations
 
-from . import (
-    accumulator,
-    charge_pump,
-    check_valve,
-    flushing_valve,
-    laminar_orifice,
-    orifice,
-    relief_valve,
-    tank,
-    volume,
-)
+import importlib
+import pkgutil
+
 from ._element import REQUIRED, Element, Field, circuit_block
 from .tank import TANK
 from .volume import volume_spec
@@ -38,10 +31,22 @@ from .volume import volume_spec
 __all__ = ["ELEMENTS", "ELEMENT_SPECS", "NODE_KINDS", "TANK", "volume_spec", "circuit_block", "Element", "Field",
            "REQUIRED"]
 
-#: Kind -> its element declaration, in the order error messages list them.
-ELEMENTS: dict[str, Element] = {m.ELEMENT.kind: m.ELEMENT for m in (
-    tank, volume, laminar_orifice, orifice, check_valve, relief_valve, charge_pump, flushing_valve, accumulator)}
 
+
+def _discover() -> dict[str, Element]:
+    """Every element file of this package: the nodes first, then the elements, each group by kind name (the order
+    the error messages list them in)."""
+    found = []
+    for info in pkgutil.iter_modules(__path__):
+        if not info.name.startswith("_"):
+            element = getattr(importlib.import_module(f"{__name__}.{info.name}"), "ELEMENT", None)
+            if isinstance(element, Element):
+                found.append(element)
+    return {e.kind: e for e in sorted(found, key=lambda e: (not e.node, e.kind))}
+
+
+#: Kind -> its element declaration.
+ELEMENTS: dict[str, Element] = _discover()
 #: The kinds that are nodes (carry a pressure) rather than elements between nodes.
 NODE_KINDS = tuple(k for k, e in ELEMENTS.items() if e.node)
 
