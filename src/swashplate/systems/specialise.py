@@ -92,7 +92,6 @@ def is_specialised(path: Path) -> bool:
     """Whether numba's disk cache holds every function of the generated module ``path`` that a run calls (a yes is
     remembered for the process: a cache does not lose its entries under a running command; a no is asked again,
     since a child may be filling it)."""
-
     if path in _SPECIALISED:
         return True
     ok = path.is_file() and numba_cached(path, *FUNCTIONS)
@@ -115,7 +114,6 @@ def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
     disabled."""
     from numba.core import config
 
-
     if config.DISABLE_JIT or path.with_suffix(_FAILED_SUFFIX).exists():
         return False
     try:
@@ -135,7 +133,6 @@ def specialise_in_background(path: Path, at_exit: bool = False) -> bool:
 
 
 def _start_child(directory: Path) -> bool:
-
     lock = directory / "specialise.lock"
     running = _STARTED.get(directory)
     if (running is not None and running.poll() is None) or lock_held(lock):
@@ -152,7 +149,6 @@ def compile_queue(directory: str) -> None:
     """The child's work (it runs at the lowest CPU priority): holding the directory's lock (leave at once if another
     child holds it), compile every module marked by :func:`specialise_in_background` (newest first, until none is
     left; a module that fails to compile is dropped from the queue and marked, so that no run queues it again)."""
-
     d = Path(directory)
     lock = d / "specialise.lock"
     if lock_held(lock):
@@ -202,10 +198,9 @@ def block_jacobians_in_background(system) -> bool:
     Jacobian, which calls the blocks' Jacobian kernels last), start a child that compiles those block kernels into
     numba's disk cache at the types the module calls them with (:func:`compile_block_jacobians`), on the other
     core: when this process gets to them it loads them instead (numba looks in its disk cache before compiling). The
-    child's work is never wasted (any later shape
-    loads them too) and never needed: should it be late, this process compiles a kernel itself. True if started.
+    child's work is never wasted (any later shape loads them too) and never needed: should it be late, this process
+    compiles a kernel itself. True if started.
     Not under ``SWASHPLATE_KERNELS=runtime`` (the tests), in a child, or with the JIT disabled."""
-
     from ..solve._codegen import importable_name
 
     if not background_enabled() or policy() == "runtime":
@@ -258,8 +253,8 @@ def compile_shape_jacobian(module_path: str, names: list[str], parent_pid: int) 
     the parent's ``outputs`` of the shape's module is in numba's cache (``jacobian_into`` calls both; compiling the
     outputs here too would double that work), the module's ``jacobian_into`` at the integrators' signature. The
     parent compiles the right-hand side meanwhile and then waits for this lock (:func:`await_shape_jacobian`)
-    instead of compiling the Jacobian itself, on the other core. Gives up on the Jacobian (the parent compiles it) if ``outputs`` does not come within
-    :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
+    instead of compiling the Jacobian itself, on the other core. Gives up on the Jacobian (the parent compiles it) if
+    ``outputs`` does not come within :data:`SHAPE_JACOBIAN_WAIT_S` or the parent is gone."""
     import time
 
     from ..solve._shared import JAC_INTO_SIGNATURE
